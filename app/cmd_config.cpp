@@ -1,0 +1,34 @@
+// shearlab config: print default configurations.
+#include <iostream>
+
+#include "commands.hpp"
+#include "shearlab/core/error.hpp"
+
+namespace shearlab::app {
+
+// Each module adds its branch here (module name -> its defaults as JSON).
+core::Json default_config(const std::string& module) {
+  throw ConfigError("unknown module '" + module + "' for --defaults");
+}
+
+core::Json load_config(const std::string& config_path, const std::vector<std::string>& overrides,
+                       const std::string& module) {
+  core::Json j = default_config(module);
+  if (!config_path.empty()) {
+    core::Json user = core::load_json_file(config_path);
+    if (!user.is_object()) throw ConfigError("config file '" + config_path + "' must hold a JSON object");
+    // merge_patch keeps unknown keys, so the module's reader still rejects them.
+    j.merge_patch(user);
+  }
+  for (const auto& o : overrides) core::apply_override(j, o);
+  return j;
+}
+
+void register_config(CLI::App& root) {
+  auto* cmd = root.add_subcommand("config", "Print a module's default configuration as JSON (edit it, pass it back with --config)");
+  auto module = std::make_shared<std::string>();
+  cmd->add_option("--defaults", *module, "Module whose defaults to print: piv, synth, strain, dem")->required();
+  cmd->callback([module] { std::cout << default_config(*module).dump(2) << "\n"; });
+}
+
+}  // namespace shearlab::app

@@ -1,0 +1,16 @@
+add_library(shearlab_core
+  src/error.cpp
+  src/json_options.cpp
+  src/hdf5.cpp
+  src/progress.cpp
+  src/fs.cpp
+  src/csv.cpp
+  src/plot.cpp
+  src/field.cpp)
+add_library(shearlab::core ALIAS shearlab_core)
+target_include_directories(shearlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(shearlab_core PRIVATE
+  SHEARLAB_VERSION_STRING="${PROJECT_VERSION}+${SHEARLAB_GIT_VERSION}")
+target_link_libraries(shearlab_core
+  PUBLIC nlohmann_json::nlohmann_json Eigen3::Eigen
+  PRIVATE ${OpenCV_LIBS} HDF5::HDF5)

@@ -1,0 +1,55 @@
+// Files and folders: atomic outputs, the --force rule, image folders in
+// natural order.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace shearlab::core {
+
+/// Throws OutputError "'<path>' exists: pass --force to overwrite it" when
+/// path exists and force is false. Creates the parent folder if missing.
+void guard_output(const std::string& path, bool force);
+
+/// Creates a folder and its parents; throws OutputError on failure.
+void ensure_dir(const std::string& path);
+
+/// An output written under a temporary name beside its final path and renamed
+/// into place by commit(), so a reader never sees a half-written file and a
+/// killed run leaves the previous result intact. The temporary is removed if
+/// commit() was not called.
+class AtomicPath {
+ public:
+  explicit AtomicPath(std::string final_path);
+  ~AtomicPath();
+  AtomicPath(const AtomicPath&) = delete;
+  AtomicPath& operator=(const AtomicPath&) = delete;
+  const std::string& temp() const { return temp_; }
+  const std::string& final_path() const { return final_; }
+  void commit();
+
+ private:
+  std::string final_, temp_;
+  bool committed_ = false;
+};
+
+/// Writes text to path atomically.
+void write_text_atomic(const std::string& path, const std::string& text);
+
+/// "frame2" < "frame10": digit runs compare by value.
+bool natural_less(const std::string& a, const std::string& b);
+
+/// True for the image extensions shearlab reads (tif, tiff, png, bmp, jpg,
+/// jpeg, case-insensitive).
+bool is_image_file(const std::string& path);
+
+/// Image files directly inside a folder, in natural order. Throws InputError
+/// if the folder is missing or holds no images.
+std::vector<std::string> list_images(const std::string& folder);
+
+bool file_exists(const std::string& path);
+bool is_directory(const std::string& path);
+std::string file_name(const std::string& path);   ///< last path component
+std::string extension_lower(const std::string& path);  ///< ".png"
+
+}  // namespace shearlab::core

@@ -1,0 +1,127 @@
+#include "shearlab/core/fs.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+
+#include "shearlab/core/error.hpp"
+
+namespace fs = std::filesystem;
+
+namespace shearlab::core {
+
+bool file_exists(const std::string& path) {
+  std::error_code ec;
+  return fs::exists(path, ec);
+}
+
+bool is_directory(const std::string& path) {
+  std::error_code ec;
+  return fs::is_directory(path, ec);
+}
+
+std::string file_name(const std::string& path) { return fs::path(path).filename().string(); }
+
+std::string extension_lower(const std::string& path) {
+  std::string e = fs::path(path).extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+  return e;
+}
+
+void ensure_dir(const std::string& path) {
+  if (path.empty()) return;
+  std::error_code ec;
+  fs::create_directories(path, ec);
+  if (ec || !fs::is_directory(path))
+    throw OutputError("cannot create folder '" + path + "': " + ec.message());
+}
+
+void guard_output(const std::string& path, bool force) {
+  if (file_exists(path) && !force)
+    throw OutputError("'" + path + "' exists: pass --force to overwrite it, or choose another output");
+  auto parent = fs::path(path).parent_path().string();
+  if (!parent.empty()) ensure_dir(parent);
+}
+
+AtomicPath::AtomicPath(std::string final_path) : final_(std::move(final_path)) {
+  fs::path p(final_);
+  // Keep the extension last: some writers (OpenCV) choose the format from it.
+  temp_ = (p.parent_path() / (".tmp-" + std::to_string(getpid()) + "-" + p.filename().string())).string();
+}
+
+AtomicPath::~AtomicPath() {
+  if (!committed_) {
+    std::error_code ec;
+    fs::remove(temp_, ec);
+  }
+}
+
+void AtomicPath::commit() {
+  std::error_code ec;
+  fs::rename(temp_, final_, ec);
+  if (ec) throw OutputError("cannot move '" + temp_ + "' to '" + final_ + "': " + ec.message());
+  committed_ = true;
+}
+
+void write_text_atomic(const std::string& path, const std::string& text) {
+  AtomicPath out(path);
+  {
+    std::ofstream f(out.temp(), std::ios::binary);
+    f << text;
+    if (!f) throw OutputError("cannot write '" + path + "' (disk full or no permission?)");
+  }
+  out.commit();
+}
+
+bool natural_less(const std::string& a, const std::string& b) {
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (std::isdigit(static_cast<unsigned char>(a[i])) && std::isdigit(static_cast<unsigned char>(b[j]))) {
+      std::size_t i0 = i, j0 = j;
+      while (i0 < a.size() && a[i0] == '0') ++i0;
+      while (j0 < b.size() && b[j0] == '0') ++j0;
+      std::size_t i1 = i0, j1 = j0;
+      while (i1 < a.size() && std::isdigit(static_cast<unsigned char>(a[i1]))) ++i1;
+      while (j1 < b.size() && std::isdigit(static_cast<unsigned char>(b[j1]))) ++j1;
+      if (i1 - i0 != j1 - j0) return (i1 - i0) < (j1 - j0);
+      int c = a.compare(i0, i1 - i0, b, j0, j1 - j0);
+      if (c != 0) return c < 0;
+      i = i1;
+      j = j1;
+    } else {
+      if (a[i] != b[j]) return a[i] < b[j];
+      ++i;
+      ++j;
+    }
+  }
+  if ((a.size() - i) != (b.size() - j)) return (a.size() - i) < (b.size() - j);
+  return a < b;
+}
+
+bool is_image_file(const std::string& path) {
+  static const char* exts[] = {".tif", ".tiff", ".png", ".bmp", ".jpg", ".jpeg"};
+  std::string e = extension_lower(path);
+  return std::any_of(std::begin(exts), std::end(exts), [&](const char* x) { return e == x; });
+}
+
+std::vector<std::string> list_images(const std::string& folder) {
+  if (!is_directory(folder)) throw InputError("'" + folder + "' is not a folder");
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    if (!entry.is_regular_file()) continue;
+    std::string name = entry.path().filename().string();
+    if (name.empty() || name[0] == '.') continue;
+    if (is_image_file(name)) names.push_back(name);
+  }
+  if (names.empty())
+    throw InputError("folder '" + folder + "' holds no images (.tif, .tiff, .png, .bmp, .jpg, .jpeg)");
+  std::sort(names.begin(), names.end(), natural_less);
+  std::vector<std::string> paths;
+  for (const auto& n : names) paths.push_back((fs::path(folder) / n).string());
+  return paths;
+}
+
+}  // namespace shearlab::core

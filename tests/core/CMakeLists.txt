@@ -1,0 +1,3 @@
+shearlab_add_test(core_tests
+  SOURCES json_options_test.cpp hdf5_test.cpp fs_test.cpp csv_test.cpp
+  LIBS shearlab::core)

@@ -1,0 +1,42 @@
+// Helpers shared by the tests: paths to the source tree, ../shared and the
+// built CLI, temporary folders, and running the CLI capturing its output.
+#pragma once
+
+#include <string>
+
+namespace shearlab::test {
+
+inline std::string source_dir() { return SHEARLAB_SOURCE_DIR; }
+inline std::string shared_dir() { return SHEARLAB_SHARED_DIR; }
+inline std::string cli() { return SHEARLAB_CLI; }
+
+/// A fresh empty folder under the system temp dir, removed on destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::string& path() const { return path_; }
+  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;  ///< stdout
+  std::string err;  ///< stderr
+};
+
+/// Runs `shearlab <args>` through the shell; args are passed verbatim.
+RunResult run_cli(const std::string& args);
+
+/// True if the file exists.
+bool exists(const std::string& path);
+
+/// Reads a whole file (empty string if missing).
+std::string slurp(const std::string& path);
+
+}  // namespace shearlab::test

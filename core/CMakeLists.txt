@@ -6,7 +6,8 @@ add_library(shearlab_core
   src/fs.cpp
   src/csv.cpp
   src/plot.cpp
-  src/field.cpp)
+  src/field.cpp
+  src/piv_file.cpp)
 add_library(shearlab::core ALIAS shearlab_core)
 target_include_directories(shearlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(shearlab_core PRIVATE

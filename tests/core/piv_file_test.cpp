@@ -1,0 +1,66 @@
+#include <gtest/gtest.h>
+
+#include "shearlab/core/error.hpp"
+#include "shearlab/core/piv_file.hpp"
+#include "test_util.hpp"
+
+using namespace shearlab::core;
+
+namespace {
+PivHeader header() {
+  PivHeader h;
+  h.x_px = {7.5, 15.5, 23.5};
+  h.y_px = {7.5, 15.5};
+  h.frame_files = {"a.png", "b.png", "c.png"};
+  h.image_width_px = 32;
+  h.image_height_px = 24;
+  h.calibration.mm_per_px = 0.1;
+  h.config_json = R"({"k":1})";
+  return h;
+}
+PivPair pair(int a) {
+  PivPair p;
+  p.frame_a = a;
+  p.frame_b = a + 1;
+  p.file_a = "f" + std::to_string(a);
+  p.file_b = "f" + std::to_string(a + 1);
+  p.field.x = header().x_px;
+  p.field.y = header().y_px;
+  p.field.allocate();
+  p.field.u[4] = 1.25 + a;
+  p.field.valid[2] = 0;
+  p.field.extra["peak_ratio"].assign(6, 2.0);
+  return p;
+}
+}  // namespace
+
+TEST(PivFile, WritesResumesAndReadsPairsInOrder) {
+  shearlab::test::TempDir tmp;
+  std::string path = tmp / "p.h5";
+  {
+    auto w = PivFileWriter::create(path, header());
+    w.write_pair(1, pair(1));
+  }
+  {
+    auto w = PivFileWriter::resume(path, R"({"k":1})");
+    EXPECT_EQ(w.done(), (std::set<std::int64_t>{1}));
+    w.write_pair(0, pair(0));
+  }
+  auto h = read_piv_header(path);
+  EXPECT_EQ(h.frame_files.size(), 3u);
+  EXPECT_DOUBLE_EQ(h.calibration.mm_per_px, 0.1);
+  auto pairs = read_piv_pairs(path);
+  ASSERT_EQ(pairs.size(), 2u);
+  EXPECT_EQ(pairs[0].frame_a, 0);
+  EXPECT_DOUBLE_EQ(pairs[1].field.u[4], 2.25);
+  EXPECT_EQ(pairs[1].field.valid[2], 0);
+  EXPECT_DOUBLE_EQ(pairs[0].field.extra.at("peak_ratio")[5], 2.0);
+  EXPECT_EQ(pairs[0].field.extra.count("u_mm"), 0u);
+}
+
+TEST(PivFile, ResumeWithOtherConfigurationIsRefused) {
+  shearlab::test::TempDir tmp;
+  std::string path = tmp / "p.h5";
+  { PivFileWriter::create(path, header()); }
+  EXPECT_THROW(PivFileWriter::resume(path, R"({"k":2})"), shearlab::InputError);
+}

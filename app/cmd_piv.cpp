@@ -1,8 +1,170 @@
-// PLACEHOLDER: the piv module's owner replaces this file with the real command.
+// shearlab piv: image pairs and folders -> displacement fields (docs/piv.md).
+#include <cstdio>
+#include <memory>
+#include <sstream>
+
 #include "commands.hpp"
+#include "shearlab/core/error.hpp"
+#include "shearlab/core/fs.hpp"
+#include "shearlab/piv/batch.hpp"
+#include "shearlab/piv/options.hpp"
 
 namespace shearlab::app {
 
-void register_piv(CLI::App& root) { (void)root; }
+namespace {
+
+struct PivArgs {
+  std::vector<std::string> inputs;
+  std::string output;
+  std::string windows;
+  double overlap = -1.0;
+  std::string config;
+  std::vector<std::string> sets;
+  std::string preset;
+  std::string png;
+  bool force = false;
+  int threads = -1;
+  double mm_per_px = 0.0;
+  double frame_interval_s = 0.0;
+  int stride = 1;
+  int first = 0;
+  int last = -1;
+  bool quiet = false;
+};
+
+std::vector<int> parse_windows(const std::string& text) {
+  std::vector<int> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t used = 0;
+      int v = std::stoi(item, &used);
+      if (used != item.size()) throw std::invalid_argument(item);
+      out.push_back(v);
+    } catch (const std::exception&) {
+      throw ConfigError("--windows '" + text +
+                        "' is invalid: give window sizes in px separated by commas, e.g. 64,32,16");
+    }
+  }
+  if (out.empty()) throw ConfigError("--windows '' is invalid: give window sizes in px, e.g. 64,32,16");
+  return out;
+}
+
+void run(const PivArgs& a) {
+  // Defaults, then the preset, then the config file, then --set, then flags.
+  core::Json j = default_config("piv");
+  if (!a.preset.empty()) j.merge_patch(piv::preset_json(a.preset));
+  if (!a.config.empty()) {
+    core::Json user = core::load_json_file(a.config);
+    if (!user.is_object()) throw ConfigError("config file '" + a.config + "' must hold a JSON object");
+    j.merge_patch(user);
+  }
+  for (const auto& o : a.sets) core::apply_override(j, o);
+  if (!a.windows.empty()) j["windows_px"] = parse_windows(a.windows);
+  if (a.overlap >= 0.0) j["overlap"] = a.overlap;
+  piv::PivOptions opt;
+  piv::from_json(j, opt, "piv");
+  // Threads change speed, not results: keep them out of the stored config
+  // so a resumed run with another --threads still matches.
+  if (a.threads >= 0) opt.threads = a.threads;
+  opt.validate();
+  if (a.mm_per_px < 0.0)
+    throw ConfigError("--mm-per-px = " + std::to_string(a.mm_per_px) +
+                      " is invalid: must be > 0 (or omitted)");
+  if (a.frame_interval_s < 0.0)
+    throw ConfigError("--frame-interval-s = " + std::to_string(a.frame_interval_s) +
+                      " is invalid: must be > 0 (or omitted)");
+  if (a.frame_interval_s > 0.0 && a.mm_per_px <= 0.0)
+    throw ConfigError("--frame-interval-s needs --mm-per-px: velocities are written in mm/s");
+
+  piv::BatchOptions b;
+  b.output = a.output;
+  b.force = a.force;
+  b.png_dir = a.png;
+  b.calibration.mm_per_px = a.mm_per_px;
+  b.calibration.frame_interval_s = a.frame_interval_s;
+  b.progress = !a.quiet;
+  core::Json stored;
+  piv::PivOptions for_file = opt;
+  for_file.threads = 0;
+  stored["piv"] = piv::to_json(for_file);
+  stored["calibration"] = {{"mm_per_px", a.mm_per_px}, {"frame_interval_s", a.frame_interval_s}};
+
+  piv::BatchSummary s;
+  if (a.inputs.size() == 2) {
+    if (a.stride != 1 || a.first != 0 || a.last != -1)
+      throw ConfigError("--stride/--first/--last apply to a folder of frames, not to a pair A B");
+    stored["inputs"] = {core::file_name(a.inputs[0]), core::file_name(a.inputs[1])};
+    b.config_json = stored.dump();
+    s = piv::run_pair(a.inputs[0], a.inputs[1], opt, b);
+  } else if (a.inputs.size() == 1) {
+    const piv::SequencePlan plan = piv::plan_sequence(a.inputs[0], a.stride, a.first, a.last);
+    stored["sequence"] = {
+        {"stride", a.stride}, {"first", plan.pairs.front().first}, {"last", plan.pairs.back().second}};
+    b.config_json = stored.dump();
+    s = piv::run_sequence(plan, opt, b);
+  } else {
+    throw ConfigError("give two images (A B) for one pair or one folder of frames, not " +
+                      std::to_string(a.inputs.size()) + " inputs");
+  }
+  if (!a.quiet) {
+    if (s.pairs_computed == 0)
+      std::printf("shearlab piv: '%s' already holds all %d pairs of this configuration: nothing to do\n",
+                  a.output.c_str(), s.pairs_total);
+    else
+      std::printf(
+          "shearlab piv: %d pair(s) -> '%s'%s: %zu vectors, %zu valid, %zu replaced, %.2f s\n",
+          s.pairs_computed, a.output.c_str(),
+          s.resumed ? (" (resumed, " + std::to_string(s.pairs_skipped) + " already done)").c_str() : "",
+          s.vectors, s.valid, s.replaced, s.seconds);
+  }
+}
+
+}  // namespace
+
+void register_piv(CLI::App& root) {
+  auto* cmd = root.add_subcommand(
+      "piv",
+      "Cross-correlate an image pair (A B) or a folder of frames into displacement fields.\n"
+      "Positions are window centres in frame A (px, x = column to the right, y = row downward,\n"
+      "origin at the centre of the top-left pixel); u, v are displacements A -> B in px.\n"
+      "Examples:\n"
+      "  shearlab piv A.tif B.tif -o field.csv\n"
+      "  shearlab piv frames/ -o fields.h5 --stride 1 --png pictures/\n"
+      "  shearlab piv frames/ -o fields.h5 --preset beads --set validation.median_threshold=3\n"
+      "All algorithm settings: 'shearlab config --defaults piv' (edit, pass back with --config).");
+  auto a = std::make_shared<PivArgs>();
+  cmd->add_option("inputs", a->inputs, "Two images A B (one pair), or one folder of frames (natural order)")
+      ->required()
+      ->expected(1, 2);
+  cmd->add_option("-o,--output", a->output,
+                  "Output: .csv or .h5 for a pair; .h5 for a folder (resumed if it exists with the same "
+                  "configuration)")
+      ->required();
+  cmd->add_option("--windows", a->windows,
+                  "Window sizes of the passes in px, e.g. 64,32,16 (piv.windows_px)");
+  cmd->add_option("--overlap", a->overlap, "Window overlap in [0, 1), e.g. 0.5 (piv.overlap)");
+  cmd->add_option("--config", a->config,
+                  "JSON file with PIV settings (keys of 'shearlab config --defaults piv')");
+  cmd->add_option("--set", a->sets,
+                  "Override one setting: key=value, e.g. --set validation.median_threshold=3")
+      ->allow_extra_args(false)
+      ->take_all();
+  cmd->add_option("--preset", a->preset,
+                  "Named settings applied over the defaults, before --config: 'beads' (2 mm beads imaged at "
+                  "10-20 px: windows 64,48,32, overlap 0.75, 3 extra iterations, CLAHE)");
+  cmd->add_option("--png", a->png, "Folder for pictures per pair: quiver over image A, |V|, u and v maps");
+  cmd->add_flag("--force", a->force, "Overwrite existing outputs (a sequence file is rebuilt from scratch)");
+  cmd->add_option("--threads", a->threads, "OpenMP threads (0 = all cores; default: all)");
+  cmd->add_option("--mm-per-px", a->mm_per_px, "Image scale (mm per px): adds u_mm, v_mm to the HDF5 file");
+  cmd->add_option("--frame-interval-s", a->frame_interval_s,
+                  "Time between consecutive frames (s), with --mm-per-px: adds vx_mm_per_s, vy_mm_per_s");
+  cmd->add_option("--stride", a->stride, "Folder: analyse pairs (i, i + stride) (default 1)");
+  cmd->add_option("--first", a->first, "Folder: first frame index, 0-based (default 0)");
+  cmd->add_option("--last", a->last, "Folder: last frame index, inclusive (default: the last frame)");
+  cmd->add_flag("-q,--quiet", a->quiet, "No progress line and no summary");
+  cmd->callback([a] { run(*a); });
+}
 
 }  // namespace shearlab::app

@@ -1,0 +1,205 @@
+// Options of the PIV engine: every choice of the algorithm, with its default,
+// unit and range. JSON maps onto these structs key by key (unknown keys are
+// errors); `shearlab config --defaults piv` prints to_json(PivOptions{}).
+//
+// The defaults are the "typical PIV seeding" configuration (particles of
+// 2-4 px, 0.01-0.05 particles per pixel): windows 64 -> 32 -> 16 px with
+// 50 % overlap, symmetric window deformation with quintic B-spline image
+// interpolation, two extra iterations at 16 px with a smoothed predictor,
+// 3-point Gaussian sub-pixel fit, normalised median test (eps 0.1 px,
+// threshold 2) and median replacement. On ../shared/data/piv_synthetic they
+// give rms <= 0.01 px on sub-pixel shifts and 0.032 px across the shear band
+// (docs/piv.md). preset_json("beads") gives the configuration for bead images.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "shearlab/core/json_options.hpp"
+
+namespace shearlab::piv {
+
+/// Image interpolation used to deform the images between passes.
+enum class Interpolation {
+  Bilinear,  ///< 2x2 taps: fastest, smooths and biases sub-pixel shifts most
+  Bicubic,   ///< 4x4 Keys cubic convolution, a = -0.5 (Keys 1981)
+  BSpline3,  ///< cubic B-spline on prefiltered coefficients (Unser 1999); exact on cubics
+  BSpline5,  ///< quintic B-spline on prefiltered coefficients (6x6 taps): highest order
+};
+const char* to_string(Interpolation v);
+Interpolation parse_interpolation(const std::string& text, const std::string& where);
+
+/// Sub-pixel estimator of the correlation peak.
+enum class SubPixel {
+  Gauss3,     ///< 3-point Gaussian fit per axis (Willert & Gharib 1991)
+  Parabolic,  ///< 3-point parabola per axis
+  Gauss2D,    ///< 9-point 2-D Gaussian least-squares fit with cross term (Nobach & Honkanen 2005)
+};
+const char* to_string(SubPixel v);
+SubPixel parse_subpixel(const std::string& text, const std::string& where);
+
+/// Where the unbiased correlation estimator is used (see PivOptions).
+enum class Unbiased {
+  Off,              ///< never (OpenPIV's behaviour)
+  PredictorPasses,  ///< every pass but the last: full-gain predictors, low-noise final pass
+  AllPasses,        ///< every pass: best amplitude fidelity, more noise per vector
+};
+const char* to_string(Unbiased v);
+Unbiased parse_unbiased(const std::string& text, const std::string& where);
+
+/// What replaces a rejected vector (it stays valid = 0, replaced = 1).
+enum class Replacement {
+  None,     ///< leave it NaN
+  Median,   ///< median of the valid/replaced vectors among its 8 neighbours, swept until filled
+  Inpaint,  ///< median fill, then Laplace relaxation of the filled nodes (smooth holes)
+};
+const char* to_string(Replacement v);
+Replacement parse_replacement(const std::string& text, const std::string& where);
+
+/// Image preprocessing, applied to both images before correlation, in this
+/// order: CLAHE, high-pass, intensity capping.
+struct PreprocessOptions {
+  /// Contrast-limited adaptive histogram equalisation (OpenCV CLAHE on the
+  /// image rescaled to 16 bits): evens out uneven illumination.
+  bool clahe = false;
+  /// CLAHE clip limit (OpenCV's relative histogram clip), (0, 1000].
+  double clahe_clip_limit = 2.0;
+  /// CLAHE tile size in px, [8, 4096].
+  int clahe_tile_px = 64;
+  /// High-pass: subtract a Gaussian blur of this sigma (px); removes
+  /// background glow. 0 = off, else [0.5, 100].
+  double highpass_sigma_px = 0.0;
+  /// Intensity capping (Shavit et al. 2007): grey levels above
+  /// mean + cap_sigma * std are clipped, so bright spots do not dominate.
+  /// 0 = off, else (0, 100].
+  double intensity_cap_sigma = 0.0;
+};
+
+/// Vector validation after every pass.
+struct ValidationOptions {
+  /// Normalised median test (Westerweel & Scarano 2005, Exp. Fluids 39:1096):
+  /// for each component c of the vector at a node, with the median c_m of
+  /// the valid vectors among its 8 neighbours (3x3 excluding the centre) and
+  /// the median r_m of their residuals |c_i - c_m|, the vector is rejected if
+  /// |c - c_m| / (r_m + eps) > threshold for u OR for v. Nodes with fewer
+  /// than 3 valid neighbours are not tested. Up to two more sweeps re-test
+  /// the neighbours of the vectors just rejected, so clustered outliers do
+  /// not shield each other.
+  bool median_test = true;
+  /// eps of the test (px): the expected noise level of the measurement, (0, 10].
+  double median_eps_px = 0.1;
+  /// threshold of the test (dimensionless), (0, 100].
+  double median_threshold = 2.0;
+  /// Reject a vector whose correlation peak ratio (highest peak / highest
+  /// value outside the 5x5 neighbourhood of it) is below this. [1, 100]; 1 = off.
+  double min_peak_ratio = 1.05;
+  /// Reject a vector whose normalised correlation peak (the zero-normalised
+  /// cross-correlation coefficient at the integer peak, in [-1, 1]) is below
+  /// this. Independent noise gives about 3/window_px. [0, 1); 0 = off.
+  double min_correlation = 0.25;
+  /// Reject vectors longer than this (px). 0 = off, else > 0.
+  double max_displacement_px = 0.0;
+  /// A window whose grey-level standard deviation is below this (grey
+  /// levels) is blank or saturated: no vector. [0, 1e6].
+  double min_window_std = 0.5;
+};
+
+/// Static mask and region of interest. No vector is computed where the
+/// mask excludes the window: a node is masked if its centre pixel is masked
+/// or more than max_masked_fraction of its window is; masked nodes hold
+/// u = v = NaN, valid = 0, replaced = 0. Masked pixels inside a computed
+/// window are set to the window's mean so they do not correlate.
+struct MaskOptions {
+  /// Region analysed, px: [x0, y0, x1, y1] (column/row of the first and one
+  /// past the last pixel). Empty = whole image.
+  std::vector<int> roi_px;
+  /// Mask image (same size as the frames): pixels with value 0 (black) are
+  /// excluded, all others analysed. "" = none. A relative path is taken from
+  /// the working directory.
+  std::string image;
+  /// Excluded polygons in px (image axes): [[[x, y], [x, y], ...], ...];
+  /// each at least 3 vertices; a pixel is excluded if its centre is inside.
+  std::vector<std::vector<std::array<double, 2>>> polygons;
+  /// Largest masked fraction of a window that is still computed, [0, 1].
+  double max_masked_fraction = 0.5;
+};
+
+struct PivOptions {
+  /// Interrogation window sizes of the passes, px, non-increasing, each in
+  /// [8, 512]. The first window must hold the largest displacement with
+  /// margin: |d| < window/2 (circular correlation), better < window/4.
+  std::vector<int> windows_px = {64, 32, 16};
+  /// Window overlap of every pass, [0, 1): step = round(window * (1 - overlap)) >= 1 px.
+  double overlap = 0.5;
+  /// Extra passes at the final window size (window deformation iterated
+  /// with the latest field as predictor), [0, 20]. Without predictor
+  /// smoothing, iterating amplifies the noise of the predictor (Schrijer &
+  /// Scarano 2008, Exp. Fluids 45:927): keep predictor_smoothing > 0.
+  int final_iterations = 2;
+  /// Stop the extra passes early once the rms change of the field between
+  /// two passes is below this (px). 0 = always run all, else [0, 1].
+  double convergence_px = 0.002;
+  /// Deform the images by the previous pass's field (symmetric, each image
+  /// by half of it: A(x - d/2), B(x + d/2); Scarano 2002). false = integer
+  /// window offset only (no sub-pixel deformation).
+  bool deform = true;
+  /// Image interpolation of the deformation. Its sub-pixel phase error is
+  /// the main bias left after deformation: bspline5 has about a third of
+  /// bspline3's (docs/piv.md table), at 1.5x its cost.
+  Interpolation interpolation = Interpolation::BSpline5;
+  SubPixel subpixel = SubPixel::Gauss3;
+  /// Divide the correlation samples around the peak by the fraction of
+  /// window pixels that overlap at that integer shift, (1 - |sx|/n)(1 - |sy|/n),
+  /// before the sub-pixel fit. Circular FFT correlation wraps the rest around
+  /// (uncorrelated), which narrows the peak and pulls the estimate towards
+  /// the integer: without it one 16 px pass measures 0.071 for a 0.1 px shift
+  /// of DIC speckle (Sample 5), with it 0.099. In the predictor passes this
+  /// makes every pass recover the whole residual (fast convergence, full
+  /// amplitude of short waves); in the last pass the plain estimator is less
+  /// noisy and its gain acts only on the tiny remaining residual, hence the
+  /// default "predictor_passes" (which also corrects the last pass when
+  /// deform is false). Values: "off", "predictor_passes", "all_passes".
+  Unbiased unbiased_correlation = Unbiased::PredictorPasses;
+  Replacement replacement = Replacement::Median;
+  /// Gaussian smoothing of the predictor between passes, sigma in grid
+  /// spacings of that pass (normalised convolution over non-masked nodes):
+  /// damps the predictor noise that iterations would otherwise amplify
+  /// (Schrijer & Scarano 2008). The residual of the next pass restores the
+  /// detail, so the final field is not smoothed by it. 0 = off, else [0.3, 10].
+  double predictor_smoothing = 1.0;
+  /// Gaussian smoothing of the final field, sigma in grid spacings; smoothed
+  /// vectors keep their valid flag. 0 = off, else [0.3, 10].
+  double final_smoothing = 0.0;
+  /// OpenMP threads, 0 = as many as OpenMP offers, else [1, 1024].
+  int threads = 0;
+
+  PreprocessOptions preprocess;
+  ValidationOptions validation;
+  MaskOptions mask;
+
+  /// Grid step (px) of pass p.
+  int step_px(std::size_t pass) const;
+  /// Throws ConfigError naming the first invalid key ("piv.overlap = 1 ...").
+  void validate() const;
+};
+
+core::Json to_json(const PivOptions& o);
+/// Reads the keys present in j onto o (path names the object in messages,
+/// e.g. "piv"); unknown keys are ConfigErrors. Does not call validate().
+void from_json(const core::Json& j, PivOptions& o, const std::string& path = "piv");
+/// Defaults, then j, then validate().
+PivOptions options_from_json(const core::Json& j, const std::string& path = "piv");
+
+/// Names of the presets ("beads").
+std::vector<std::string> preset_names();
+/// A JSON patch over the defaults for a named preset; ConfigError if unknown.
+/// "beads": images of 2 mm beads at 10-20 px diameter, where a window must
+/// span several beads: windows 64 -> 48 -> 32 px at 75 % overlap (an 8 px
+/// grid, so the predictor follows a shear band), 3 extra iterations at
+/// 32 px, CLAHE against the uneven shading of a bead wall. On synthetic
+/// 14 px beads: uniform motion 0.009 px rms against the defaults' 0.015,
+/// bands as good (docs/piv.md).
+core::Json preset_json(const std::string& name);
+
+}  // namespace shearlab::piv

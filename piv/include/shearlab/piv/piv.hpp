@@ -1,0 +1,149 @@
+// PIV: image pairs -> displacement fields.
+//
+//   auto a = piv::load_image("A.tif"), b = piv::load_image("B.tif");
+//   piv::PivOptions opt;                      // defaults: 64 -> 32 -> 16 px
+//   piv::Analyzer analyzer(opt, a.width, a.height);   // validates, builds mask
+//   piv::PivResult r = analyzer.analyze(a, b);
+//   // r.field: window centres in frame A (px, image axes), u, v (px, A -> B),
+//   // valid, extra channels "peak_ratio", "correlation", "replaced".
+//
+// The engine (Scarano 2002 "iterative image deformation", in the symmetric
+// form of Wereley & Meinhart 2001):
+//  1. pass 0 correlates windows of the undeformed images at the same place;
+//  2. every later pass interpolates the previous field to every pixel
+//     (bilinear between nodes, linear up to one step beyond the outer
+//     nodes, constant further), deforms
+//     both images by half of it, A'(x) = A(x - d/2), B'(x) = B(x + d/2),
+//     correlates A' and B' windows on its own grid and adds the residual to
+//     the predictor at the node;
+//  3. every pass validates (blank-window, correlation, peak-ratio and
+//     magnitude limits, normalised median test) and replaces rejects.
+// Correlation is FFT-based (FFTW, single precision), circular, of
+// zero-mean windows normalised by their energies, so the peak is the
+// zero-normalised cross-correlation coefficient.
+//
+// Node positions follow the image axes: x = column, y = row, origin at the
+// centre of the top-left pixel; a window of ws px whose first column is c0
+// has its centre at x = c0 + (ws - 1) / 2 (OpenPIV writes c0 + ws / 2).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "shearlab/core/field.hpp"
+#include "shearlab/piv/options.hpp"
+
+namespace shearlab::piv {
+
+/// Reads an image as grey levels in float, keeping the file's scale (8-bit:
+/// 0-255, 16-bit: 0-65535). Colour is converted to grey (ITU-R BT.601
+/// weights, OpenCV's COLOR_BGR2GRAY). TIFF, PNG, BMP, JPEG. Throws InputError
+/// if the file is missing or cannot be decoded (unreadable, truncated).
+core::ImageF load_image(const std::string& path);
+
+/// Excluded pixels (1 = excluded), built from MaskOptions for one image size.
+struct Mask {
+  int width = 0, height = 0;
+  int roi_x0 = 0, roi_y0 = 0, roi_x1 = 0, roi_y1 = 0;  ///< analysed rectangle [x0, x1) x [y0, y1)
+  std::vector<std::uint8_t> excluded;                  ///< empty = nothing excluded in the ROI
+  bool any_excluded() const { return !excluded.empty(); }
+};
+
+/// Builds the mask; throws InputError if the mask image is missing,
+/// unreadable or of another size, ConfigError if the ROI does not fit the
+/// image or a polygon has fewer than 3 vertices.
+Mask build_mask(const MaskOptions& options, int width, int height);
+
+/// The regular grid of one pass: window top-left corners at x0 + k*step.
+struct Grid {
+  int window = 0, step = 0;
+  int nx = 0, ny = 0;
+  int x0 = 0, y0 = 0;  ///< first window's top-left pixel
+  double cx(int j) const { return x0 + j * step + (window - 1) * 0.5; }
+  double cy(int i) const { return y0 + i * step + (window - 1) * 0.5; }
+  std::size_t size() const { return static_cast<std::size_t>(nx) * ny; }
+};
+
+/// Grid of windows of size `window` with `step` fitting inside the ROI.
+Grid make_grid(int window, int step, const Mask& mask);
+
+/// What one pass did.
+struct PassReport {
+  int window_px = 0;
+  int vectors = 0;             ///< nodes of the pass grid
+  int masked = 0;              ///< not computed because of the mask
+  int rejected = 0;            ///< failed a limit or the median test
+  int replaced = 0;            ///< of the rejected, filled by replacement
+  double rms_change_px = 0.0;  ///< rms residual correction of this pass (0 for pass 0)
+  double seconds = 0.0;
+};
+
+/// What an analysis did (not errors: rejected vectors are normal).
+struct PivSummary {
+  std::vector<PassReport> passes;
+  int vectors = 0, valid = 0, replaced = 0, masked = 0;
+  double seconds = 0.0;
+  /// "2790 vectors (17 replaced, 0 masked) in 4 passes, 0.021 s".
+  std::string brief() const;
+};
+
+struct PivResult {
+  /// Final pass grid; u, v in px (A -> B); valid; extra: "peak_ratio",
+  /// "correlation", "replaced" (1 = filled by replacement).
+  core::VectorField field;
+  PivSummary summary;
+};
+
+/// The engine for one image size and configuration: validates the options
+/// and builds the mask once, then analyses any number of pairs. analyze() is
+/// const and thread-safe (several pairs may be analysed concurrently).
+class Analyzer {
+ public:
+  /// Throws ConfigError for invalid options, InputError if a window does not
+  /// fit the image/ROI or the mask leaves no window to compute.
+  Analyzer(const PivOptions& options, int width, int height);
+  ~Analyzer();
+  Analyzer(Analyzer&&) noexcept;
+  Analyzer& operator=(Analyzer&&) noexcept;
+
+  /// Analyses one pair. Throws InputError if a or b has another size than
+  /// the analyzer's. parallel=false runs on the calling thread only (used
+  /// when pairs are spread over threads).
+  PivResult analyze(const core::ImageF& a, const core::ImageF& b, bool parallel = true) const;
+
+  /// Grid of the final pass (the output grid).
+  const Grid& output_grid() const;
+  const PivOptions& options() const;
+  const Mask& mask() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// One-call front door: Analyzer(options, a.width, a.height).analyze(a, b).
+PivResult analyze(const core::ImageF& a, const core::ImageF& b, const PivOptions& options);
+
+/// Writes the pair CSV: header x,y,u,v,valid,peak_ratio,correlation,replaced,
+/// rows y outer, x inner, px. Atomic.
+void write_piv_csv(const std::string& path, const core::VectorField& field);
+
+/// Pictures of one pair into dir: <stem>_quiver.png (arrows over image A),
+/// <stem>_magnitude.png, <stem>_u.png, <stem>_v.png (colour maps with
+/// colour bar and reference arrow). Rejected-and-replaced vectors are red.
+void write_piv_pngs(const std::string& dir, const std::string& stem, const core::ImageF& image_a,
+                    const core::VectorField& field);
+
+namespace detail {
+/// Applies the preprocessing options to an image (exposed for tests).
+core::ImageF preprocess(const core::ImageF& image, const PreprocessOptions& options);
+/// Deforms `image` by `scale` times the dense field (du, dv), i.e. samples
+/// image(x + scale*du(x), y + scale*dv(x)) with the given interpolation
+/// (exposed for tests and the benchmark).
+core::ImageF warp(const core::ImageF& image, const std::vector<float>& du, const std::vector<float>& dv,
+                  float scale, Interpolation interpolation);
+}  // namespace detail
+
+}  // namespace shearlab::piv

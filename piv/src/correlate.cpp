@@ -1,0 +1,206 @@
+#include "correlate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <new>
+#include <utility>
+
+namespace shearlab::piv::detail {
+
+namespace {
+std::mutex& plan_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+// Plans per window size, for the life of the process (a handful of sizes).
+std::pair<fftwf_plan, fftwf_plan> plans_for(int n) {
+  static std::map<int, std::pair<fftwf_plan, fftwf_plan>> cache;
+  std::lock_guard<std::mutex> lock(plan_mutex());
+  auto it = cache.find(n);
+  if (it != cache.end()) return it->second;
+  const int nc = n * (n / 2 + 1);
+  float* r = fftwf_alloc_real(static_cast<std::size_t>(n) * n);
+  fftwf_complex* c = fftwf_alloc_complex(nc);
+  // ESTIMATE: on 16-64 px windows its plans run as fast as MEASURE's
+  // (bench_fft) without MEASURE's first-call planning time per size.
+  fftwf_plan f = fftwf_plan_dft_r2c_2d(n, n, r, c, FFTW_ESTIMATE);
+  fftwf_plan i = fftwf_plan_dft_c2r_2d(n, n, c, r, FFTW_ESTIMATE);
+  fftwf_free(r);
+  fftwf_free(c);
+  cache[n] = {f, i};
+  return {f, i};
+}
+
+// Removes the mean; returns the energy sum (x - mean)^2. The simd
+// reductions let the compiler vectorise (float sums are not reassociated
+// otherwise).
+float center(float* w, int count) {
+  float s = 0.0f;
+#pragma omp simd reduction(+ : s)
+  for (int k = 0; k < count; ++k) s += w[k];
+  const float mean = s / count;
+  float e = 0.0f;
+#pragma omp simd reduction(+ : e)
+  for (int k = 0; k < count; ++k) {
+    w[k] -= mean;
+    e += w[k] * w[k];
+  }
+  return e;
+}
+
+float max_of(const float* p, int count) {
+  float m = p[0];
+#pragma omp simd reduction(max : m)
+  for (int k = 0; k < count; ++k) m = std::max(m, p[k]);
+  return m;
+}
+}  // namespace
+
+Correlator::Correlator(int n) : n_(n) {
+  const std::size_t nr = static_cast<std::size_t>(n) * n, nc = static_cast<std::size_t>(n) * (n / 2 + 1);
+  a_ = fftwf_alloc_real(nr);
+  b_ = fftwf_alloc_real(nr);
+  corr_ = fftwf_alloc_real(nr);
+  fa_ = fftwf_alloc_complex(nc);
+  fb_ = fftwf_alloc_complex(nc);
+  if (!a_ || !b_ || !corr_ || !fa_ || !fb_) throw std::bad_alloc();
+  auto p = plans_for(n);
+  forward_ = p.first;
+  inverse_ = p.second;
+}
+
+Correlator::~Correlator() {
+  fftwf_free(a_);
+  fftwf_free(b_);
+  fftwf_free(corr_);
+  fftwf_free(fa_);
+  fftwf_free(fb_);
+}
+
+float subpixel_1d(float cm, float c0, float cp, SubPixel kind) {
+  if (kind != SubPixel::Parabolic && cm > 0.0f && c0 > 0.0f && cp > 0.0f) {
+    // Three-point Gaussian (Willert & Gharib 1991, eq. 9).
+    const float lm = std::log(cm), l0 = std::log(c0), lp = std::log(cp);
+    const float den = 2.0f * (lm - 2.0f * l0 + lp);
+    if (den < 0.0f) return std::clamp((lm - lp) / den, -0.5f, 0.5f);
+  }
+  // Parabola through the three samples (fallback for non-positive values).
+  const float den = 2.0f * (cm - 2.0f * c0 + cp);
+  if (den < 0.0f) return std::clamp((cm - cp) / den, -0.5f, 0.5f);
+  return 0.0f;
+}
+
+Peak Correlator::run(SubPixel subpixel, float min_std, bool unbias) {
+  unbias_ = unbias;
+  const int n = n_, count = n * n;
+  Peak pk;
+  const float ea = center(a_, count), eb = center(b_, count);
+  const float lim = min_std * min_std * count;
+  if (!(ea > lim) || !(eb > lim) || ea <= 0.0f || eb <= 0.0f) return pk;
+  fftwf_execute_dft_r2c(forward_, a_, fa_);
+  fftwf_execute_dft_r2c(forward_, b_, fb_);
+  // Cross-spectrum conj(A) * B: its inverse is c(s) = sum a(x) b(x + s).
+  const int nc = n * (n / 2 + 1);
+  for (int k = 0; k < nc; ++k) {
+    const float ar = fa_[k][0], ai = fa_[k][1], br = fb_[k][0], bi = fb_[k][1];
+    fa_[k][0] = ar * br + ai * bi;
+    fa_[k][1] = ar * bi - ai * br;
+  }
+  fftwf_execute_dft_c2r(inverse_, fa_, corr_);
+  const float norm = 1.0f / (static_cast<float>(count) * std::sqrt(ea * eb));
+
+  const float cmax = max_of(corr_, count);
+  if (!std::isfinite(cmax)) return pk;
+  int best = 0;
+  while (best + 1 < count && corr_[best] != cmax) ++best;
+  const int r0 = best / n, c0 = best % n;
+  // Second peak: the highest value outside the 5x5 (circular) neighbourhood.
+  float second = -1e30f;
+  for (int r = 0; r < n; ++r) {
+    int dr = std::abs(r - r0);
+    dr = std::min(dr, n - dr);
+    const float* row = corr_ + r * n;
+    if (dr <= 2) {
+      for (int c = 0; c < n; ++c) {
+        int dc = std::abs(c - c0);
+        dc = std::min(dc, n - dc);
+        if (dc > 2) second = std::max(second, row[c]);
+      }
+    } else {
+      second = std::max(second, max_of(row, n));
+    }
+  }
+  pk.correlation = cmax * norm;
+  pk.peak_ratio = second > 0.0f ? std::min(100.0f, cmax / second) : 100.0f;
+
+  // Signed shift of a correlation index: 0..n/2-1 positive, n/2..n-1 negative.
+  auto shift_of = [n](int i) { return i < n / 2 ? i : i - n; };
+  // At integer shift (sx, sy) only (n - |sx|)(n - |sy|) of the n^2 products
+  // pair the same content; the wrapped-around rest is uncorrelated. Dividing
+  // by that fraction (the unbiased correlation estimator, e.g. Raffel et al.,
+  // PIV, 2018, sec. 5.4) removes the resulting narrowing of the peak, which
+  // otherwise pulls the 3-point fits towards the integer (a gain of ~0.7 on
+  // 0.1 px with 16 px windows of DIC speckle).
+  auto at = [&](int r, int c) {
+    r = (r + n) % n;
+    c = (c + n) % n;
+    const float v = corr_[r * n + c];
+    if (!unbias_) return v;
+    const float fy = 1.0f - std::abs(shift_of(r)) / float(n), fx = 1.0f - std::abs(shift_of(c)) / float(n);
+    return v / (fx * fy);
+  };
+  const float cc = at(r0, c0);
+  float sx = 0.0f, sy = 0.0f;
+  bool fitted = false;
+  if (subpixel == SubPixel::Gauss2D) {
+    // 9-point least-squares fit of ln c = a + b x + c y + d x^2 + e xy + f y^2
+    // on the 3x3 neighbourhood (Nobach & Honkanen 2005, Exp. Fluids 38:511).
+    float L[3][3];
+    bool positive = true;
+    for (int i = -1; i <= 1; ++i)
+      for (int j = -1; j <= 1; ++j) {
+        const float v = at(r0 + i, c0 + j);
+        positive = positive && v > 0.0f;
+        L[i + 1][j + 1] = positive ? std::log(v) : 0.0f;
+      }
+    if (positive) {
+      float s0 = 0, sx1 = 0, sy1 = 0, sxx = 0, syy = 0, sxy = 0;
+      for (int i = -1; i <= 1; ++i)
+        for (int j = -1; j <= 1; ++j) {
+          const float l = L[i + 1][j + 1];
+          s0 += l;
+          sx1 += j * l;
+          sy1 += i * l;
+          sxx += j * j * l;
+          syy += i * i * l;
+          sxy += i * j * l;
+        }
+      const float b = sx1 / 6.0f, c = sy1 / 6.0f, e = sxy / 4.0f;
+      const float d = sxx / 2.0f - s0 / 3.0f, f = syy / 2.0f - s0 / 3.0f;
+      const float det = 4.0f * d * f - e * e;
+      if (d < 0.0f && f < 0.0f && det > 0.0f) {
+        const float x = (e * c - 2.0f * f * b) / det, y = (e * b - 2.0f * d * c) / det;
+        if (std::abs(x) <= 1.0f && std::abs(y) <= 1.0f) {
+          sx = x;
+          sy = y;
+          fitted = true;
+        }
+      }
+    }
+  }
+  if (!fitted) {
+    sx = subpixel_1d(at(r0, c0 - 1), cc, at(r0, c0 + 1), subpixel);
+    sy = subpixel_1d(at(r0 - 1, c0), cc, at(r0 + 1, c0), subpixel);
+  }
+  // Index -> signed shift: 0..n/2-1 positive, n/2..n-1 negative.
+  const int ix = shift_of(c0), iy = shift_of(r0);
+  pk.dx = ix + sx;
+  pk.dy = iy + sy;
+  pk.ok = std::isfinite(pk.dx) && std::isfinite(pk.dy);
+  return pk;
+}
+
+}  // namespace shearlab::piv::detail

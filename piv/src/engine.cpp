@@ -1,0 +1,685 @@
+// The multi-pass window-deformation PIV engine (see piv.hpp for the method).
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "correlate.hpp"
+#include "shearlab/core/error.hpp"
+#include "shearlab/piv/piv.hpp"
+#include "warp.hpp"
+
+namespace shearlab::piv {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+enum Status : std::uint8_t { kValid = 0, kRejected = 1, kNoPeak = 2, kMasked = 3 };
+
+/// A field on one pass grid; u, v NaN where nothing is known.
+struct GridField {
+  Grid grid;
+  std::vector<double> u, v;
+  std::vector<std::uint8_t> status;
+  std::vector<float> peak_ratio, correlation;
+  std::vector<std::uint8_t> replaced;
+};
+
+/// Bilinear interpolation of a completely filled grid field, extrapolated
+/// linearly for up to one grid step beyond the outer nodes (the outer
+/// windows reach (ws - 1) / 2 beyond them; a constant there would deform
+/// the border windows of a gradient wrongly), constant further out.
+struct Interpolator {
+  const Grid* g;
+  const std::vector<double>*u, *v;
+  inline void index(double pos, double first, int n, int& i0, double& t) const {
+    const double f = (pos - first) / g->step;
+    if (n == 1) {
+      i0 = 0;
+      t = 0.0;
+      return;
+    }
+    if (f <= 0.0) {
+      i0 = 0;
+      t = std::max(f, -1.0);
+      return;
+    }
+    if (f >= n - 1) {
+      i0 = n - 2;
+      t = std::min(f - (n - 2), 2.0);
+      return;
+    }
+    i0 = static_cast<int>(f);
+    t = f - i0;
+  }
+  void at(double x, double y, double& ou, double& ov) const {
+    int j0, i0;
+    double tx, ty;
+    index(x, g->cx(0), g->nx, j0, tx);
+    index(y, g->cy(0), g->ny, i0, ty);
+    const int j1 = std::min(j0 + 1, g->nx - 1), i1 = std::min(i0 + 1, g->ny - 1);
+    const std::size_t a = std::size_t(i0) * g->nx + j0, b = std::size_t(i0) * g->nx + j1,
+                      c = std::size_t(i1) * g->nx + j0, d = std::size_t(i1) * g->nx + j1;
+    ou = (1 - ty) * ((1 - tx) * (*u)[a] + tx * (*u)[b]) + ty * ((1 - tx) * (*u)[c] + tx * (*u)[d]);
+    ov = (1 - ty) * ((1 - tx) * (*v)[a] + tx * (*v)[b]) + ty * ((1 - tx) * (*v)[c] + tx * (*v)[d]);
+  }
+};
+
+/// Median of n <= 8 values (reorders p): insertion sort beats nth_element
+/// at this size, and the median test calls it four times per node.
+double median_of(double* p, int n) {
+  for (int i = 1; i < n; ++i) {
+    const double v = p[i];
+    int j = i - 1;
+    while (j >= 0 && p[j] > v) {
+      p[j + 1] = p[j];
+      --j;
+    }
+    p[j + 1] = v;
+  }
+  return n % 2 ? p[n / 2] : 0.5 * (p[n / 2 - 1] + p[n / 2]);
+}
+
+/// Normalised median test (Westerweel & Scarano 2005, eq. 2), per component,
+/// 3x3 neighbourhood without the centre, valid neighbours only.
+/// Only nodes with `retest[k]` set are tested (null: all).
+int median_test(GridField& f, double eps, double threshold, int threads,
+                const std::vector<std::uint8_t>* retest, std::vector<std::uint8_t>* rejected_out) {
+  const int nx = f.grid.nx, ny = f.grid.ny;
+  std::vector<std::uint8_t> reject(f.u.size(), 0);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int i = 0; i < ny; ++i) {
+    double nu[8], nv[8], ru[8], rv[8];
+    for (int j = 0; j < nx; ++j) {
+      const std::size_t k = std::size_t(i) * nx + j;
+      if (f.status[k] != kValid || (retest && !(*retest)[k])) continue;
+      int n = 0;
+      auto ok = [&](int a, int b) {
+        return a >= 0 && b >= 0 && a < ny && b < nx && f.status[std::size_t(a) * nx + b] == kValid;
+      };
+      for (int di = -1; di <= 1; ++di)
+        for (int dj = -1; dj <= 1; ++dj) {
+          if (!di && !dj) continue;
+          const int ii = i + di, jj = j + dj;
+          if (ii < 0 || jj < 0 || ii >= ny || jj >= nx) {
+            // Beyond the grid edge a one-sided neighbourhood would put the
+            // median off in any gradient (a whole border row of a linear
+            // shear fails the test). Stand-in: the linear extrapolation
+            // 2 u(a) - u(b) from the two nodes inward of it, never through
+            // the tested node itself.
+            const int ia = std::clamp(ii, 0, ny - 1), ja = std::clamp(jj, 0, nx - 1);
+            const int ib = 2 * ia - ii, jb = 2 * ja - jj;
+            if ((ia == i && ja == j) || (ib == i && jb == j) || !ok(ia, ja) || !ok(ib, jb)) continue;
+            const std::size_t qa = std::size_t(ia) * nx + ja, qb = std::size_t(ib) * nx + jb;
+            nu[n] = 2.0 * f.u[qa] - f.u[qb];
+            nv[n] = 2.0 * f.v[qa] - f.v[qb];
+            ++n;
+            continue;
+          }
+          if (!ok(ii, jj)) continue;
+          const std::size_t q = std::size_t(ii) * nx + jj;
+          nu[n] = f.u[q];
+          nv[n] = f.v[q];
+          ++n;
+        }
+      if (n < 3) continue;
+      for (int c = 0; c < n; ++c) {
+        ru[c] = nu[c];
+        rv[c] = nv[c];
+      }
+      const double mu = median_of(ru, n), mv = median_of(rv, n);
+      for (int c = 0; c < n; ++c) {
+        ru[c] = std::abs(nu[c] - mu);
+        rv[c] = std::abs(nv[c] - mv);
+      }
+      const double rmu = median_of(ru, n), rmv = median_of(rv, n);
+      if (std::abs(f.u[k] - mu) / (rmu + eps) > threshold || std::abs(f.v[k] - mv) / (rmv + eps) > threshold)
+        reject[k] = 1;
+    }
+  }
+  int count = 0;
+  for (std::size_t k = 0; k < reject.size(); ++k)
+    if (reject[k]) {
+      f.status[k] = kRejected;
+      ++count;
+    }
+  if (rejected_out) rejected_out->swap(reject);
+  return count;
+}
+
+/// Fills NaN nodes whose `fillable` flag is set from their filled 8
+/// neighbours, sweep after sweep (Jacobi) until nothing changes. Returns the
+/// number filled. median=true: component-wise median, else mean.
+int fill_holes(const Grid& g, std::vector<double>& u, std::vector<double>& v,
+               const std::vector<std::uint8_t>& fillable, bool median) {
+  const int nx = g.nx, ny = g.ny;
+  int filled = 0;
+  std::vector<std::size_t> todo;
+  for (std::size_t k = 0; k < u.size(); ++k)
+    if (fillable[k] && std::isnan(u[k])) todo.push_back(k);
+  std::vector<double> nu_new(todo.size()), nv_new(todo.size());
+  while (!todo.empty()) {
+    std::vector<std::uint8_t> got(todo.size(), 0);
+    for (std::size_t t = 0; t < todo.size(); ++t) {
+      const int i = static_cast<int>(todo[t] / nx), j = static_cast<int>(todo[t] % nx);
+      double bu[8], bv[8];
+      int n = 0;
+      for (int di = -1; di <= 1; ++di)
+        for (int dj = -1; dj <= 1; ++dj) {
+          const int ii = i + di, jj = j + dj;
+          if ((!di && !dj) || ii < 0 || jj < 0 || ii >= ny || jj >= nx) continue;
+          const std::size_t q = std::size_t(ii) * nx + jj;
+          if (std::isnan(u[q])) continue;
+          bu[n] = u[q];
+          bv[n] = v[q];
+          ++n;
+        }
+      if (!n) continue;
+      got[t] = 1;
+      if (median) {
+        nu_new[t] = median_of(bu, n);
+        nv_new[t] = median_of(bv, n);
+      } else {
+        double su = 0, sv = 0;
+        for (int c = 0; c < n; ++c) {
+          su += bu[c];
+          sv += bv[c];
+        }
+        nu_new[t] = su / n;
+        nv_new[t] = sv / n;
+      }
+    }
+    std::vector<std::size_t> rest;
+    std::vector<double> ru, rv;
+    bool progress = false;
+    for (std::size_t t = 0; t < todo.size(); ++t) {
+      if (got[t]) {
+        u[todo[t]] = nu_new[t];
+        v[todo[t]] = nv_new[t];
+        ++filled;
+        progress = true;
+      } else {
+        rest.push_back(todo[t]);
+      }
+    }
+    if (!progress) break;
+    todo.swap(rest);
+  }
+  return filled;
+}
+
+/// Laplace relaxation of the nodes flagged in `hole` (their values are the
+/// initial guess): each becomes the mean of its non-NaN 4-neighbours.
+void relax_holes(const Grid& g, std::vector<double>& u, std::vector<double>& v,
+                 const std::vector<std::uint8_t>& hole, int iterations) {
+  const int nx = g.nx, ny = g.ny;
+  for (int it = 0; it < iterations; ++it) {
+    double change = 0.0;
+    for (int i = 0; i < ny; ++i)
+      for (int j = 0; j < nx; ++j) {
+        const std::size_t k = std::size_t(i) * nx + j;
+        if (!hole[k] || std::isnan(u[k])) continue;
+        double su = 0, sv = 0;
+        int n = 0;
+        const int di[4] = {-1, 1, 0, 0}, dj[4] = {0, 0, -1, 1};
+        for (int c = 0; c < 4; ++c) {
+          const int ii = i + di[c], jj = j + dj[c];
+          if (ii < 0 || jj < 0 || ii >= ny || jj >= nx) continue;
+          const std::size_t q = std::size_t(ii) * nx + jj;
+          if (std::isnan(u[q])) continue;
+          su += u[q];
+          sv += v[q];
+          ++n;
+        }
+        if (!n) continue;
+        change = std::max(change, std::abs(su / n - u[k]) + std::abs(sv / n - v[k]));
+        u[k] = su / n;  // Gauss-Seidel: converges twice as fast as Jacobi
+        v[k] = sv / n;
+      }
+    if (change < 1e-4) break;
+  }
+}
+
+/// Gaussian smoothing (sigma in grid spacings) as normalised convolution
+/// over the non-NaN nodes; NaN nodes stay NaN.
+void smooth(const Grid& g, std::vector<double>& u, std::vector<double>& v, double sigma, int threads) {
+  const int nx = g.nx, ny = g.ny, r = std::max(1, static_cast<int>(std::ceil(2.5 * sigma)));
+  std::vector<double> w(2 * r + 1);
+  for (int k = -r; k <= r; ++k) w[k + r] = std::exp(-0.5 * k * k / (sigma * sigma));
+  std::vector<double> ou(u.size(), kNaN), ov(v.size(), kNaN);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int i = 0; i < ny; ++i)
+    for (int j = 0; j < nx; ++j) {
+      const std::size_t k = std::size_t(i) * nx + j;
+      if (std::isnan(u[k])) continue;
+      double su = 0, sv = 0, sw = 0;
+      for (int di = -r; di <= r; ++di) {
+        const int ii = i + di;
+        if (ii < 0 || ii >= ny) continue;
+        for (int dj = -r; dj <= r; ++dj) {
+          const int jj = j + dj;
+          if (jj < 0 || jj >= nx) continue;
+          const std::size_t q = std::size_t(ii) * nx + jj;
+          if (std::isnan(u[q])) continue;
+          const double ww = w[di + r] * w[dj + r];
+          su += ww * u[q];
+          sv += ww * v[q];
+          sw += ww;
+        }
+      }
+      ou[k] = su / sw;
+      ov[k] = sv / sw;
+    }
+  u.swap(ou);
+  v.swap(ov);
+}
+
+/// Copies the ws x ws window with top-left (c0, r0) from img into dst,
+/// clamping reads to the image.
+inline void copy_window(const core::ImageF& img, int c0, int r0, int ws, float* dst) {
+  const int w = img.width, h = img.height;
+  if (c0 >= 0 && r0 >= 0 && c0 + ws <= w && r0 + ws <= h) {
+    for (int i = 0; i < ws; ++i) {
+      const float* src = &img.data[std::size_t(r0 + i) * w + c0];
+      std::copy(src, src + ws, dst + i * ws);
+    }
+    return;
+  }
+  for (int i = 0; i < ws; ++i) {
+    const int r = std::clamp(r0 + i, 0, h - 1);
+    for (int j = 0; j < ws; ++j)
+      dst[i * ws + j] = img.data[std::size_t(r) * w + std::clamp(c0 + j, 0, w - 1)];
+  }
+}
+
+/// Masked pixels of a window get the mean of its other pixels, so they add
+/// nothing to the zero-mean correlation.
+void neutralise_masked(const Mask& m, int c0, int r0, int ws, float* win) {
+  double s = 0;
+  int n = 0;
+  for (int i = 0; i < ws; ++i)
+    for (int j = 0; j < ws; ++j)
+      if (!m.excluded[std::size_t(r0 + i) * m.width + c0 + j]) {
+        s += win[i * ws + j];
+        ++n;
+      }
+  const float mean = n ? static_cast<float>(s / n) : 0.0f;
+  for (int i = 0; i < ws; ++i)
+    for (int j = 0; j < ws; ++j)
+      if (m.excluded[std::size_t(r0 + i) * m.width + c0 + j]) win[i * ws + j] = mean;
+}
+
+}  // namespace
+
+struct Analyzer::Impl {
+  PivOptions opt;
+  int width = 0, height = 0;
+  Mask mask;
+  std::vector<Grid> grids;  ///< one per pass (extra iterations repeat the last)
+  /// Per pass: 0 computed, 1 partially masked (computed), 2 masked (not computed).
+  std::vector<std::vector<std::uint8_t>> node_mask;
+  int threads = 1;
+
+  PivResult run(const core::ImageF& a, const core::ImageF& b, bool parallel) const;
+};
+
+Analyzer::Analyzer(const PivOptions& options, int width, int height) : impl_(std::make_unique<Impl>()) {
+  options.validate();
+  auto& s = *impl_;
+  s.opt = options;
+  s.width = width;
+  s.height = height;
+  s.threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  s.mask = build_mask(options.mask, width, height);
+  const int roi_w = s.mask.roi_x1 - s.mask.roi_x0, roi_h = s.mask.roi_y1 - s.mask.roi_y0;
+  const bool roi = !options.mask.roi_px.empty();
+  for (std::size_t p = 0; p < options.windows_px.size(); ++p) {
+    const int ws = options.windows_px[p];
+    if (ws > roi_w || ws > roi_h) {
+      std::ostringstream os;
+      os << "window " << ws << " px is larger than the " << (roi ? "ROI" : "image") << " (" << roi_w << "x"
+         << roi_h << " px): use smaller --windows";
+      throw InputError(os.str());
+    }
+  }
+  // Integral image of the mask: masked fraction of any window in O(1).
+  std::vector<int> integral;
+  const int W = width + 1;
+  if (s.mask.any_excluded()) {
+    integral.assign(std::size_t(W) * (height + 1), 0);
+    for (int r = 0; r < height; ++r)
+      for (int c = 0; c < width; ++c)
+        integral[std::size_t(r + 1) * W + c + 1] =
+            s.mask.excluded[std::size_t(r) * width + c] + integral[std::size_t(r) * W + c + 1] +
+            integral[std::size_t(r + 1) * W + c] - integral[std::size_t(r) * W + c];
+  }
+  const std::size_t npass = options.windows_px.size();
+  for (std::size_t p = 0; p < npass; ++p) {
+    Grid g = make_grid(options.windows_px[p], options.step_px(p), s.mask);
+    std::vector<std::uint8_t> nm(g.size(), 0);
+    int computed = 0;
+    for (int i = 0; i < g.ny; ++i)
+      for (int j = 0; j < g.nx; ++j) {
+        std::uint8_t state = 0;
+        if (!integral.empty()) {
+          const int c0 = g.x0 + j * g.step, r0 = g.y0 + i * g.step, c1 = c0 + g.window, r1 = r0 + g.window;
+          const int cnt = integral[std::size_t(r1) * W + c1] - integral[std::size_t(r0) * W + c1] -
+                          integral[std::size_t(r1) * W + c0] + integral[std::size_t(r0) * W + c0];
+          const double frac = double(cnt) / (double(g.window) * g.window);
+          // Centre pixel: the one at or right/below of the geometric centre.
+          const int rc = r0 + g.window / 2, cc = c0 + g.window / 2;
+          const bool centre_masked = s.mask.excluded[std::size_t(rc) * width + cc] != 0;
+          if (centre_masked || frac > options.mask.max_masked_fraction)
+            state = 2;
+          else if (cnt > 0)
+            state = 1;
+        }
+        nm[std::size_t(i) * g.nx + j] = state;
+        if (state != 2) ++computed;
+      }
+    if (computed == 0)
+      throw InputError("the mask leaves no " + std::to_string(g.window) +
+                       " px window to compute: it covers (nearly) the whole image or ROI; check "
+                       "piv.mask (black = excluded in a mask image)");
+    s.grids.push_back(g);
+    s.node_mask.push_back(std::move(nm));
+  }
+}
+
+Analyzer::~Analyzer() = default;
+Analyzer::Analyzer(Analyzer&&) noexcept = default;
+Analyzer& Analyzer::operator=(Analyzer&&) noexcept = default;
+
+const Grid& Analyzer::output_grid() const { return impl_->grids.back(); }
+const PivOptions& Analyzer::options() const { return impl_->opt; }
+const Mask& Analyzer::mask() const { return impl_->mask; }
+
+PivResult Analyzer::analyze(const core::ImageF& a, const core::ImageF& b, bool parallel) const {
+  const auto& s = *impl_;
+  if (a.width != s.width || a.height != s.height || b.width != s.width || b.height != s.height) {
+    std::ostringstream os;
+    os << "image sizes differ: the analysis is set up for " << s.width << "x" << s.height << " but got "
+       << a.width << "x" << a.height << " and " << b.width << "x" << b.height
+       << ": all frames must have the same size";
+    throw InputError(os.str());
+  }
+  return s.run(a, b, parallel);
+}
+
+PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in, bool parallel) const {
+  using clock = std::chrono::steady_clock;
+  const auto t_start = clock::now();
+  const int nt = parallel ? threads : 1;
+  const auto& vo = opt.validation;
+  PivResult result;
+  PivSummary& sum = result.summary;
+
+  // Image-sized buffers live per calling thread and are reused from pair to
+  // pair: fresh allocations cost more (page faults, zeroing) than the
+  // correlations of a small image.
+  struct Workspace {
+    core::ImageF preA, preB, coefA, coefB, defA, defB;
+  };
+  thread_local Workspace wsp;
+  const auto& po = opt.preprocess;
+  const bool pre = po.clahe || po.highpass_sigma_px > 0.0 || po.intensity_cap_sigma > 0.0;
+  if (pre) {
+    wsp.preA = detail::preprocess(a_in, po);
+    wsp.preB = detail::preprocess(b_in, po);
+  }
+  const core::ImageF& A = pre ? wsp.preA : a_in;
+  const core::ImageF& B = pre ? wsp.preB : b_in;
+  const std::size_t nbase = opt.windows_px.size();
+  const std::size_t npass_max = nbase + static_cast<std::size_t>(opt.final_iterations);
+  const bool deform = opt.deform && npass_max > 1;
+  const core::ImageF* srcA = &A;
+  const core::ImageF* srcB = &B;
+  core::ImageF& defA = wsp.defA;
+  core::ImageF& defB = wsp.defB;
+  if (deform) {
+    srcA = &detail::interpolation_source(A, opt.interpolation, wsp.coefA, nt);
+    srcB = &detail::interpolation_source(B, opt.interpolation, wsp.coefB, nt);
+    for (core::ImageF* d : {&defA, &defB}) {
+      d->width = width;
+      d->height = height;
+      d->data.resize(std::size_t(width) * height);
+    }
+  }
+
+  GridField prev, cur;
+  for (std::size_t p = 0; p < npass_max; ++p) {
+    const auto t_pass = clock::now();
+    const std::size_t gp = std::min(p, nbase - 1);
+    const Grid& g = grids[gp];
+    const auto& nm = node_mask[gp];
+    const int ws = g.window;
+    const std::size_t n = g.size();
+    cur.grid = g;
+    cur.u.assign(n, kNaN);
+    cur.v.assign(n, kNaN);
+    cur.status.assign(n, kNoPeak);
+    cur.peak_ratio.assign(n, 0.0f);
+    cur.correlation.assign(n, 0.0f);
+    cur.replaced.assign(n, 0);
+    Interpolator pred{&prev.grid, &prev.u, &prev.v};
+    const bool have_pred = p > 0;
+
+    const core::ImageF* wa = &A;
+    const core::ImageF* wb = &B;
+    if (have_pred && deform) {
+      // Predictor at every pixel of a row, then both images deformed along
+      // it; one parallel loop (rows are independent), no image-sized field.
+      const int r0 = g.y0, r1 = g.y0 + (g.ny - 1) * g.step + ws;
+      // Bilinear weights along x are the same for every row: once per pass.
+      std::vector<int> cj(width);
+      std::vector<double> ct(width);
+      for (int c = 0; c < width; ++c) pred.index(c, prev.grid.cx(0), prev.grid.nx, cj[c], ct[c]);
+      const Grid& pg = prev.grid;
+#pragma omp parallel num_threads(nt)
+      {
+        std::vector<float> pu_row(width), pv_row(width);
+#pragma omp for schedule(static)
+        for (int r = r0; r < r1; ++r) {
+          int i0;
+          double ty;
+          pred.index(r, pg.cy(0), pg.ny, i0, ty);
+          const int i1 = std::min(i0 + 1, pg.ny - 1);
+          const double* u0 = prev.u.data() + std::size_t(i0) * pg.nx;
+          const double* u1 = prev.u.data() + std::size_t(i1) * pg.nx;
+          const double* v0 = prev.v.data() + std::size_t(i0) * pg.nx;
+          const double* v1 = prev.v.data() + std::size_t(i1) * pg.nx;
+          for (int c = 0; c < width; ++c) {
+            const int j0 = cj[c], j1 = std::min(j0 + 1, pg.nx - 1);
+            const double tx = ct[c];
+            pu_row[c] = static_cast<float>((1 - ty) * ((1 - tx) * u0[j0] + tx * u0[j1]) +
+                                           ty * ((1 - tx) * u1[j0] + tx * u1[j1]));
+            pv_row[c] = static_cast<float>((1 - ty) * ((1 - tx) * v0[j0] + tx * v0[j1]) +
+                                           ty * ((1 - tx) * v1[j0] + tx * v1[j1]));
+          }
+          const std::size_t off = std::size_t(r) * width;
+          detail::warp_row(*srcA, pu_row.data(), pv_row.data(), -0.5f, opt.interpolation,
+                           defA.data.data() + off, r);
+          detail::warp_row(*srcB, pu_row.data(), pv_row.data(), +0.5f, opt.interpolation,
+                           defB.data.data() + off, r);
+        }
+      }
+      wa = &defA;
+      wb = &defB;
+    }
+
+    // "predictor_passes": the last pass fits the plain correlation, unless
+    // there is no deformation (then its residual is not small and the plain
+    // estimator's pull towards the integer would show). Convergence can end
+    // the iterations early, after a pass that used the unbiased estimator.
+    const bool unbias =
+        opt.unbiased_correlation == Unbiased::AllPasses ||
+        (opt.unbiased_correlation == Unbiased::PredictorPasses && (p + 1 < npass_max || !deform));
+    double res2 = 0.0;
+    int nres = 0;
+#pragma omp parallel num_threads(nt) reduction(+ : res2, nres)
+    {
+      detail::Correlator corr(ws);
+#pragma omp for schedule(dynamic, 16)
+      for (std::size_t k = 0; k < n; ++k) {
+        if (nm[k] == 2) {
+          cur.status[k] = kMasked;
+          continue;
+        }
+        const int i = static_cast<int>(k / g.nx), j = static_cast<int>(k % g.nx);
+        const int c0 = g.x0 + j * g.step, r0 = g.y0 + i * g.step;
+        double pu = 0.0, pv = 0.0;
+        if (have_pred) pred.at(g.cx(j), g.cy(i), pu, pv);
+        int sa_x = 0, sa_y = 0, sb_x = 0, sb_y = 0;  // integer window offsets (no deformation)
+        if (have_pred && !deform) {
+          const int tx = static_cast<int>(std::lround(pu)), ty = static_cast<int>(std::lround(pv));
+          sa_x = -(tx / 2);
+          sa_y = -(ty / 2);
+          sb_x = tx + sa_x;
+          sb_y = ty + sa_y;
+          pu = tx;
+          pv = ty;
+        }
+        copy_window(*wa, c0 + sa_x, r0 + sa_y, ws, corr.a());
+        copy_window(*wb, c0 + sb_x, r0 + sb_y, ws, corr.b());
+        if (nm[k] == 1) {
+          neutralise_masked(mask, c0, r0, ws, corr.a());
+          neutralise_masked(mask, c0, r0, ws, corr.b());
+        }
+        const detail::Peak pk = corr.run(opt.subpixel, static_cast<float>(vo.min_window_std), unbias);
+        cur.peak_ratio[k] = pk.peak_ratio;
+        cur.correlation[k] = pk.correlation;
+        if (!pk.ok) continue;  // blank or saturated window: kNoPeak
+        cur.u[k] = pu + pk.dx;
+        cur.v[k] = pv + pk.dy;
+        bool ok = pk.peak_ratio >= vo.min_peak_ratio && pk.correlation >= vo.min_correlation;
+        if (vo.max_displacement_px > 0.0 && std::hypot(cur.u[k], cur.v[k]) > vo.max_displacement_px)
+          ok = false;
+        cur.status[k] = ok ? kValid : kRejected;
+        if (ok && have_pred) {
+          res2 += double(pk.dx) * pk.dx + double(pk.dy) * pk.dy;
+          ++nres;
+        }
+      }
+    }
+
+    PassReport rep;
+    rep.window_px = ws;
+    rep.vectors = static_cast<int>(n);
+    if (vo.median_test) {
+      // Up to 2 more sweeps over the neighbours of the vectors just rejected:
+      // an outlier in a cluster of outliers is then judged against clean
+      // neighbours. Only those are re-tested, so the test does not erode
+      // good vectors in gradients by thinning their neighbourhoods.
+      std::vector<std::uint8_t> rejected, retest;
+      int count = median_test(cur, vo.median_eps_px, vo.median_threshold, nt, nullptr, &rejected);
+      for (int sweep = 0; sweep < 2 && count > 0; ++sweep) {
+        retest.assign(n, 0);
+        for (int i = 0; i < g.ny; ++i)
+          for (int j = 0; j < g.nx; ++j) {
+            if (!rejected[std::size_t(i) * g.nx + j]) continue;
+            for (int di = -1; di <= 1; ++di)
+              for (int dj = -1; dj <= 1; ++dj) {
+                const int ii = i + di, jj = j + dj;
+                if (ii >= 0 && jj >= 0 && ii < g.ny && jj < g.nx) retest[std::size_t(ii) * g.nx + jj] = 1;
+              }
+          }
+        count = median_test(cur, vo.median_eps_px, vo.median_threshold, nt, &retest, &rejected);
+      }
+    }
+    std::vector<std::uint8_t> hole(n, 0);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (cur.status[k] == kMasked) {
+        ++rep.masked;
+        continue;
+      }
+      if (cur.status[k] != kValid) {
+        ++rep.rejected;
+        cur.u[k] = kNaN;
+        cur.v[k] = kNaN;
+        hole[k] = 1;
+      }
+    }
+    if (opt.replacement != Replacement::None && rep.rejected > 0) {
+      fill_holes(g, cur.u, cur.v, hole, true);
+      if (opt.replacement == Replacement::Inpaint) relax_holes(g, cur.u, cur.v, hole, 200);
+      for (std::size_t k = 0; k < n; ++k)
+        if (hole[k] && !std::isnan(cur.u[k])) {
+          cur.replaced[k] = 1;
+          ++rep.replaced;
+        }
+    }
+    rep.rms_change_px = nres ? std::sqrt(res2 / nres) : 0.0;
+    rep.seconds = std::chrono::duration<double>(clock::now() - t_pass).count();
+    sum.passes.push_back(rep);
+
+    const bool last = p + 1 == npass_max || (p + 1 >= nbase && p >= 1 && opt.convergence_px > 0.0 &&
+                                             rep.rms_change_px < opt.convergence_px);
+    if (last) break;
+    // Predictor for the next pass: every node filled (masked and unfilled
+    // nodes from their neighbours; zero if nothing is known at all).
+    prev = cur;
+    std::vector<std::uint8_t> all(n, 1);
+    fill_holes(g, prev.u, prev.v, all, false);
+    for (std::size_t k = 0; k < n; ++k)
+      if (std::isnan(prev.u[k])) {
+        prev.u[k] = 0.0;
+        prev.v[k] = 0.0;
+      }
+    if (opt.predictor_smoothing > 0.0) smooth(g, prev.u, prev.v, opt.predictor_smoothing, nt);
+  }
+
+  if (opt.final_smoothing > 0.0) smooth(cur.grid, cur.u, cur.v, opt.final_smoothing, nt);
+
+  // The output field on the final grid.
+  auto& f = result.field;
+  const Grid& g = cur.grid;
+  f.x.resize(g.nx);
+  f.y.resize(g.ny);
+  for (int j = 0; j < g.nx; ++j) f.x[j] = g.cx(j);
+  for (int i = 0; i < g.ny; ++i) f.y[i] = g.cy(i);
+  const std::size_t n = g.size();
+  f.u = cur.u;
+  f.v = cur.v;
+  f.valid.assign(n, 0);
+  auto& pr = f.extra["peak_ratio"];
+  auto& cc = f.extra["correlation"];
+  auto& rp = f.extra["replaced"];
+  pr.resize(n);
+  cc.resize(n);
+  rp.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    f.valid[k] = cur.status[k] == kValid ? 1 : 0;
+    pr[k] = cur.peak_ratio[k];
+    cc[k] = cur.correlation[k];
+    rp[k] = cur.replaced[k];
+    if (cur.status[k] == kValid) ++sum.valid;
+    if (cur.replaced[k]) ++sum.replaced;
+    if (cur.status[k] == kMasked) ++sum.masked;
+  }
+  f.length_unit = "px";
+  f.time_unit = "pair";
+  sum.vectors = static_cast<int>(n);
+  sum.seconds = std::chrono::duration<double>(clock::now() - t_start).count();
+  return result;
+}
+
+std::string PivSummary::brief() const {
+  std::ostringstream os;
+  os << vectors << " vectors (" << valid << " valid, " << replaced << " replaced, " << masked
+     << " masked) in " << passes.size() << " passes, ";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3f s", seconds);
+  os << buf;
+  return os.str();
+}
+
+PivResult analyze(const core::ImageF& a, const core::ImageF& b, const PivOptions& options) {
+  return Analyzer(options, a.width, a.height).analyze(a, b);
+}
+
+}  // namespace shearlab::piv

@@ -1,0 +1,203 @@
+// `shearlab piv` end to end: outputs, bad input, --force, resume.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "piv_test_util.hpp"
+#include "shearlab/core/csv.hpp"
+#include "shearlab/core/hdf5.hpp"
+#include "shearlab/core/piv_file.hpp"
+
+using namespace shearlab;
+using shearlab::test::run_cli;
+using shearlab::test::TempDir;
+namespace fs = std::filesystem;
+
+namespace {
+std::string syn(const std::string& name) { return piv::testing::synthetic_dir() + name; }
+std::string q(const std::string& s) { return "'" + s + "'"; }
+// Fast settings: the CLI tests check behaviour, not accuracy.
+const std::string kFast = " --windows 32,16 --set final_iterations=0 -q";
+
+std::string pair_args() { return q(syn("uniform_s0.3_A.png")) + " " + q(syn("uniform_s0.3_B.png")); }
+
+/// Exit code non-zero, one-line error containing `needle`.
+void expect_error(const test::RunResult& r, const std::string& needle) {
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("error:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+  const auto first_newline = r.err.find('\n');
+  EXPECT_TRUE(first_newline == std::string::npos || first_newline + 1 == r.err.size())
+      << "not one line: " << r.err;
+}
+
+/// A folder of n frames (copies of anchor images, all 512x512).
+void make_frames(const std::string& dir, int n) {
+  fs::create_directories(dir);
+  const char* src[] = {"uniform_s0.3_A.png", "uniform_s0.3_B.png", "uniform_s0.6_A.png", "uniform_s0.6_B.png",
+                       "linshear_A.png"};
+  for (int k = 0; k < n; ++k) fs::copy_file(syn(src[k % 5]), dir + "/frame" + std::to_string(k + 1) + ".png");
+}
+}  // namespace
+
+TEST(PivCli, PairToCsvHasTheDocumentedHeaderAndGrid) {
+  TempDir t;
+  auto r = run_cli("piv " + pair_args() + " -o " + q(t / "f.csv") + kFast);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string text = test::slurp(t / "f.csv");
+  EXPECT_EQ(text.substr(0, text.find('\n')), "x,y,u,v,valid,peak_ratio,correlation,replaced");
+  const auto tab = core::read_csv(t / "f.csv");
+  EXPECT_EQ(tab.rows(), 63u * 63u);               // (512 - 16) / 8 + 1 = 63 nodes per axis
+  EXPECT_DOUBLE_EQ(tab.column("x", "")[0], 7.5);  // (16 - 1) / 2
+  EXPECT_DOUBLE_EQ(tab.column("x", "")[1], 15.5);
+  EXPECT_NEAR(tab.column("u", "")[70], 0.3, 0.05);
+  EXPECT_NEAR(tab.column("v", "")[70], -0.15, 0.05);
+}
+
+TEST(PivCli, PairToHdf5CarriesCalibrationAndIsReadable) {
+  TempDir t;
+  auto r = run_cli("piv " + pair_args() + " -o " + q(t / "f.h5") + kFast +
+                   " --mm-per-px 0.05 --frame-interval-s 0.5");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto pairs = core::read_piv_pairs(t / "f.h5");
+  ASSERT_EQ(pairs.size(), 1u);
+  EXPECT_EQ(pairs[0].file_a, "uniform_s0.3_A.png");
+  auto f = core::H5File::open(t / "f.h5");
+  EXPECT_EQ(f.attr_string("/", "schema"), "shearlab.piv");
+  auto vx = f.read_double("/pairs/000000/vx_mm_per_s");
+  const std::size_t k = pairs[0].field.index(10, 10);
+  EXPECT_NEAR(vx[k], pairs[0].field.u[k] * 0.05 / 0.5, 1e-9);
+  EXPECT_NE(f.attr_string("/", "config_json").find("windows_px"), std::string::npos);
+}
+
+TEST(PivCli, ExistingOutputIsKeptWithoutForceAndReplacedWithIt) {
+  TempDir t;
+  { std::ofstream(t / "f.csv") << "old"; }
+  auto r = run_cli("piv " + pair_args() + " -o " + q(t / "f.csv") + kFast);
+  expect_error(r, "--force");
+  EXPECT_EQ(test::slurp(t / "f.csv"), "old");
+  r = run_cli("piv " + pair_args() + " -o " + q(t / "f.csv") + kFast + " --force");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(test::slurp(t / "f.csv"), "old");
+}
+
+TEST(PivCli, BadInputsGiveOneLineErrorsAndWriteNothing) {
+  TempDir t;
+  const std::string out = t / "sub/out.csv";
+  const std::string o = " -o " + q(out) + kFast;
+  // Missing file.
+  expect_error(run_cli("piv " + q(t / "none.png") + " " + q(syn("uniform_s0.3_B.png")) + o),
+               "does not exist");
+  // Truncated image.
+  {
+    const std::string full = test::slurp(syn("uniform_s0.3_A.png"));
+    std::ofstream(t / "cut.png", std::ios::binary) << full.substr(0, full.size() / 2);
+  }
+  expect_error(run_cli("piv " + q(t / "cut.png") + " " + q(syn("uniform_s0.3_B.png")) + o),
+               "cannot read image");
+  // A and B of different sizes.
+  expect_error(run_cli("piv " + q(syn("uniform_s0.3_A.png")) + " " +
+                       q(test::shared_dir() + "/data/openpiv/exp1_001_b.bmp") + o),
+               "same size");
+  // Empty folder, folder of one image.
+  fs::create_directories(t / "empty");
+  expect_error(run_cli("piv " + q(t / "empty") + " -o " + q(t / "sub/o.h5") + kFast), "holds no images");
+  make_frames(t / "one", 1);
+  expect_error(run_cli("piv " + q(t / "one") + " -o " + q(t / "sub/o.h5") + kFast), "only one image");
+  // Window larger than the image, overlap >= 1, a mask over everything.
+  expect_error(run_cli("piv " + q(test::shared_dir() + "/data/openpiv/exp1_001_a.bmp") + " " +
+                       q(test::shared_dir() + "/data/openpiv/exp1_001_b.bmp") + " -o " + q(out) +
+                       " --windows 400,200 -q"),
+               "larger than the image");
+  expect_error(run_cli("piv " + pair_args() + o + " --overlap 1"), "piv.overlap = 1");
+  {
+    std::ofstream(t / "mask.json")
+        << R"({"mask": {"polygons": [[[-5, -5], [600, -5], [600, 600], [-5, 600]]]}})";
+  }
+  expect_error(run_cli("piv " + pair_args() + o + " --config " + q(t / "mask.json")), "mask");
+  // A truncated frame inside a folder: error, and no sequence file left.
+  make_frames(t / "trunc", 3);
+  {
+    const std::string full = test::slurp(t / "trunc/frame2.png");
+    std::ofstream(t / "trunc/frame2.png", std::ios::binary | std::ios::trunc)
+        << full.substr(0, full.size() / 4);
+  }
+  auto rt = run_cli("piv " + q(t / "trunc") + " -o " + q(t / "sub/t.h5") + kFast);
+  EXPECT_NE(rt.exit_code, 0);
+  EXPECT_NE(rt.err.find("frame2.png"), std::string::npos) << rt.err;
+  // Unknown key.
+  expect_error(run_cli("piv " + pair_args() + o + " --set validation.nope=1"), "nope");
+  EXPECT_FALSE(fs::exists(t / "sub/t.h5"));
+  EXPECT_FALSE(fs::exists(t / "sub/out.csv"));
+  EXPECT_FALSE(fs::exists(t / "sub/o.h5"));
+}
+
+TEST(PivCli, SequenceIsWrittenResumedAndGuardedByConfig) {
+  TempDir t;
+  make_frames(t / "frames", 4);
+  const std::string out = t / "seq.h5";
+  const std::string base = "piv " + q(t / "frames") + " -o " + q(out) + kFast;
+  auto r = run_cli(base);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto pairs = core::read_piv_pairs(out);
+  ASSERT_EQ(pairs.size(), 3u);
+  EXPECT_EQ(pairs[1].file_a, "frame2.png");
+  EXPECT_EQ(pairs[1].file_b, "frame3.png");
+  const double u_pair0 = pairs[0].field.u[pairs[0].field.index(20, 20)];
+  EXPECT_NEAR(u_pair0, 0.3, 0.05);  // frame1 -> frame2 is the 0.3 px pair
+
+  // Simulate an interrupted run: drop pair 2, rerun, only that one is redone.
+  {
+    auto f = core::H5File::open(out, true);
+    f.remove("/pairs/000002");
+  }
+  r = run_cli("piv " + q(t / "frames") + " -o " + q(out) + " --windows 32,16 --set final_iterations=0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("resumed, 2 already done"), std::string::npos) << r.out;
+  EXPECT_EQ(core::read_piv_pairs(out).size(), 3u);
+  r = run_cli("piv " + q(t / "frames") + " -o " + q(out) + " --windows 32,16 --set final_iterations=0");
+  EXPECT_NE(r.out.find("nothing to do"), std::string::npos) << r.out;
+
+  // A killed run leaves only "<output>.partial" with the pairs it finished:
+  // the next run resumes it and renames it into place.
+  fs::rename(out, out + ".partial");
+  {
+    auto f = core::H5File::open(out + ".partial", true);
+    f.remove("/pairs/000001");
+  }
+  r = run_cli("piv " + q(t / "frames") + " -o " + q(out) + " --windows 32,16 --set final_iterations=0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("resumed, 2 already done"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out + ".partial"));
+  EXPECT_EQ(core::read_piv_pairs(out).size(), 3u);
+
+  // Another configuration: refused without --force, rebuilt with it.
+  r = run_cli(base + " --overlap 0.25");
+  expect_error(r, "--force");
+  EXPECT_EQ(core::read_piv_pairs(out).size(), 3u);
+  r = run_cli(base + " --overlap 0.25 --force --stride 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  pairs = core::read_piv_pairs(out);
+  ASSERT_EQ(pairs.size(), 2u);
+  EXPECT_EQ(pairs[1].frame_a, 1);
+  EXPECT_EQ(pairs[1].frame_b, 3);
+  EXPECT_EQ(pairs[0].field.x[1] - pairs[0].field.x[0], 12.0);  // 16 * (1 - 0.25)
+}
+
+TEST(PivCli, PngOptionWritesTheFourPicturesPerPair) {
+  TempDir t;
+  auto r = run_cli("piv " + pair_args() + " -o " + q(t / "f.csv") + kFast + " --png " + q(t / "png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* s : {"quiver", "magnitude", "u", "v"})
+    EXPECT_GT(fs::file_size(t / ("png/uniform_s0.3_A_" + std::string(s) + ".png")), 1000u) << s;
+}
+
+TEST(PivCli, DefaultsPrintedByConfigAreAcceptedBack) {
+  TempDir t;
+  auto r = run_cli("config --defaults piv");
+  ASSERT_EQ(r.exit_code, 0);
+  { std::ofstream(t / "piv.json") << r.out; }
+  r = run_cli("piv " + pair_args() + " -o " + q(t / "f.csv") + " --config " + q(t / "piv.json") + kFast);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+}

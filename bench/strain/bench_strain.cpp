@@ -1,0 +1,197 @@
+// bench_strain: the speed / noise / resolution trade of the gradient
+// estimate, as tables a user picks a neighbourhood from.
+//
+//  1. Cost per field (ms) against grid size and neighbourhood (central
+//     differences, plane fits of radius r = 1..8), single thread and all
+//     threads, best of 5.
+//  2. Noise: a zero-strain field plus Gaussian displacement noise (sigma px,
+//     default 0.05 px, a typical PIV random error) on a grid of spacing h
+//     (default 8 px: 16 px windows at 50 % overlap): the standard deviation
+//     of exx and exy against the fit size, beside the least-squares
+//     prediction sigma / (h sqrt(N S2)), S2 = sum of k^2 over the window.
+//  3. Resolution: u = A sin(2 pi x / P) for periods P = 4..64 h: the gain
+//     (measured amplitude of du/dx over the true one) per fit size.
+//
+// Usage: bench_strain [--sigma PX] [--spacing PX] [--quick]
+#include <malloc.h>
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "shearlab/core/field.hpp"
+#include "shearlab/strain/strain.hpp"
+
+using namespace shearlab;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+core::VectorField grid(std::size_t n, double h) {
+  core::VectorField f;
+  for (std::size_t j = 0; j < n; ++j) f.x.push_back(double(j) * h);
+  for (std::size_t i = 0; i < n; ++i) f.y.push_back(double(i) * h);
+  f.allocate();
+  return f;
+}
+
+strain::StrainOptions fit(int r) {
+  strain::StrainOptions o;
+  if (r == 0)
+    o.gradient.method = strain::GradientMethod::CentralDifference;
+  else
+    o.gradient.fit_radius_nodes = r;
+  return o;
+}
+std::string name(int r) {
+  return r == 0 ? "central diff" : std::to_string(2 * r + 1) + "x" + std::to_string(2 * r + 1) + " fit";
+}
+
+double best_ms(const core::VectorField& f, const strain::StrainOptions& o, int reps) {
+  double best = 1e30;
+  for (int k = 0; k < reps; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto s = strain::compute(f, o, 0.0);
+    const auto t1 = std::chrono::steady_clock::now();
+    best = std::min(best, std::chrono::duration<double, std::milli>(t1 - t0).count());
+    if (s.exx.empty()) std::puts("");  // keep the work observable
+  }
+  return best;
+}
+
+double stddev(const std::vector<double>& v) {
+  double s = 0, s2 = 0, n = 0;
+  for (double a : v)
+    if (std::isfinite(a)) {
+      s += a;
+      s2 += a * a;
+      n += 1;
+    }
+  return std::sqrt(std::max(0.0, s2 / n - (s / n) * (s / n)));
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  double sigma = 0.05, h = 8.0;
+  bool quick = false;
+  for (int a = 1; a < argc; ++a) {
+    if (!std::strcmp(argv[a], "--sigma") && a + 1 < argc)
+      sigma = std::atof(argv[++a]);
+    else if (!std::strcmp(argv[a], "--spacing") && a + 1 < argc)
+      h = std::atof(argv[++a]);
+    else if (!std::strcmp(argv[a], "--quick"))
+      quick = true;
+    else {
+      std::fprintf(stderr, "usage: bench_strain [--sigma PX] [--spacing PX] [--quick]\n");
+      return 2;
+    }
+  }
+  // As `shearlab strain` does (app/cmd_strain.cpp): reuse freed memory
+  // instead of page-faulting fresh maps for every field.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  const std::vector<int> radii = {0, 1, 2, 3, 5, 8};
+  const int threads = omp_get_max_threads();
+
+  std::printf("## 1. Cost per field, ms (best of 5; 1 thread / %d threads)\n\n", threads);
+  std::printf("| grid | %s |\n|---|", [&] {
+    static std::string s;
+    for (int r : radii) s += (s.empty() ? "" : " | ") + name(r);
+    return s.c_str();
+  }());
+  for (std::size_t k = 0; k < radii.size(); ++k) std::printf("---|");
+  std::printf("\n");
+  std::vector<std::size_t> sizes = {64, 128, 256, 512};
+  if (quick) sizes = {64, 128};
+  for (std::size_t n : sizes) {
+    auto f = grid(n, h);
+    std::mt19937 rng(1);
+    std::normal_distribution<double> g(0, 1);
+    for (std::size_t k = 0; k < f.size(); ++k) {
+      f.u[k] = g(rng);
+      f.v[k] = g(rng);
+    }
+    std::printf("| %zu x %zu |", n, n);
+    for (int r : radii) {
+      omp_set_num_threads(1);
+      const double t1 = best_ms(f, fit(r), 5);
+      omp_set_num_threads(threads);
+      const double tn = best_ms(f, fit(r), 5);
+      std::printf(" %.2f / %.2f |", t1, tn);
+    }
+    std::printf("\n");
+  }
+
+  std::printf("\n## 2. Strain noise on a zero-strain field, sigma = %.3g px, spacing h = %.3g px\n\n", sigma,
+              h);
+  std::printf(
+      "| gradient | window (px) | std exx | std exy | LSQ prediction for exx |\n|---|---|---|---|---|\n");
+  {
+    auto f = grid(quick ? 96 : 192, h);
+    std::mt19937 rng(7);
+    std::normal_distribution<double> g(0, sigma);
+    for (std::size_t k = 0; k < f.size(); ++k) {
+      f.u[k] = g(rng);
+      f.v[k] = g(rng);
+    }
+    for (int r : radii) {
+      const auto s = strain::compute(f, fit(r), 0.0);
+      // Interior only: edge windows are one-sided and noisier.
+      std::vector<double> exx, exy;
+      const std::size_t m = std::size_t(std::max(1, r));
+      for (std::size_t i = m; i + m < f.ny(); ++i)
+        for (std::size_t j = m; j + m < f.nx(); ++j) {
+          exx.push_back(s.exx[f.index(i, j)]);
+          exy.push_back(s.exy[f.index(i, j)]);
+        }
+      double pred;
+      if (r == 0) {
+        pred = sigma / (h * std::sqrt(2.0));
+      } else {
+        const double s2 = double(r) * (r + 1) * (2 * r + 1) / 3.0;  // sum k^2, k = -r..r
+        pred = sigma / (h * std::sqrt(double(2 * r + 1) * s2));
+      }
+      std::printf("| %s | %.0f | %.2e | %.2e | %.2e |\n", name(r).c_str(), (r == 0 ? 3.0 : 2.0 * r + 1) * h,
+                  stddev(exx), stddev(exy), pred);
+    }
+  }
+
+  std::printf(
+      "\n## 3. Gain on a sinusoidal strain u = A sin(2 pi x / P) (measured / true amplitude of du/dx)\n\n");
+  const std::vector<double> periods = {4, 6, 8, 12, 16, 24, 32, 64};
+  std::printf("| gradient |");
+  for (double p : periods) std::printf(" P = %g h |", p);
+  std::printf("\n|---|");
+  for (std::size_t k = 0; k < periods.size(); ++k) std::printf("---|");
+  std::printf("\n");
+  for (int r : radii) {
+    std::printf("| %s |", name(r).c_str());
+    for (double P : periods) {
+      auto f = grid(160, h);
+      const double A = 0.1, k = 2 * kPi / (P * h);
+      for (std::size_t i = 0; i < f.ny(); ++i)
+        for (std::size_t j = 0; j < f.nx(); ++j) f.u[f.index(i, j)] = A * std::sin(k * f.x[j]);
+      const auto s = strain::compute(f, fit(r), 0.0);
+      // Amplitude by projection on cos(k x) over the interior row 80.
+      double num = 0, den = 0;
+      const std::size_t m = std::size_t(std::max(1, r));
+      for (std::size_t j = m; j + m < f.nx(); ++j) {
+        const double c = std::cos(k * f.x[j]);
+        num += s.dudx[f.index(80, j)] * c;
+        den += c * c;
+      }
+      std::printf(" %.3f |", num / den / (A * k));
+    }
+    std::printf("\n");
+  }
+  std::printf(
+      "\nRule of thumb: a plane fit of side W = (2r+1) h keeps > 94 %% of a strain whose period exceeds 4 W\n"
+      "(continuous limit 3 (sin a - a cos a) / a^3, a = pi W / P) and divides the noise of central\n"
+      "differences by sqrt((2r+1) S2 / 2).\n");
+  return 0;
+}

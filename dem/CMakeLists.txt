@@ -1,0 +1,9 @@
+add_library(shearlab_dem
+  src/scene.cpp
+  src/engine.cpp
+  src/run.cpp)
+add_library(shearlab::dem ALIAS shearlab_dem)
+target_include_directories(shearlab_dem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(shearlab_dem PUBLIC shearlab::core PRIVATE OpenMP::OpenMP_CXX)
+# sqrt without errno handling in the contact kernels (no behaviour change for valid inputs).
+target_compile_options(shearlab_dem PRIVATE -fno-math-errno -fno-tree-slp-vectorize)

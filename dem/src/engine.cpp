@@ -1,0 +1,1637 @@
+// DEM engine implementation. See engine.hpp for the step loop and
+// docs/dem.md for the physics and its references.
+#include "shearlab/dem/engine.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <numeric>
+#include <sstream>
+
+#include "shearlab/core/error.hpp"
+#include "shearlab/core/hdf5.hpp"
+
+namespace shearlab::dem {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kWallSlots = 6;  // simultaneous wall contacts one bead can remember
+
+/// Per-contact history: tangential spring displacement s (m) and rolling
+/// spring torque m (N m), both kept in the current tangent plane.
+struct Hist {
+  double s[3] = {0, 0, 0};
+  double m[3] = {0, 0, 0};
+};
+
+/// Contact law with the constants derived once.
+struct LawRt {
+  double kn = 0, kt = 0;
+  double cn_coef = 0;  ///< c_n = cn_coef * sqrt(m_eff)
+  double ct_ratio = 0, mu = 0, mur = 0;
+  double kr_fixed = 0;  ///< > 0: given k_r
+  double kr_auto = 0;   ///< k_r = kr_auto * R*^2 (Ai et al. 2011: 2.25 k_n mu_r^2)
+  double eta_r = 0;
+  bool roll = false;
+};
+
+LawRt make_law(const ContactLaw& c) {
+  LawRt L;
+  L.kn = c.kn_N_m;
+  L.kt = c.kt_over_kn * c.kn_N_m;
+  // Linear spring-dashpot: e = exp(-zeta pi / sqrt(1 - zeta^2)) for
+  // c_n = 2 zeta sqrt(m_eff k_n) (e.g. Schaefer, Dippel & Wolf 1996).
+  const double le = std::log(c.restitution);
+  const double zeta = c.restitution >= 1.0 ? 0.0 : -le / std::sqrt(kPi * kPi + le * le);
+  L.cn_coef = 2.0 * zeta * std::sqrt(c.kn_N_m);
+  L.ct_ratio = c.tangential_damping_ratio;
+  L.mu = c.mu_s;
+  L.mur = c.mu_r;
+  L.kr_fixed = c.kr_Nm_rad;
+  L.kr_auto = 2.25 * c.kn_N_m * c.mu_r * c.mu_r;
+  L.eta_r = c.rolling_damping_ratio;
+  L.roll = c.mu_r > 0;
+  return L;
+}
+
+struct CF {
+  double fn;     ///< signed normal force on a along n (> 0 repulsive)
+  double ft[3];  ///< tangential force on a
+  double m[3];   ///< rolling torque on a (the reaction acts on b)
+};
+
+inline void project_keep_length(double* v, const double* n) {
+  const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+  if (vn == 0.0) return;
+  const double old2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+  v[0] -= vn * n[0];
+  v[1] -= vn * n[1];
+  v[2] -= vn * n[2];
+  // Restoring the length costs a division and a root; below a relative
+  // change of 5e-11 per step (rotation < 1e-5 rad) it is skipped.
+  if (vn * vn <= 1e-10 * old2) return;
+  const double new2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+  if (new2 > 0) {
+    const double s = std::sqrt(old2 / new2);
+    v[0] *= s;
+    v[1] *= s;
+    v[2] *= s;
+  }
+}
+
+/// The contact law on geometry computed once: normal spring-dashpot, then
+/// tangential spring with Coulomb limit (history rotated into the tangent
+/// plane, magnitude kept, as LAMMPS gran/hooke/history), then rolling
+/// resistance type C (Ai et al. 2011, Eqs. 18-22: incremental spring torque
+/// with plastic limit mu_r R* F_n, viscous part switched off at the limit).
+/// vr = v_a - v_b, sw = r_a w_a + r_b w_b, wr = w_a - w_b; sqrt_meff =
+/// sqrt(m_a m_b / (m_a + m_b)).
+template <bool kRoll>
+inline CF contact_law(const LawRt& L, const double* n, double delta, const double* vr, const double* sw,
+                      const double* wr, double sqrt_meff, double rstar, double ir, double dth, Hist& h) {
+  CF o;
+  const double vn = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
+  const double cn = L.cn_coef * sqrt_meff;
+  o.fn = L.kn * delta - cn * vn;
+  // relative velocity of the contact point: vr - (sw x n)
+  const double c0 = sw[1] * n[2] - sw[2] * n[1], c1 = sw[2] * n[0] - sw[0] * n[2],
+               c2 = sw[0] * n[1] - sw[1] * n[0];
+  const double vt0 = vr[0] - vn * n[0] - c0, vt1 = vr[1] - vn * n[1] - c1, vt2 = vr[2] - vn * n[2] - c2;
+  project_keep_length(h.s, n);
+  h.s[0] += vt0 * dth;
+  h.s[1] += vt1 * dth;
+  h.s[2] += vt2 * dth;
+  const double ct = L.ct_ratio * cn;
+  o.ft[0] = -L.kt * h.s[0] - ct * vt0;
+  o.ft[1] = -L.kt * h.s[1] - ct * vt1;
+  o.ft[2] = -L.kt * h.s[2] - ct * vt2;
+  const double fnp = o.fn > 0 ? o.fn : 0.0;
+  const double fmax = L.mu * fnp;
+  const double ft2 = o.ft[0] * o.ft[0] + o.ft[1] * o.ft[1] + o.ft[2] * o.ft[2];
+  if (ft2 > fmax * fmax) {
+    const double sc = fmax / std::sqrt(ft2);
+    o.ft[0] *= sc;
+    o.ft[1] *= sc;
+    o.ft[2] *= sc;
+    if (L.kt > 0) {
+      h.s[0] = -(o.ft[0] + ct * vt0) / L.kt;
+      h.s[1] = -(o.ft[1] + ct * vt1) / L.kt;
+      h.s[2] = -(o.ft[2] + ct * vt2) / L.kt;
+    } else {
+      h.s[0] = h.s[1] = h.s[2] = 0;
+    }
+  }
+  if constexpr (kRoll) {
+    const double wn = wr[0] * n[0] + wr[1] * n[1] + wr[2] * n[2];
+    const double w0 = wr[0] - wn * n[0], w1 = wr[1] - wn * n[1], w2 = wr[2] - wn * n[2];  // no twisting
+    const double kr = L.kr_fixed > 0 ? L.kr_fixed : L.kr_auto * rstar * rstar;
+    project_keep_length(h.m, n);
+    h.m[0] -= kr * w0 * dth;
+    h.m[1] -= kr * w1 * dth;
+    h.m[2] -= kr * w2 * dth;
+    const double mmax = L.mur * rstar * fnp;
+    const double m2 = h.m[0] * h.m[0] + h.m[1] * h.m[1] + h.m[2] * h.m[2];
+    if (m2 > mmax * mmax) {
+      const double sc = m2 > 0 ? mmax / std::sqrt(m2) : 0.0;
+      h.m[0] *= sc;
+      h.m[1] *= sc;
+      h.m[2] *= sc;
+      o.m[0] = h.m[0];
+      o.m[1] = h.m[1];
+      o.m[2] = h.m[2];
+    } else {
+      const double cr = L.eta_r * 2.0 * std::sqrt(ir * kr);
+      o.m[0] = h.m[0] - cr * w0;
+      o.m[1] = h.m[1] - cr * w1;
+      o.m[2] = h.m[2] - cr * w2;
+    }
+  } else {
+    (void)wr;
+    (void)rstar;
+    (void)ir;
+    o.m[0] = o.m[1] = o.m[2] = 0;
+  }
+  return o;
+}
+
+double kr_of(const LawRt& L, double rstar) { return L.kr_fixed > 0 ? L.kr_fixed : L.kr_auto * rstar * rstar; }
+
+struct WallRt {
+  WallType type;
+  double p[3];        ///< point / centre at the start
+  double n[3];        ///< plane normal
+  double u[3], v[3];  ///< rectangle unit edge directions
+  double hu = 0, hv = 0;
+  int group = 0;
+};
+
+/// Distance from a bead centre to a wall at point p (plane: signed, along
+/// its normal; rectangle: to the closest point), and the normal n from the
+/// wall to the bead.
+inline double wall_distance(const WallRt& w, const double* p, double xi, double yi, double zi, double* n) {
+  const double dx = xi - p[0], dy = yi - p[1], dz = zi - p[2];
+  if (w.type == WallType::Plane) {
+    n[0] = w.n[0];
+    n[1] = w.n[1];
+    n[2] = w.n[2];
+    return dx * n[0] + dy * n[1] + dz * n[2];
+  }
+  // Closest point of the rectangle (a two-sided plate, edges included).
+  const double s = std::clamp(dx * w.u[0] + dy * w.u[1] + dz * w.u[2], -w.hu, w.hu);
+  const double t = std::clamp(dx * w.v[0] + dy * w.v[1] + dz * w.v[2], -w.hv, w.hv);
+  const double ex = dx - s * w.u[0] - t * w.v[0], ey = dy - s * w.u[1] - t * w.v[1],
+               ez = dz - s * w.u[2] - t * w.v[2];
+  const double d = std::sqrt(ex * ex + ey * ey + ez * ez);
+  if (d > 0) {
+    n[0] = ex / d;
+    n[1] = ey / d;
+    n[2] = ez / d;
+  } else {
+    n[0] = w.n[0];
+    n[1] = w.n[1];
+    n[2] = w.n[2];
+  }
+  return d;
+}
+
+struct GroupRt {
+  WallGroup cfg;
+  double disp[3] = {0, 0, 0};
+  double vel[3] = {0, 0, 0};
+  double force[3] = {0, 0, 0};
+};
+
+template <class T>
+void permute(std::vector<T>& v, const std::vector<std::int32_t>& perm, std::size_t block = 1) {
+  std::vector<T> out(v.size());
+  for (std::size_t k = 0; k < perm.size(); ++k)
+    for (std::size_t b = 0; b < block; ++b)
+      out[k * block + b] = v[static_cast<std::size_t>(perm[k]) * block + b];
+  v.swap(out);
+}
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+void read_bead_file(const std::string& path, std::vector<Vec3>& positions, std::vector<double>& radii,
+                    std::vector<Vec3>& velocities) {
+  std::ifstream in(path);
+  if (!in) throw InputError("cannot read bead file '" + path + "': check dem.particles.file");
+  std::string line;
+  int lineno = 0;
+  std::size_t ncols = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream is(line);
+    std::vector<double> v;
+    double d;
+    while (is >> d) v.push_back(d);
+    if (!is.eof())
+      throw InputError("bead file '" + path + "' line " + std::to_string(lineno) + ": not a number");
+    if (v.empty()) continue;
+    if (v.size() != 4 && v.size() != 7)
+      throw InputError("bead file '" + path + "' line " + std::to_string(lineno) + ": " +
+                       std::to_string(v.size()) + " columns, expected 4 (x y z r) or 7 (x y z r vx vy vz)");
+    if (ncols != 0 && v.size() != ncols)
+      throw InputError("bead file '" + path + "' line " + std::to_string(lineno) +
+                       ": column count changes; use the same number of columns on every line");
+    ncols = v.size();
+    positions.push_back({v[0], v[1], v[2]});
+    radii.push_back(v[3]);
+    velocities.push_back(ncols == 7 ? Vec3{v[4], v[5], v[6]} : Vec3{0, 0, 0});
+  }
+}
+
+struct Engine::Impl {
+  Scene sc;
+  EngineInfo info;
+  int T = 1;
+  std::int64_t N = 0;
+  double dt = 0;
+
+  // Bead state, structure of arrays, internal (cell-sorted) order.
+  std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz;
+  std::vector<double> rad, mass, imass, iinert, inert, rotx, roty, rotz, bx, by, bz;
+  std::vector<std::int32_t> id, chain, cidx, lprev, lnext;
+  std::vector<std::int32_t> where;  // id -> internal index
+
+  // Half Verlet list (j > i) in CSR form with history per entry.
+  std::vector<std::int64_t> nb_off;
+  std::vector<std::int32_t> nb_j;
+  std::vector<Hist> hist;
+  std::vector<std::uint8_t> active;
+
+  std::vector<WallRt> walls;
+  std::vector<GroupRt> groups;
+  std::vector<std::int32_t> wslot;      // N * kWallSlots wall index or -1
+  std::vector<double> wpos;             // current wall points (3 per wall), set per force call
+  std::vector<std::uint8_t> near_wall;  // bead within r + skin of a wall at the last rebuild
+  std::vector<double> wall_disp_build;  // group displacements at the last rebuild (3 per group)
+  std::vector<Hist> whist;
+
+  std::vector<std::int32_t> link_a, link_b;          // internal indices
+  std::vector<std::int32_t> bend_a, bend_b, bend_c;  // internal indices
+  double k_link = 0, cl_coef = 0, gap = 0, theta_max = 0, cos_theta_max = 1, k_theta = 0;
+
+  // Per-thread force buffers (thread 0 writes into fx.. directly).
+  std::vector<std::vector<double>> tbuf;
+  std::vector<std::vector<double>> gbuf;
+
+  // Cells.
+  double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0}, csz[3] = {1, 1, 1};
+  int nc[3] = {1, 1, 1};
+  double Lp[3] = {0, 0, 0}, iLp[3] = {0, 0, 0};  // periodic lengths (0 = not periodic)
+  bool periodic = false;
+  std::vector<std::int32_t> cell_start, cell_items;
+
+  LawRt pp, pw;
+  bool roll = false;
+
+  std::int64_t step = 0;
+  double time = 0;
+  std::int64_t rebuilds = 0;
+  StageTimes times;
+
+  void init();
+  void load_beads();
+  void setup_chains();
+  void setup_walls();
+  void setup_domain();
+  void compute_dt();
+  void check_initial_overlaps();
+  int cell_of(std::int64_t i, int axis) const {
+    const double p = axis == 0 ? x[i] : axis == 1 ? y[i] : z[i];
+    int c = static_cast<int>(std::floor((p - lo[axis]) / csz[axis]));
+    return std::clamp(c, 0, nc[axis] - 1);
+  }
+  std::int64_t cell_index(std::int64_t i) const {
+    return (static_cast<std::int64_t>(cell_of(i, 2)) * nc[1] + cell_of(i, 1)) * nc[0] + cell_of(i, 0);
+  }
+  void min_image(double& dx, double& dy) const {
+    dx -= Lp[0] * std::nearbyint(dx * iLp[0]);
+    dy -= Lp[1] * std::nearbyint(dy * iLp[1]);
+  }
+  void rebuild(bool sort);
+  void sort_beads(std::vector<std::int32_t>& inv);
+  void bin();
+  void update_groups(bool advance);
+  void forces(double dth);
+  template <bool kRoll, bool kPer, bool kLocal>
+  void forces_t(double dth);
+  void do_step();
+  template <bool kPer>
+  double kick_drift();
+  double wall_geometry(const WallRt& w, std::int64_t i, double* n) const;
+};
+
+Engine::Engine(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+  impl_->sc = scene;
+  impl_->init();
+}
+Engine::~Engine() = default;
+
+void Engine::Impl::load_beads() {
+  std::vector<Vec3> pos, vel, ang;
+  std::vector<double> rr;
+  const auto& p = sc.particles;
+  if (!p.file.empty()) {
+    std::string path = p.file;
+    if (path[0] != '/') path = sc.base_dir + "/" + path;
+    read_bead_file(path, pos, rr, vel);
+  }
+  ang.assign(pos.size(), Vec3{0, 0, 0});
+  for (std::size_t k = 0; k < p.positions_m.size(); ++k) {
+    pos.push_back(p.positions_m[k]);
+    rr.push_back(p.radius_m.empty() ? 1.0e-3 : p.radius_m.size() == 1 ? p.radius_m[0] : p.radius_m[k]);
+    vel.push_back(p.velocities_m_s.empty() ? Vec3{0, 0, 0} : p.velocities_m_s[k]);
+    ang.push_back(p.angular_velocities_rad_s.empty() ? Vec3{0, 0, 0} : p.angular_velocities_rad_s[k]);
+  }
+  if (pos.empty())
+    throw InputError("the scene has no beads: give dem.particles.file or dem.particles.positions_m");
+  if (pos.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max() / 2))
+    throw InputError("too many beads (" + std::to_string(pos.size()) + ")");
+  N = static_cast<std::int64_t>(pos.size());
+  auto alloc = [&](std::vector<double>& v) { v.assign(N, 0.0); };
+  for (auto* v : {&x,  &y,  &z,   &vx,   &vy,    &vz,     &wx,    &wy,   &wz,   &fx,   &fy, &fz, &tx,
+                  &ty, &tz, &rad, &mass, &imass, &iinert, &inert, &rotx, &roty, &rotz, &bx, &by, &bz})
+    alloc(*v);
+  id.resize(N);
+  chain.assign(N, -1);
+  cidx.assign(N, -1);
+  lprev.assign(N, -1);
+  lnext.assign(N, -1);
+  const double rho = p.density_kg_m3 * p.density_scale;
+  for (std::int64_t i = 0; i < N; ++i) {
+    for (int a = 0; a < 3; ++a)
+      if (!std::isfinite(pos[i][a]) || !std::isfinite(vel[i][a]) || !std::isfinite(ang[i][a]))
+        throw InputError("bead " + std::to_string(i) + " has a non-finite position or velocity");
+    if (!(rr[i] > 0))
+      throw InputError("bead " + std::to_string(i) + " has radius " + std::to_string(rr[i]) +
+                       " m: radii must be positive");
+    x[i] = pos[i][0];
+    y[i] = pos[i][1];
+    z[i] = pos[i][2];
+    vx[i] = vel[i][0] + p.initial_velocity_m_s[0];
+    vy[i] = vel[i][1] + p.initial_velocity_m_s[1];
+    vz[i] = vel[i][2] + p.initial_velocity_m_s[2];
+    wx[i] = ang[i][0];
+    wy[i] = ang[i][1];
+    wz[i] = ang[i][2];
+    rad[i] = rr[i];
+    mass[i] = rho * 4.0 / 3.0 * kPi * rr[i] * rr[i] * rr[i];
+    imass[i] = 1.0 / mass[i];
+    inert[i] = 0.4 * mass[i] * rr[i] * rr[i];
+    iinert[i] = 1.0 / inert[i];
+    id[i] = static_cast<std::int32_t>(i);
+  }
+  for (const auto f : p.fixed) {
+    if (f < 0 || f >= N)
+      throw ConfigError("dem.particles.fixed: bead " + std::to_string(f) + " does not exist (there are " +
+                        std::to_string(N) + " beads)");
+    // Zero inverse mass and inertia: the kicks leave the bead at rest.
+    imass[f] = 0;
+    iinert[f] = 0;
+    vx[f] = vy[f] = vz[f] = wx[f] = wy[f] = wz[f] = 0;
+  }
+}
+
+void Engine::Impl::setup_chains() {
+  std::vector<std::vector<std::int64_t>> lists = sc.chains.lists;
+  if (sc.chains.chain_length >= 2) {
+    if (N % sc.chains.chain_length != 0)
+      throw ConfigError("dem.chains.chain_length = " + std::to_string(sc.chains.chain_length) +
+                        " does not divide the number of beads (" + std::to_string(N) +
+                        "): use a divisor or explicit dem.chains.lists");
+    for (std::int64_t c = 0; c < N / sc.chains.chain_length; ++c) {
+      std::vector<std::int64_t> l;
+      for (int k = 0; k < sc.chains.chain_length; ++k) l.push_back(c * sc.chains.chain_length + k);
+      lists.push_back(l);
+    }
+  }
+  const double tol = sc.particles.overlap_tolerance_m;
+  for (std::size_t c = 0; c < lists.size(); ++c) {
+    const auto& l = lists[c];
+    for (std::size_t k = 0; k < l.size(); ++k) {
+      const std::int64_t b = l[k];
+      const std::string where = "dem.chains: bead " + std::to_string(b) + " (chain " + std::to_string(c) +
+                                ", position " + std::to_string(k) + ")";
+      if (b < 0 || b >= N)
+        throw ConfigError(where + " does not exist: bead indices must be in [0, " + std::to_string(N) + ")");
+      if (chain[b] >= 0)
+        throw ConfigError(where + " is already in chain " + std::to_string(chain[b]) +
+                          ": a bead belongs to one chain at most");
+      chain[b] = static_cast<std::int32_t>(c);
+      cidx[b] = static_cast<std::int32_t>(k);
+      if (k > 0) {
+        const std::int64_t a = l[k - 1];
+        double dx = x[b] - x[a], dy = y[b] - y[a], dz = z[b] - z[a];
+        min_image(dx, dy);
+        const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+        const double rs = rad[a] + rad[b];
+        if (dist > rs + gap + tol)
+          throw InputError("dem.chains: beads " + std::to_string(a) + " and " + std::to_string(b) +
+                           " are consecutive in chain " + std::to_string(c) + " but " + std::to_string(dist) +
+                           " m apart, more than r_a + r_b + gap_max = " + std::to_string(rs + gap) +
+                           " m: links join only neighbouring beads");
+        lprev[b] = static_cast<std::int32_t>(a);
+        lnext[a] = static_cast<std::int32_t>(b);
+        link_a.push_back(static_cast<std::int32_t>(a));
+        link_b.push_back(static_cast<std::int32_t>(b));
+      }
+      if (k >= 2) {
+        bend_a.push_back(static_cast<std::int32_t>(l[k - 2]));
+        bend_b.push_back(static_cast<std::int32_t>(l[k - 1]));
+        bend_c.push_back(static_cast<std::int32_t>(b));
+      }
+    }
+  }
+  info.chains = lists.size();
+  info.links = link_a.size();
+  info.bends = bend_a.size();
+}
+
+void Engine::Impl::setup_walls() {
+  groups.clear();
+  GroupRt fixed;
+  fixed.cfg.name = "fixed";
+  groups.push_back(fixed);
+  for (const auto& g : sc.groups) {
+    GroupRt r;
+    r.cfg = g;
+    groups.push_back(r);
+  }
+  for (const auto& w : sc.walls) {
+    WallRt r;
+    r.type = w.type;
+    for (int a = 0; a < 3; ++a) {
+      r.p[a] = w.point_m[a];
+      r.n[a] = w.normal[a];
+    }
+    if (w.type == WallType::Rect) {
+      const double nu = std::sqrt(w.half_u_m[0] * w.half_u_m[0] + w.half_u_m[1] * w.half_u_m[1] +
+                                  w.half_u_m[2] * w.half_u_m[2]);
+      const double nv = std::sqrt(w.half_v_m[0] * w.half_v_m[0] + w.half_v_m[1] * w.half_v_m[1] +
+                                  w.half_v_m[2] * w.half_v_m[2]);
+      r.hu = nu;
+      r.hv = nv;
+      for (int a = 0; a < 3; ++a) {
+        r.u[a] = w.half_u_m[a] / nu;
+        r.v[a] = w.half_v_m[a] / nv;
+      }
+      r.n[0] = r.u[1] * r.v[2] - r.u[2] * r.v[1];
+      r.n[1] = r.u[2] * r.v[0] - r.u[0] * r.v[2];
+      r.n[2] = r.u[0] * r.v[1] - r.u[1] * r.v[0];
+    }
+    r.group = 0;
+    for (std::size_t g = 0; g < groups.size(); ++g)
+      if (groups[g].cfg.name == (w.group.empty() ? "fixed" : w.group)) r.group = static_cast<int>(g);
+    walls.push_back(r);
+  }
+  wslot.assign(static_cast<std::size_t>(N) * kWallSlots, -1);
+  whist.assign(static_cast<std::size_t>(N) * kWallSlots, Hist{});
+  info.walls = walls.size();
+  info.groups = groups.size();
+}
+
+void Engine::Impl::setup_domain() {
+  const auto& d = sc.domain;
+  double rmax = 0;
+  for (std::int64_t i = 0; i < N; ++i) rmax = std::max(rmax, rad[i]);
+  const double cut = 2 * rmax + sc.neighbor.skin_m;
+  bool given = false;
+  for (int a = 0; a < 3; ++a) given = given || d.max_m[a] > d.min_m[a];
+  if (given) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = d.min_m[a];
+      hi[a] = d.max_m[a];
+    }
+  } else {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::numeric_limits<double>::max();
+      hi[a] = -lo[a];
+    }
+    for (std::int64_t i = 0; i < N; ++i) {
+      lo[0] = std::min(lo[0], x[i]);
+      hi[0] = std::max(hi[0], x[i]);
+      lo[1] = std::min(lo[1], y[i]);
+      hi[1] = std::max(hi[1], y[i]);
+      lo[2] = std::min(lo[2], z[i]);
+      hi[2] = std::max(hi[2], z[i]);
+    }
+  }
+  const bool per[3] = {d.periodic_x, d.periodic_y, false};
+  periodic = per[0] || per[1];
+  double cs = cut;
+  for (;;) {
+    std::int64_t total = 1;
+    for (int a = 0; a < 3; ++a) {
+      nc[a] = std::max(1, static_cast<int>(std::floor((hi[a] - lo[a]) / cs)));
+      total *= nc[a];
+    }
+    if (total <= std::max<std::int64_t>(64, 2 * N)) break;
+    cs *= 1.25;  // keep the grid memory proportional to the beads
+  }
+  for (int a = 0; a < 3; ++a) {
+    csz[a] = hi[a] > lo[a] ? (hi[a] - lo[a]) / nc[a] : 1.0;
+    if (per[a]) {
+      Lp[a] = hi[a] - lo[a];
+      iLp[a] = 1.0 / Lp[a];
+      if (nc[a] < 3)
+        throw ConfigError(std::string("dem.domain: the periodic length along ") + (a == 0 ? "x" : "y") +
+                          " (" + std::to_string(Lp[a]) + " m) must be at least 3 neighbour cutoffs (3 x " +
+                          std::to_string(cut) + " m)");
+    }
+  }
+}
+
+void Engine::Impl::compute_dt() {
+  double mmin = std::numeric_limits<double>::max(), rmin = mmin, imin = mmin;
+  for (std::int64_t i = 0; i < N; ++i) {
+    mmin = std::min(mmin, mass[i]);
+    rmin = std::min(rmin, rad[i]);
+    imin = std::min(imin, inert[i]);
+  }
+  info.min_mass_kg = mmin;
+  // Highest angular frequency of any spring acting on the lightest bead: a
+  // pair oscillates with m_eff = m/2; a tangential spring also turns the
+  // beads (1/m + r^2/I = 3.5/m per bead).
+  struct Cand {
+    double w2;
+    const char* why;
+  };
+  std::vector<Cand> c{{2 * pp.kn / mmin, "dem.contact.kn_N_m"},
+                      {7 * pp.kt / mmin, "dem.contact.kt_over_kn"},
+                      {pw.kn / mmin, "dem.wall_contact.kn_N_m"},
+                      {3.5 * pw.kt / mmin, "dem.wall_contact.kt_over_kn"}};
+  if (pp.roll) c.push_back({2 * kr_of(pp, rmin / 2) / imin, "dem.contact.kr_Nm_rad"});
+  if (pw.roll) c.push_back({kr_of(pw, rmin) / imin, "dem.wall_contact.kr_Nm_rad"});
+  if (!link_a.empty()) c.push_back({2 * k_link / mmin, "dem.links.k_link_N_m"});
+  if (!bend_a.empty()) c.push_back({6 * k_theta / (mmin * 4 * rmin * rmin), "dem.links.k_theta_Nm_rad"});
+  const Cand* best = &c[0];
+  for (const auto& k : c)
+    if (k.w2 > best->w2) best = &k;
+  info.dt_limit_s = 2.0 / std::sqrt(best->w2);
+  info.dt_limit_reason = best->why;
+  if (sc.time.dt_s > 0) {
+    if (sc.time.dt_s > info.dt_limit_s) {
+      std::ostringstream os;
+      os << "dem.time.dt_s = " << sc.time.dt_s << " s exceeds the stability limit " << info.dt_limit_s
+         << " s (2/omega_max, set by " << best->why << " and the lightest bead, " << mmin
+         << " kg): use dt_s <= " << info.dt_limit_s << " (typically 0.1 of it) or dt_s = 0 for automatic";
+      throw ConfigError(os.str());
+    }
+    dt = sc.time.dt_s;
+  } else {
+    dt = sc.time.dt_safety * info.dt_limit_s;
+  }
+  info.dt_s = dt;
+}
+
+void Engine::Impl::check_initial_overlaps() {
+  const double tol = sc.particles.overlap_tolerance_m;
+  for (std::int64_t i = 0; i < N; ++i) {
+    for (std::int64_t k = nb_off[i]; k < nb_off[i + 1]; ++k) {
+      const std::int32_t j = nb_j[k];
+      double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
+      min_image(dx, dy);
+      const double ov = rad[i] + rad[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
+      if (ov > tol) {
+        std::ostringstream os;
+        os << "beads " << std::min(id[i], id[j]) << " and " << std::max(id[i], id[j]) << " overlap by " << ov
+           << " m at the start, more than dem.particles.overlap_tolerance_m = " << tol
+           << " m: move them apart or raise the tolerance";
+        throw InputError(os.str());
+      }
+    }
+  }
+  for (std::size_t l = 0; l < link_a.size(); ++l) {
+    const auto a = link_a[l], b = link_b[l];
+    double dx = x[a] - x[b], dy = y[a] - y[b], dz = z[a] - z[b];
+    min_image(dx, dy);
+    const double ov = rad[a] + rad[b] - std::sqrt(dx * dx + dy * dy + dz * dz);
+    if (ov > tol) {
+      std::ostringstream os;
+      os << "linked beads " << id[a] << " and " << id[b] << " overlap by " << ov
+         << " m at the start, more than dem.particles.overlap_tolerance_m = " << tol << " m";
+      throw InputError(os.str());
+    }
+  }
+}
+
+void Engine::Impl::init() {
+  sc.validate();
+  T = sc.threads > 0 ? sc.threads : std::max(1, omp_get_max_threads());
+  info.threads = T;
+  info.density_scale = sc.particles.density_scale;
+  pp = make_law(sc.contact);
+  pw = make_law(sc.wall_contact);
+  roll = pp.roll || pw.roll;
+  k_link = sc.links.k_link_N_m;
+  gap = sc.links.gap_max_m;
+  theta_max = sc.links.theta_max_deg * kPi / 180.0;
+  cos_theta_max = std::cos(theta_max);
+  k_theta = sc.links.k_theta_Nm_rad;
+  cl_coef = 2.0 * sc.links.link_damping_ratio * std::sqrt(k_link);
+  load_beads();
+  setup_domain();
+  setup_chains();
+  setup_walls();
+  compute_dt();
+  info.beads = static_cast<std::size_t>(N);
+  tbuf.assign(T, {});
+  for (int t = 0; t < T; ++t) tbuf[t].assign(static_cast<std::size_t>(N) * 6, 0.0);
+  gbuf.assign(T, std::vector<double>(groups.size() * 3, 0.0));
+  nb_off.assign(N + 1, 0);
+  rebuild(true);
+  check_initial_overlaps();
+  where.assign(N, 0);
+  for (std::int64_t i = 0; i < N; ++i) where[id[i]] = static_cast<std::int32_t>(i);
+  update_groups(false);
+  forces(0.0);  // initial forces; history does not advance
+}
+
+void Engine::Impl::bin() {
+  const std::int64_t ncell = static_cast<std::int64_t>(nc[0]) * nc[1] * nc[2];
+  cell_start.assign(ncell + 1, 0);
+  std::vector<std::int64_t> ci(N);
+  for (std::int64_t i = 0; i < N; ++i) {
+    ci[i] = cell_index(i);
+    ++cell_start[ci[i] + 1];
+  }
+  for (std::int64_t c = 0; c < ncell; ++c) cell_start[c + 1] += cell_start[c];
+  cell_items.assign(N, 0);
+  std::vector<std::int32_t> fill(cell_start.begin(), cell_start.end() - 1);
+  for (std::int64_t i = 0; i < N; ++i) cell_items[fill[ci[i]]++] = static_cast<std::int32_t>(i);
+}
+
+void Engine::Impl::sort_beads(std::vector<std::int32_t>& inv) {
+  bin();  // cell_items is a stable counting sort by cell: the new order
+  const std::vector<std::int32_t> perm = cell_items;
+  inv.assign(N, 0);
+  for (std::int64_t k = 0; k < N; ++k) inv[perm[k]] = static_cast<std::int32_t>(k);
+  for (auto* v : {&x,  &y,  &z,   &vx,   &vy,    &vz,     &wx,    &wy,   &wz,   &fx,   &fy, &fz, &tx,
+                  &ty, &tz, &rad, &mass, &imass, &iinert, &inert, &rotx, &roty, &rotz, &bx, &by, &bz})
+    permute(*v, perm);
+  permute(id, perm);
+  permute(chain, perm);
+  permute(cidx, perm);
+  permute(lprev, perm);
+  permute(lnext, perm);
+  permute(wslot, perm, kWallSlots);
+  permute(whist, perm, kWallSlots);
+  auto remap = [&](std::vector<std::int32_t>& v) {
+    for (auto& e : v)
+      if (e >= 0) e = inv[e];
+  };
+  remap(lprev);
+  remap(lnext);
+  remap(link_a);
+  remap(link_b);
+  remap(bend_a);
+  remap(bend_b);
+  remap(bend_c);
+  for (std::int64_t i = 0; i < N; ++i) where[id[i]] = static_cast<std::int32_t>(i);
+}
+
+void Engine::Impl::rebuild(bool sort) {
+  // Carry the history of touching pairs across the rebuild.
+  struct Entry {
+    std::int32_t a, b;
+    Hist h;
+  };
+  std::vector<Entry> old;
+  {
+    // collected per thread over contiguous blocks, then joined in order
+    const std::int64_t nl = static_cast<std::int64_t>(nb_off.size()) - 1;
+    std::vector<std::vector<Entry>> part(T);
+#pragma omp parallel num_threads(T)
+    {
+      auto& mine = part[omp_get_thread_num()];
+#pragma omp for schedule(static)
+      for (std::int64_t i = 0; i < nl; ++i)
+        for (std::int64_t k = nb_off[i]; k < nb_off[i + 1]; ++k)
+          if (active[k]) mine.push_back({static_cast<std::int32_t>(i), nb_j[k], hist[k]});
+    }
+    std::size_t total = 0;
+    for (const auto& p : part) total += p.size();
+    old.reserve(total);
+    for (const auto& p : part) old.insert(old.end(), p.begin(), p.end());
+  }
+  if (sort) {
+    if (where.size() != static_cast<std::size_t>(N)) where.assign(N, 0);
+    std::vector<std::int32_t> inv;
+    sort_beads(inv);
+    for (auto& e : old) {
+      e.a = inv[e.a];
+      e.b = inv[e.b];
+      if (e.a > e.b) {
+        std::swap(e.a, e.b);
+        for (int c = 0; c < 3; ++c) {  // both are antisymmetric in the pair
+          e.h.s[c] = -e.h.s[c];
+          e.h.m[c] = -e.h.m[c];
+        }
+      }
+    }
+    std::sort(old.begin(), old.end(),
+              [](const Entry& p, const Entry& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; });
+  }
+  bin();
+  std::vector<std::int64_t> eoff(N + 1, 0);
+  for (const auto& e : old) ++eoff[e.a + 1];
+  for (std::int64_t i = 0; i < N; ++i) eoff[i + 1] += eoff[i];
+
+  const double skin = sc.neighbor.skin_m;
+  std::vector<std::vector<std::int32_t>> tj(T);
+  std::vector<std::vector<Hist>> th(T);
+  std::vector<std::vector<std::uint8_t>> ta(T);
+  std::vector<std::int64_t> count(N, 0);
+#pragma omp parallel num_threads(T)
+  {
+    const int t = omp_get_thread_num();
+    std::vector<std::int32_t> cand;
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < N; ++i) {
+      cand.clear();
+      const int c0 = cell_of(i, 0), c1 = cell_of(i, 1), c2 = cell_of(i, 2);
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int k2 = c2 + dz;
+        if (k2 < 0 || k2 >= nc[2]) continue;
+        for (int dy = -1; dy <= 1; ++dy) {
+          int k1 = c1 + dy;
+          if (Lp[1] > 0)
+            k1 = (k1 + nc[1]) % nc[1];
+          else if (k1 < 0 || k1 >= nc[1])
+            continue;
+          for (int dx = -1; dx <= 1; ++dx) {
+            int k0 = c0 + dx;
+            if (Lp[0] > 0)
+              k0 = (k0 + nc[0]) % nc[0];
+            else if (k0 < 0 || k0 >= nc[0])
+              continue;
+            const std::int64_t cell = (static_cast<std::int64_t>(k2) * nc[1] + k1) * nc[0] + k0;
+            for (std::int32_t q = cell_start[cell]; q < cell_start[cell + 1]; ++q) {
+              const std::int32_t j = cell_items[q];
+              if (j <= i || j == lprev[i] || j == lnext[i]) continue;
+              double ddx = x[i] - x[j], ddy = y[i] - y[j], ddz = z[i] - z[j];
+              if (periodic) min_image(ddx, ddy);
+              const double rc = rad[i] + rad[j] + skin;
+              if (ddx * ddx + ddy * ddy + ddz * ddz < rc * rc) cand.push_back(j);
+            }
+          }
+        }
+      }
+      std::sort(cand.begin(), cand.end());
+      count[i] = static_cast<std::int64_t>(cand.size());
+      std::int64_t e = eoff[i];
+      for (const auto j : cand) {
+        while (e < eoff[i + 1] && old[e].b < j) ++e;
+        tj[t].push_back(j);
+        if (e < eoff[i + 1] && old[e].b == j) {
+          th[t].push_back(old[e].h);
+          ta[t].push_back(1);
+        } else {
+          th[t].push_back(Hist{});
+          ta[t].push_back(0);
+        }
+      }
+    }
+  }
+  nb_off.assign(N + 1, 0);
+  for (std::int64_t i = 0; i < N; ++i) nb_off[i + 1] = nb_off[i] + count[i];
+  nb_j.clear();
+  hist.clear();
+  active.clear();
+  nb_j.reserve(nb_off[N]);
+  hist.reserve(nb_off[N]);
+  active.reserve(nb_off[N]);
+  for (int t = 0; t < T; ++t) {  // static schedule: thread t holds a contiguous, ordered block of i
+    nb_j.insert(nb_j.end(), tj[t].begin(), tj[t].end());
+    hist.insert(hist.end(), th[t].begin(), th[t].end());
+    active.insert(active.end(), ta[t].begin(), ta[t].end());
+  }
+  bx = x;
+  by = y;
+  bz = z;
+  // Beads that may touch a wall before the next rebuild (beads and walls
+  // each move less than skin / 2 until then).
+  near_wall.assign(N, 0);
+  wall_disp_build.assign(3 * groups.size(), 0.0);
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    for (int a = 0; a < 3; ++a) wall_disp_build[3 * g + a] = groups[g].disp[a];
+#pragma omp parallel for num_threads(T) schedule(static)
+  for (std::int64_t i = 0; i < N; ++i)
+    for (const auto& w : walls) {
+      double n[3];
+      if (wall_geometry(w, i, n) < rad[i] + skin) near_wall[i] = 1;
+    }
+  ++rebuilds;
+}
+
+void Engine::Impl::update_groups(bool advance) {
+  // Moves the wall groups to the time of the coming force evaluation.
+  for (auto& g : groups) {
+    const auto& c = g.cfg;
+    if (c.mode == GroupMode::Velocity) {
+      const double w = 2 * kPi * c.oscillation_frequency_hz;
+      const double tm = time - 0.5 * dt;  // mid-step velocity moves the walls by a step
+      for (int a = 0; a < 3; ++a) {
+        const double vmid = c.velocity_m_s[a] + c.oscillation_amplitude_m[a] * w * std::cos(w * tm);
+        if (advance) g.disp[a] += vmid * dt;
+        g.vel[a] = vmid;
+      }
+    } else if (c.mode == GroupMode::Servo) {
+      // PFC-style servo: speed proportional to the force error, clamped.
+      double fapp = 0;
+      for (int a = 0; a < 3; ++a) fapp -= g.force[a] * c.servo_axis[a];
+      double v = c.servo_gain_m_s_N * (c.servo_target_force_N - fapp);
+      v = std::clamp(v, -c.servo_max_speed_m_s, c.servo_max_speed_m_s);
+      for (int a = 0; a < 3; ++a) {
+        g.vel[a] = v * c.servo_axis[a];
+        if (advance) g.disp[a] += g.vel[a] * dt;
+      }
+    } else {
+      for (int a = 0; a < 3; ++a) g.vel[a] = 0;
+    }
+  }
+}
+
+double Engine::Impl::wall_geometry(const WallRt& w, std::int64_t i, double* n) const {
+  const auto& g = groups[w.group];
+  const double p[3] = {w.p[0] + g.disp[0], w.p[1] + g.disp[1], w.p[2] + g.disp[2]};
+  return wall_distance(w, p, x[i], y[i], z[i], n);
+}
+
+template <bool kRoll, bool kPer, bool kLocal>
+void Engine::Impl::forces_t(double dth) {
+  const std::size_t G = groups.size();
+  const std::size_t nw = walls.size();
+  const double gx = sc.gravity_m_s2[0], gy = sc.gravity_m_s2[1], gz = sc.gravity_m_s2[2];
+  const double alpha = sc.local_damping;
+  const double h = 0.5 * dt;
+  const bool kick = dth > 0;
+  double t_pair = 0, t_link = 0, t_gather = 0;
+  wpos.resize(3 * nw);
+  for (std::size_t w = 0; w < nw; ++w)
+    for (int a = 0; a < 3; ++a) wpos[3 * w + a] = walls[w].p[a] + groups[walls[w].group].disp[a];
+#pragma omp parallel num_threads(T)
+  {
+    const int t = omp_get_thread_num();
+    // Each thread accumulates into its own buffer (zeroed by the previous
+    // gather), so no barrier is needed before the gather.
+    double* F[6];
+    for (int c = 0; c < 6; ++c) F[c] = tbuf[t].data() + static_cast<std::size_t>(c) * N;
+    double* gb = gbuf[t].data();
+    std::fill(gb, gb + 3 * G, 0.0);
+    const double t0 = t == 0 ? now_s() : 0;
+    // --- pair and wall contacts: half list, reaction on j into this thread's buffer
+    {
+      // Local restrict pointers: the force stores cannot alias the state, so
+      // the compiler keeps the array bases in registers.
+      const double* __restrict x = this->x.data();
+      const double* __restrict y = this->y.data();
+      const double* __restrict z = this->z.data();
+      const double* __restrict vx = this->vx.data();
+      const double* __restrict vy = this->vy.data();
+      const double* __restrict vz = this->vz.data();
+      const double* __restrict wx = this->wx.data();
+      const double* __restrict wy = this->wy.data();
+      const double* __restrict wz = this->wz.data();
+      const double* __restrict rad = this->rad.data();
+      const double* __restrict mass = this->mass.data();
+      const double* __restrict inert = this->inert.data();
+      const std::int64_t* __restrict nb_off = this->nb_off.data();
+      const std::int32_t* __restrict nb_j = this->nb_j.data();
+      Hist* __restrict hist = this->hist.data();
+      std::uint8_t* __restrict active = this->active.data();
+      double* __restrict F0 = F[0];
+      double* __restrict F1 = F[1];
+      double* __restrict F2 = F[2];
+      double* __restrict F3 = F[3];
+      double* __restrict F4 = F[4];
+      double* __restrict F5 = F[5];
+      const WallRt* __restrict wl = walls.data();
+      const double* __restrict wp = wpos.data();
+#pragma omp for schedule(static) nowait
+      for (std::int64_t i = 0; i < N; ++i) {
+        const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i], mi = mass[i];
+        const double vxi = vx[i], vyi = vy[i], vzi = vz[i], wxi = wx[i], wyi = wy[i], wzi = wz[i];
+        const double ii = kRoll ? inert[i] + mi * ri * ri : 0.0;
+        const double sqrt_half_mi = std::sqrt(0.5 * mi), sqrt_mi = std::sqrt(mi);
+        double fi[3] = {0, 0, 0}, ti[3] = {0, 0, 0};
+        for (std::int64_t k = nb_off[i]; k < nb_off[i + 1]; ++k) {
+          const std::int32_t j = nb_j[k];
+          double dx = xi - x[j], dy = yi - y[j];
+          const double dz = zi - z[j];
+          if constexpr (kPer) min_image(dx, dy);
+          const double rj = rad[j];
+          const double rs = ri + rj;
+          const double r2 = dx * dx + dy * dy + dz * dz;
+          if (r2 >= rs * rs) {
+            if (active[k]) active[k] = 0;
+            continue;
+          }
+          Hist& hh = hist[k];
+          if (!active[k]) {
+            hh = Hist{};
+            active[k] = 1;
+          }
+          const double r = std::sqrt(r2), rinv = 1.0 / r;
+          const double n[3] = {dx * rinv, dy * rinv, dz * rinv};
+          const double mj = mass[j];
+          // equal masses (the usual case) need no division and root per contact
+          const double sqrt_meff = mj == mi ? sqrt_half_mi : std::sqrt(mi * mj / (mi + mj));
+          const double vr[3] = {vxi - vx[j], vyi - vy[j], vzi - vz[j]};
+          const double sw[3] = {ri * wxi + rj * wx[j], ri * wyi + rj * wy[j], ri * wzi + rj * wz[j]};
+          double wr[3] = {0, 0, 0}, rstar = 0, ir = 0;
+          if constexpr (kRoll) {
+            wr[0] = wxi - wx[j];
+            wr[1] = wyi - wy[j];
+            wr[2] = wzi - wz[j];
+            rstar = ri * rj / rs;
+            const double ij = inert[j] + mj * rj * rj;
+            ir = ii * ij / (ii + ij);
+          }
+          const CF o = contact_law<kRoll>(pp, n, rs - r, vr, sw, wr, sqrt_meff, rstar, ir, dth, hh);
+          const double Fx = o.fn * n[0] + o.ft[0], Fy = o.fn * n[1] + o.ft[1], Fz = o.fn * n[2] + o.ft[2];
+          // torques: t_i = -r_i (n x F_t) + M, t_j = -r_j (n x F_t) - M
+          const double q0 = n[1] * o.ft[2] - n[2] * o.ft[1], q1 = n[2] * o.ft[0] - n[0] * o.ft[2],
+                       q2 = n[0] * o.ft[1] - n[1] * o.ft[0];
+          fi[0] += Fx;
+          fi[1] += Fy;
+          fi[2] += Fz;
+          ti[0] += -ri * q0 + o.m[0];
+          ti[1] += -ri * q1 + o.m[1];
+          ti[2] += -ri * q2 + o.m[2];
+          F0[j] -= Fx;
+          F1[j] -= Fy;
+          F2[j] -= Fz;
+          F3[j] += -rj * q0 - o.m[0];
+          F4[j] += -rj * q1 - o.m[1];
+          F5[j] += -rj * q2 - o.m[2];
+        }
+        // walls
+        if (near_wall[i]) {  // else no wall is within reach until the next rebuild
+          std::int32_t* slots = &wslot[static_cast<std::size_t>(i) * kWallSlots];
+          bool any_slot = false;
+          for (int q = 0; q < kWallSlots; ++q) any_slot = any_slot || slots[q] >= 0;
+          for (std::size_t w = 0; w < nw; ++w) {
+            double n[3];
+            const double d = wall_distance(wl[w], wp + 3 * w, xi, yi, zi, n);
+            if (d >= ri && !any_slot) continue;  // the common case: far from every wall
+            int s = -1;
+            for (int q = 0; q < kWallSlots; ++q)
+              if (slots[q] == static_cast<std::int32_t>(w)) s = q;
+            if (d >= ri) {
+              if (s >= 0) slots[s] = -1;
+              continue;
+            }
+            Hist tmp;
+            Hist* hp = &tmp;
+            if (s < 0) {
+              for (int q = 0; q < kWallSlots && s < 0; ++q)
+                if (slots[q] < 0) s = q;
+              if (s >= 0) {
+                slots[s] = static_cast<std::int32_t>(w);
+                whist[static_cast<std::size_t>(i) * kWallSlots + s] = Hist{};
+              }
+            }
+            if (s >= 0) hp = &whist[static_cast<std::size_t>(i) * kWallSlots + s];
+            const auto& g = groups[walls[w].group];
+            const double vr[3] = {vxi - g.vel[0], vyi - g.vel[1], vzi - g.vel[2]};
+            const double sw[3] = {ri * wxi, ri * wyi, ri * wzi};
+            const double wr[3] = {wxi, wyi, wzi};
+            const CF o = pw.roll ? contact_law<true>(pw, n, ri - d, vr, sw, wr, sqrt_mi, ri,
+                                                     inert[i] + mi * ri * ri, dth, *hp)
+                                 : contact_law<false>(pw, n, ri - d, vr, sw, wr, sqrt_mi, ri, 0, dth, *hp);
+            const double Fx = o.fn * n[0] + o.ft[0], Fy = o.fn * n[1] + o.ft[1], Fz = o.fn * n[2] + o.ft[2];
+            const double q0 = n[1] * o.ft[2] - n[2] * o.ft[1], q1 = n[2] * o.ft[0] - n[0] * o.ft[2],
+                         q2 = n[0] * o.ft[1] - n[1] * o.ft[0];
+            fi[0] += Fx;
+            fi[1] += Fy;
+            fi[2] += Fz;
+            ti[0] += -ri * q0 + o.m[0];
+            ti[1] += -ri * q1 + o.m[1];
+            ti[2] += -ri * q2 + o.m[2];
+            double* gg = gb + 3 * walls[w].group;
+            gg[0] -= Fx;
+            gg[1] -= Fy;
+            gg[2] -= Fz;
+          }
+        }
+        F0[i] += fi[0];
+        F1[i] += fi[1];
+        F2[i] += fi[2];
+        F3[i] += ti[0];
+        F4[i] += ti[1];
+        F5[i] += ti[2];
+      }
+    }
+    const double t1 = t == 0 ? now_s() : 0;
+    // --- chain links (the paper's I-links) and bending, positions only
+    const std::int64_t nl = static_cast<std::int64_t>(link_a.size());
+#pragma omp for schedule(static) nowait
+    for (std::int64_t l = 0; l < nl; ++l) {
+      const std::int32_t a = link_a[l], b = link_b[l];
+      double dx = x[a] - x[b], dy = y[a] - y[b];
+      const double dz = z[a] - z[b];
+      if constexpr (kPer) min_image(dx, dy);
+      const double s = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double rs = rad[a] + rad[b];
+      double fn = 0;
+      if (s < rs || s > rs + gap) {
+        const double inv = 1.0 / s;
+        const double n[3] = {dx * inv, dy * inv, dz * inv};
+        const double vn = (vx[a] - vx[b]) * n[0] + (vy[a] - vy[b]) * n[1] + (vz[a] - vz[b]) * n[2];
+        const double meff = mass[a] * mass[b] / (mass[a] + mass[b]);
+        if (s < rs)
+          fn = pp.kn * (rs - s) - pp.cn_coef * std::sqrt(meff) * vn;  // touching: compressive link force
+        else
+          fn = -k_link * (s - rs - gap) - cl_coef * std::sqrt(meff) * vn;  // taut: tensile spring
+        F[0][a] += fn * n[0];
+        F[1][a] += fn * n[1];
+        F[2][a] += fn * n[2];
+        F[0][b] -= fn * n[0];
+        F[1][b] -= fn * n[1];
+        F[2][b] -= fn * n[2];
+      }
+    }
+    const std::int64_t nbd = k_theta > 0 ? static_cast<std::int64_t>(bend_a.size()) : 0;
+#pragma omp for schedule(static) nowait
+    for (std::int64_t q = 0; q < nbd; ++q) {
+      const std::int32_t a = bend_a[q], b = bend_b[q], c = bend_c[q];
+      double u1[3] = {x[b] - x[a], y[b] - y[a], z[b] - z[a]};
+      double u2[3] = {x[c] - x[b], y[c] - y[b], z[c] - z[b]};
+      if constexpr (kPer) {
+        min_image(u1[0], u1[1]);
+        min_image(u2[0], u2[1]);
+      }
+      const double l1 = std::sqrt(u1[0] * u1[0] + u1[1] * u1[1] + u1[2] * u1[2]);
+      const double l2 = std::sqrt(u2[0] * u2[0] + u2[1] * u2[1] + u2[2] * u2[2]);
+      const double cs = std::clamp((u1[0] * u2[0] + u1[1] * u2[1] + u1[2] * u2[2]) / (l1 * l2), -1.0, 1.0);
+      if (cs >= cos_theta_max) continue;  // free bend: no acos needed
+      const double th = std::acos(cs);
+      if (th <= theta_max) continue;
+      // E = k_theta (theta - theta_max)^2 / 2; F = -dE/dx with
+      // dtheta/dcos = -1/sin(theta) (as LAMMPS angle_harmonic).
+      const double A = -k_theta * (th - theta_max) / std::max(std::sin(th), 1e-6);
+      const double il = 1.0 / (l1 * l2);
+      double fa[3], fc[3];
+      for (int k = 0; k < 3; ++k) {
+        fa[k] = A * (u2[k] * il - cs * u1[k] / (l1 * l1));
+        fc[k] = -A * (u1[k] * il - cs * u2[k] / (l2 * l2));
+      }
+      for (int k = 0; k < 3; ++k) {
+        F[k][a] += fa[k];
+        F[k][c] += fc[k];
+        F[k][b] -= fa[k] + fc[k];
+      }
+    }
+    const double t2 = t == 0 ? now_s() : 0;
+#pragma omp barrier
+    // --- deterministic gather (fixed thread order), gravity, local damping, second kick
+#pragma omp for schedule(static) nowait  // the region's end is the barrier
+    for (std::int64_t i = 0; i < N; ++i) {
+      double f[6] = {0, 0, 0, 0, 0, 0};
+      for (int u = 0; u < T; ++u) {
+        double* b = tbuf[u].data();
+        for (int c = 0; c < 6; ++c) {
+          f[c] += b[static_cast<std::size_t>(c) * N + i];
+          b[static_cast<std::size_t>(c) * N + i] = 0.0;  // ready for the next step
+        }
+      }
+      f[0] += mass[i] * gx;
+      f[1] += mass[i] * gy;
+      f[2] += mass[i] * gz;
+      if constexpr (kLocal) {
+        // Local non-viscous damping (Cundall; PFC): F -= alpha |F| sign(v).
+        const double v[6] = {vx[i], vy[i], vz[i], wx[i], wy[i], wz[i]};
+        for (int c = 0; c < 6; ++c)
+          if (v[c] != 0) f[c] -= alpha * std::abs(f[c]) * (v[c] > 0 ? 1.0 : -1.0);
+      }
+      fx[i] = f[0];
+      fy[i] = f[1];
+      fz[i] = f[2];
+      tx[i] = f[3];
+      ty[i] = f[4];
+      tz[i] = f[5];
+      if (kick) {
+        vx[i] += h * f[0] * imass[i];
+        vy[i] += h * f[1] * imass[i];
+        vz[i] += h * f[2] * imass[i];
+        wx[i] += h * f[3] * iinert[i];
+        wy[i] += h * f[4] * iinert[i];
+        wz[i] += h * f[5] * iinert[i];
+      }
+    }
+    if (t == 0) {
+      t_pair = t1 - t0;
+      t_link = t2 - t1;
+      t_gather = now_s() - t2;
+    }
+  }
+  for (std::size_t g = 0; g < G; ++g)
+    for (int a = 0; a < 3; ++a) {
+      double s = 0;
+      for (int u = 0; u < T; ++u) s += gbuf[u][3 * g + a];
+      groups[g].force[a] = s;
+    }
+  times.pair += t_pair;
+  times.link += t_link;
+  times.gather += t_gather;
+}
+
+void Engine::Impl::forces(double dth) {
+  const bool local = sc.local_damping > 0;
+  // Features a scene leaves off cost nothing: the kernel is chosen here,
+  // outside the loops.
+  if (pp.roll) {
+    if (periodic)
+      local ? forces_t<true, true, true>(dth) : forces_t<true, true, false>(dth);
+    else
+      local ? forces_t<true, false, true>(dth) : forces_t<true, false, false>(dth);
+  } else {
+    if (periodic)
+      local ? forces_t<false, true, true>(dth) : forces_t<false, true, false>(dth);
+    else
+      local ? forces_t<false, false, true>(dth) : forces_t<false, false, false>(dth);
+  }
+}
+
+template <bool kPer>
+double Engine::Impl::kick_drift() {
+  const double h = 0.5 * dt;
+  double maxd2 = 0;
+  double* __restrict px = x.data();
+  double* __restrict py = y.data();
+  double* __restrict pz = z.data();
+  double* __restrict pvx = vx.data();
+  double* __restrict pvy = vy.data();
+  double* __restrict pvz = vz.data();
+  double* __restrict pwx = wx.data();
+  double* __restrict pwy = wy.data();
+  double* __restrict pwz = wz.data();
+  const double* __restrict pfx = fx.data();
+  const double* __restrict pfy = fy.data();
+  const double* __restrict pfz = fz.data();
+  const double* __restrict ptx = tx.data();
+  const double* __restrict pty = ty.data();
+  const double* __restrict ptz = tz.data();
+  const double* __restrict im = imass.data();
+  const double* __restrict ii = iinert.data();
+  double* __restrict rx = rotx.data();
+  double* __restrict ry = roty.data();
+  double* __restrict rz = rotz.data();
+  const double* __restrict qx = bx.data();
+  const double* __restrict qy = by.data();
+  const double* __restrict qz = bz.data();
+#pragma omp parallel for num_threads(T) schedule(static) reduction(max : maxd2)
+  for (std::int64_t i = 0; i < N; ++i) {
+    pvx[i] += h * pfx[i] * im[i];
+    pvy[i] += h * pfy[i] * im[i];
+    pvz[i] += h * pfz[i] * im[i];
+    pwx[i] += h * ptx[i] * ii[i];
+    pwy[i] += h * pty[i] * ii[i];
+    pwz[i] += h * ptz[i] * ii[i];
+    px[i] += dt * pvx[i];
+    py[i] += dt * pvy[i];
+    pz[i] += dt * pvz[i];
+    rx[i] += dt * pwx[i];
+    ry[i] += dt * pwy[i];
+    rz[i] += dt * pwz[i];
+    double dx, dy;
+    if constexpr (kPer) {
+      if (Lp[0] > 0) px[i] -= Lp[0] * std::floor((px[i] - lo[0]) * iLp[0]);
+      if (Lp[1] > 0) py[i] -= Lp[1] * std::floor((py[i] - lo[1]) * iLp[1]);
+      dx = px[i] - qx[i];
+      dy = py[i] - qy[i];
+      min_image(dx, dy);
+    } else {
+      dx = px[i] - qx[i];
+      dy = py[i] - qy[i];
+    }
+    const double dz = pz[i] - qz[i];
+    maxd2 = std::max(maxd2, dx * dx + dy * dy + dz * dz);
+  }
+  return maxd2;
+}
+
+void Engine::Impl::do_step() {
+  double t0 = now_s();
+  // One parallel region for kick + drift + the displacement check (each
+  // region costs a fork/join; the periodic wrap is chosen outside the loop).
+  const double maxd2 = periodic ? kick_drift<true>() : kick_drift<false>();
+  ++step;
+  time = static_cast<double>(step) * dt;
+  update_groups(true);
+  double t1 = now_s();
+  times.integrate += t1 - t0;
+  const double half_skin = 0.5 * sc.neighbor.skin_m;
+  double wall_moved2 = 0;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a)
+      d2 +=
+          (groups[g].disp[a] - wall_disp_build[3 * g + a]) * (groups[g].disp[a] - wall_disp_build[3 * g + a]);
+    wall_moved2 = std::max(wall_moved2, d2);
+  }
+  if (maxd2 > half_skin * half_skin || wall_moved2 > half_skin * half_skin) {
+    const int se = sc.neighbor.sort_every_rebuilds;
+    rebuild(se > 0 && rebuilds % se == 0);
+    times.neighbor += now_s() - t1;
+  }
+  forces(dt);
+}
+
+void Engine::step(std::int64_t n) {
+  for (std::int64_t k = 0; k < n; ++k) impl_->do_step();
+}
+
+std::int64_t Engine::step_count() const { return impl_->step; }
+double Engine::time_s() const { return impl_->time; }
+const EngineInfo& Engine::info() const { return impl_->info; }
+const Scene& Engine::scene() const { return impl_->sc; }
+std::size_t Engine::size() const { return static_cast<std::size_t>(impl_->N); }
+StageTimes Engine::stage_times() const { return impl_->times; }
+std::int64_t Engine::rebuild_count() const { return impl_->rebuilds; }
+
+Vec3 Engine::position(std::size_t i) const {
+  const auto k = impl_->where.at(i);
+  return {impl_->x[k], impl_->y[k], impl_->z[k]};
+}
+Vec3 Engine::velocity(std::size_t i) const {
+  const auto k = impl_->where.at(i);
+  return {impl_->vx[k], impl_->vy[k], impl_->vz[k]};
+}
+Vec3 Engine::angular_velocity(std::size_t i) const {
+  const auto k = impl_->where.at(i);
+  return {impl_->wx[k], impl_->wy[k], impl_->wz[k]};
+}
+Vec3 Engine::force(std::size_t i) const {
+  const auto k = impl_->where.at(i);
+  return {impl_->fx[k], impl_->fy[k], impl_->fz[k]};
+}
+Vec3 Engine::torque(std::size_t i) const {
+  const auto k = impl_->where.at(i);
+  return {impl_->tx[k], impl_->ty[k], impl_->tz[k]};
+}
+
+int Engine::group_index(const std::string& name) const {
+  for (std::size_t g = 0; g < impl_->groups.size(); ++g)
+    if (impl_->groups[g].cfg.name == name) return static_cast<int>(g);
+  throw ConfigError("no wall group named '" + name + "'");
+}
+std::size_t Engine::group_count() const { return impl_->groups.size(); }
+GroupState Engine::group_state(int g) const {
+  const auto& r = impl_->groups.at(g);
+  GroupState s;
+  s.name = r.cfg.name;
+  s.mode = r.cfg.mode;
+  for (int a = 0; a < 3; ++a) {
+    s.displacement_m[a] = r.disp[a];
+    s.velocity_m_s[a] = r.vel[a];
+    s.force_N[a] = r.force[a];
+  }
+  return s;
+}
+void Engine::set_group_velocity(int g, const Vec3& v) {
+  auto& r = impl_->groups.at(g);
+  r.cfg.mode = GroupMode::Velocity;
+  r.cfg.velocity_m_s = v;
+  r.cfg.oscillation_amplitude_m = {0, 0, 0};
+}
+void Engine::set_servo_target(int g, double f) { impl_->groups.at(g).cfg.servo_target_force_N = f; }
+
+std::size_t Engine::frictional_contact_count() const {
+  std::size_t n = 0;
+  for (auto a : impl_->active) n += a;
+  return n;
+}
+
+Energies Engine::energies() const {
+  const auto& m = *impl_;
+  Energies e;
+  for (std::int64_t i = 0; i < m.N; ++i) {
+    e.kinetic_translational_J +=
+        0.5 * m.mass[i] * (m.vx[i] * m.vx[i] + m.vy[i] * m.vy[i] + m.vz[i] * m.vz[i]);
+    e.kinetic_rotational_J += 0.5 * m.inert[i] * (m.wx[i] * m.wx[i] + m.wy[i] * m.wy[i] + m.wz[i] * m.wz[i]);
+    e.potential_gravity_J -= m.mass[i] * (m.sc.gravity_m_s2[0] * m.x[i] + m.sc.gravity_m_s2[1] * m.y[i] +
+                                          m.sc.gravity_m_s2[2] * m.z[i]);
+  }
+  double el = 0;
+  auto hist_energy = [&](const LawRt& L, const Hist& h, double rstar) {
+    double s = 0;
+    if (L.kt > 0) s += 0.5 * L.kt * (h.s[0] * h.s[0] + h.s[1] * h.s[1] + h.s[2] * h.s[2]);
+    if (L.roll) s += 0.5 * (h.m[0] * h.m[0] + h.m[1] * h.m[1] + h.m[2] * h.m[2]) / kr_of(L, rstar);
+    return s;
+  };
+  for (std::int64_t i = 0; i < m.N; ++i) {
+    for (std::int64_t k = m.nb_off[i]; k < m.nb_off[i + 1]; ++k) {
+      const auto j = m.nb_j[k];
+      double dx = m.x[i] - m.x[j], dy = m.y[i] - m.y[j];
+      const double dz = m.z[i] - m.z[j];
+      m.min_image(dx, dy);
+      const double ov = m.rad[i] + m.rad[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
+      if (ov <= 0) continue;
+      el += 0.5 * m.pp.kn * ov * ov;
+      if (m.active[k]) el += hist_energy(m.pp, m.hist[k], m.rad[i] * m.rad[j] / (m.rad[i] + m.rad[j]));
+    }
+    for (int q = 0; q < kWallSlots; ++q) {
+      const auto w = m.wslot[static_cast<std::size_t>(i) * kWallSlots + q];
+      if (w < 0) continue;
+      double n[3];
+      const double ov = m.rad[i] - m.wall_geometry(m.walls[w], i, n);
+      if (ov > 0) el += 0.5 * m.pw.kn * ov * ov;
+      el += hist_energy(m.pw, m.whist[static_cast<std::size_t>(i) * kWallSlots + q], m.rad[i]);
+    }
+  }
+  for (const auto& l : links()) {
+    const double rs = m.rad[m.where[l.a]] + m.rad[m.where[l.b]];
+    if (l.distance_m < rs) el += 0.5 * m.pp.kn * (rs - l.distance_m) * (rs - l.distance_m);
+    if (l.distance_m > rs + m.gap)
+      el += 0.5 * m.k_link * (l.distance_m - rs - m.gap) * (l.distance_m - rs - m.gap);
+  }
+  if (m.k_theta > 0) {
+    const auto s = snapshot();
+    for (double th : s.bend_angle_deg) {
+      const double t = th * kPi / 180.0;
+      if (t > m.theta_max) el += 0.5 * m.k_theta * (t - m.theta_max) * (t - m.theta_max);
+    }
+  }
+  e.elastic_J = el;
+  return e;
+}
+
+std::vector<LinkRecord> Engine::links() const {
+  const auto& m = *impl_;
+  std::vector<LinkRecord> out;
+  for (std::size_t l = 0; l < m.link_a.size(); ++l) {
+    const auto a = m.link_a[l], b = m.link_b[l];
+    double dx = m.x[a] - m.x[b], dy = m.y[a] - m.y[b];
+    const double dz = m.z[a] - m.z[b];
+    m.min_image(dx, dy);
+    const double s = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const double rs = m.rad[a] + m.rad[b];
+    LinkRecord r;
+    r.a = m.id[a];
+    r.b = m.id[b];
+    r.distance_m = s;
+    if (s < rs || s > rs + m.gap) {
+      const double n[3] = {dx / s, dy / s, dz / s};
+      const double vn = (m.vx[a] - m.vx[b]) * n[0] + (m.vy[a] - m.vy[b]) * n[1] + (m.vz[a] - m.vz[b]) * n[2];
+      const double meff = m.mass[a] * m.mass[b] / (m.mass[a] + m.mass[b]);
+      r.force_N = s < rs ? m.pp.kn * (rs - s) - m.pp.cn_coef * std::sqrt(meff) * vn
+                         : -m.k_link * (s - rs - m.gap) - m.cl_coef * std::sqrt(meff) * vn;
+    }
+    out.push_back(r);
+  }
+  std::sort(out.begin(), out.end(), [](const LinkRecord& p, const LinkRecord& q) { return p.a < q.a; });
+  return out;
+}
+
+std::vector<ContactRecord> Engine::contacts() const {
+  const auto& m = *impl_;
+  std::vector<ContactRecord> out;
+  auto law_record = [&](const LawRt& L, const double* n, double ov, const double* vr, const double* sw,
+                        double meff, Hist h, ContactRecord& r) {
+    const double wr[3] = {0, 0, 0};
+    const CF o = contact_law<false>(L, n, ov, vr, sw, wr, std::sqrt(meff), 0, 0, 0.0, h);
+    for (int a = 0; a < 3; ++a) {
+      r.normal_force_N[a] = o.fn * n[a];
+      r.tangential_force_N[a] = o.ft[a];
+    }
+  };
+  for (std::int64_t i = 0; i < m.N; ++i) {
+    for (std::int64_t k = m.nb_off[i]; k < m.nb_off[i + 1]; ++k) {
+      if (!m.active[k]) continue;
+      const auto j = m.nb_j[k];
+      double dx = m.x[i] - m.x[j], dy = m.y[i] - m.y[j];
+      const double dz = m.z[i] - m.z[j];
+      m.min_image(dx, dy);
+      const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double ov = m.rad[i] + m.rad[j] - r;
+      if (ov <= 0) continue;
+      ContactRecord c;
+      // a = the smaller id, so lists are stable whatever the internal order
+      const bool flip = m.id[i] > m.id[j];
+      const std::int64_t a = flip ? j : i, b = flip ? i : j;
+      c.a = m.id[a];
+      c.b = m.id[b];
+      c.kind = ContactKind::Frictional;
+      double n[3] = {dx / r, dy / r, dz / r};
+      if (flip)
+        for (auto& v : n) v = -v;
+      const double vr[3] = {m.vx[a] - m.vx[b], m.vy[a] - m.vy[b], m.vz[a] - m.vz[b]};
+      const double sw[3] = {m.rad[a] * m.wx[a] + m.rad[b] * m.wx[b], m.rad[a] * m.wy[a] + m.rad[b] * m.wy[b],
+                            m.rad[a] * m.wz[a] + m.rad[b] * m.wz[b]};
+      Hist h = m.hist[k];
+      if (flip)
+        for (int q = 0; q < 3; ++q) h.s[q] = -h.s[q];
+      law_record(m.pp, n, ov, vr, sw, m.mass[a] * m.mass[b] / (m.mass[a] + m.mass[b]), h, c);
+      for (int q = 0; q < 3; ++q) c.branch_m[q] = n[q] * r;
+      c.overlap_m = ov;
+      out.push_back(c);
+    }
+    for (int q = 0; q < kWallSlots; ++q) {
+      const auto w = m.wslot[static_cast<std::size_t>(i) * kWallSlots + q];
+      if (w < 0) continue;
+      double n[3];
+      const double d = m.wall_geometry(m.walls[w], i, n);
+      if (d >= m.rad[i]) continue;
+      ContactRecord c;
+      c.a = m.id[i];
+      c.b = w;
+      c.kind = ContactKind::Wall;
+      const auto& g = m.groups[m.walls[w].group];
+      const double vr[3] = {m.vx[i] - g.vel[0], m.vy[i] - g.vel[1], m.vz[i] - g.vel[2]};
+      const double sw[3] = {m.rad[i] * m.wx[i], m.rad[i] * m.wy[i], m.rad[i] * m.wz[i]};
+      law_record(m.pw, n, m.rad[i] - d, vr, sw, m.mass[i],
+                 m.whist[static_cast<std::size_t>(i) * kWallSlots + q], c);
+      for (int k = 0; k < 3; ++k) c.branch_m[k] = -n[k] * d;  // centre to contact point
+      c.overlap_m = m.rad[i] - d;
+      out.push_back(c);
+    }
+  }
+  for (const auto& l : links()) {
+    const auto a = m.where[l.a], b = m.where[l.b];
+    double dx = m.x[a] - m.x[b], dy = m.y[a] - m.y[b];
+    const double dz = m.z[a] - m.z[b];
+    m.min_image(dx, dy);
+    ContactRecord c;
+    c.a = l.a;
+    c.b = l.b;
+    c.kind = ContactKind::Link;
+    const double n[3] = {dx / l.distance_m, dy / l.distance_m, dz / l.distance_m};
+    for (int q = 0; q < 3; ++q) {
+      c.normal_force_N[q] = l.force_N * n[q];
+      c.branch_m[q] = n[q] * l.distance_m;
+    }
+    c.overlap_m = m.rad[a] + m.rad[b] - l.distance_m;
+    out.push_back(c);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const ContactRecord& p, const ContactRecord& q) {
+    if (p.kind != q.kind) return p.kind < q.kind;
+    return p.a != q.a ? p.a < q.a : p.b < q.b;
+  });
+  return out;
+}
+
+Snapshot Engine::snapshot() const {
+  const auto& m = *impl_;
+  Snapshot s;
+  s.step = m.step;
+  s.time_s = m.time;
+  const std::size_t n = static_cast<std::size_t>(m.N);
+  s.position_m.resize(3 * n);
+  s.velocity_m_s.resize(3 * n);
+  s.angular_velocity_rad_s.resize(3 * n);
+  s.rotation_rad.resize(3 * n);
+  s.radius_m.resize(n);
+  s.chain_id.resize(n);
+  s.chain_index.resize(n);
+  s.bend_angle_deg.assign(n, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto i = m.where[k];
+    s.position_m[3 * k] = m.x[i];
+    s.position_m[3 * k + 1] = m.y[i];
+    s.position_m[3 * k + 2] = m.z[i];
+    s.velocity_m_s[3 * k] = m.vx[i];
+    s.velocity_m_s[3 * k + 1] = m.vy[i];
+    s.velocity_m_s[3 * k + 2] = m.vz[i];
+    s.angular_velocity_rad_s[3 * k] = m.wx[i];
+    s.angular_velocity_rad_s[3 * k + 1] = m.wy[i];
+    s.angular_velocity_rad_s[3 * k + 2] = m.wz[i];
+    s.rotation_rad[3 * k] = m.rotx[i];
+    s.rotation_rad[3 * k + 1] = m.roty[i];
+    s.rotation_rad[3 * k + 2] = m.rotz[i];
+    s.radius_m[k] = m.rad[i];
+    s.chain_id[k] = m.chain[i];
+    s.chain_index[k] = m.cidx[i];
+  }
+  for (std::size_t q = 0; q < m.bend_a.size(); ++q) {
+    const auto a = m.bend_a[q], b = m.bend_b[q], c = m.bend_c[q];
+    double u1[3] = {m.x[b] - m.x[a], m.y[b] - m.y[a], m.z[b] - m.z[a]};
+    double u2[3] = {m.x[c] - m.x[b], m.y[c] - m.y[b], m.z[c] - m.z[b]};
+    m.min_image(u1[0], u1[1]);
+    m.min_image(u2[0], u2[1]);
+    const double l1 = std::sqrt(u1[0] * u1[0] + u1[1] * u1[1] + u1[2] * u1[2]);
+    const double l2 = std::sqrt(u2[0] * u2[0] + u2[1] * u2[1] + u2[2] * u2[2]);
+    const double cs = std::clamp((u1[0] * u2[0] + u1[1] * u2[1] + u1[2] * u2[2]) / (l1 * l2), -1.0, 1.0);
+    s.bend_angle_deg[m.id[b]] = std::acos(cs) * 180.0 / kPi;
+  }
+  return s;
+}
+
+// ---- checkpoint state ------------------------------------------------------
+
+void Engine::save_state(core::H5File& f, const std::string& g) const {
+  const auto& m = *impl_;
+  f.create_group(g);
+  const std::vector<const std::vector<double>*> dv{
+      &m.x,      &m.y,     &m.z,    &m.vx,   &m.vy,   &m.vz, &m.wx,  &m.wy,   &m.wz,
+      &m.fx,     &m.fy,    &m.fz,   &m.tx,   &m.ty,   &m.tz, &m.rad, &m.mass, &m.imass,
+      &m.iinert, &m.inert, &m.rotx, &m.roty, &m.rotz, &m.bx, &m.by,  &m.bz};
+  for (std::size_t k = 0; k < dv.size(); ++k) f.write(g + "/d" + std::to_string(k), *dv[k]);
+  const std::vector<const std::vector<std::int32_t>*> iv{&m.id,     &m.chain,  &m.cidx,   &m.lprev,
+                                                         &m.lnext,  &m.nb_j,   &m.wslot,  &m.link_a,
+                                                         &m.link_b, &m.bend_a, &m.bend_b, &m.bend_c};
+  for (std::size_t k = 0; k < iv.size(); ++k) f.write(g + "/i" + std::to_string(k), *iv[k]);
+  f.write(g + "/nb_off", m.nb_off);
+  f.write(g + "/active", m.active);
+  f.write(g + "/near_wall", m.near_wall);
+  f.write(g + "/wall_disp_build", m.wall_disp_build);
+  auto hist_flat = [](const std::vector<Hist>& h) {
+    std::vector<double> v(h.size() * 6);
+    for (std::size_t k = 0; k < h.size(); ++k)
+      for (int c = 0; c < 3; ++c) {
+        v[6 * k + c] = h[k].s[c];
+        v[6 * k + 3 + c] = h[k].m[c];
+      }
+    return v;
+  };
+  f.write(g + "/hist", hist_flat(m.hist));
+  f.write(g + "/whist", hist_flat(m.whist));
+  std::vector<double> gs;
+  for (const auto& gr : m.groups) {
+    for (int a = 0; a < 3; ++a) gs.push_back(gr.disp[a]);
+    for (int a = 0; a < 3; ++a) gs.push_back(gr.vel[a]);
+    for (int a = 0; a < 3; ++a) gs.push_back(gr.force[a]);
+    gs.push_back(static_cast<double>(static_cast<int>(gr.cfg.mode)));
+    for (int a = 0; a < 3; ++a) gs.push_back(gr.cfg.velocity_m_s[a]);
+    gs.push_back(gr.cfg.servo_target_force_N);
+  }
+  f.write(g + "/groups", gs);
+  f.write(g + "/counters",
+          std::vector<std::int64_t>{m.step, m.rebuilds, m.N, static_cast<std::int64_t>(m.T)});
+  f.write(g + "/scalars", std::vector<double>{m.time, m.dt});
+}
+
+void Engine::load_state(const core::H5File& f, const std::string& g) {
+  auto& m = *impl_;
+  const auto counters = f.read_int64(g + "/counters");
+  if (counters.size() != 4 || counters[2] != m.N)
+    throw InputError("checkpoint '" + f.path() + "' holds " +
+                     std::to_string(counters.size() == 4 ? counters[2] : -1) + " beads, the scene " +
+                     std::to_string(m.N) + ": it belongs to another scene");
+  if (counters[3] != m.T)
+    throw InputError("checkpoint '" + f.path() + "' was written with " + std::to_string(counters[3]) +
+                     " threads, this run uses " + std::to_string(m.T) +
+                     ": use the same thread count (--threads) to continue bit for bit");
+  const std::vector<std::vector<double>*> dv{
+      &m.x,      &m.y,     &m.z,    &m.vx,   &m.vy,   &m.vz, &m.wx,  &m.wy,   &m.wz,
+      &m.fx,     &m.fy,    &m.fz,   &m.tx,   &m.ty,   &m.tz, &m.rad, &m.mass, &m.imass,
+      &m.iinert, &m.inert, &m.rotx, &m.roty, &m.rotz, &m.bx, &m.by,  &m.bz};
+  for (std::size_t k = 0; k < dv.size(); ++k) *dv[k] = f.read_double(g + "/d" + std::to_string(k));
+  const std::vector<std::vector<std::int32_t>*> iv{&m.id,     &m.chain,  &m.cidx,   &m.lprev,
+                                                   &m.lnext,  &m.nb_j,   &m.wslot,  &m.link_a,
+                                                   &m.link_b, &m.bend_a, &m.bend_b, &m.bend_c};
+  for (std::size_t k = 0; k < iv.size(); ++k) *iv[k] = f.read_int32(g + "/i" + std::to_string(k));
+  m.nb_off = f.read_int64(g + "/nb_off");
+  m.active = f.read_uint8(g + "/active");
+  m.near_wall = f.read_uint8(g + "/near_wall");
+  m.wall_disp_build = f.read_double(g + "/wall_disp_build");
+  auto unflat = [](const std::vector<double>& v) {
+    std::vector<Hist> h(v.size() / 6);
+    for (std::size_t k = 0; k < h.size(); ++k)
+      for (int c = 0; c < 3; ++c) {
+        h[k].s[c] = v[6 * k + c];
+        h[k].m[c] = v[6 * k + 3 + c];
+      }
+    return h;
+  };
+  m.hist = unflat(f.read_double(g + "/hist"));
+  m.whist = unflat(f.read_double(g + "/whist"));
+  const auto gs = f.read_double(g + "/groups");
+  if (gs.size() != m.groups.size() * 14)
+    throw InputError("checkpoint '" + f.path() + "' has a different number of wall groups than the scene");
+  for (std::size_t q = 0; q < m.groups.size(); ++q) {
+    const double* p = &gs[q * 14];
+    auto& gr = m.groups[q];
+    for (int a = 0; a < 3; ++a) {
+      gr.disp[a] = p[a];
+      gr.vel[a] = p[3 + a];
+      gr.force[a] = p[6 + a];
+      gr.cfg.velocity_m_s[a] = p[10 + a];
+    }
+    gr.cfg.mode = static_cast<GroupMode>(static_cast<int>(p[9]));
+    gr.cfg.servo_target_force_N = p[13];
+  }
+  m.step = counters[0];
+  m.rebuilds = counters[1];
+  const auto sc = f.read_double(g + "/scalars");
+  m.time = sc.at(0);
+  m.dt = sc.at(1);
+  m.info.dt_s = m.dt;
+  for (std::int64_t i = 0; i < m.N; ++i) m.where[m.id[i]] = static_cast<std::int32_t>(i);
+}
+
+}  // namespace shearlab::dem

@@ -1,0 +1,329 @@
+// Observers, HDF5 output, checkpoints and the XDMF sidecar.
+#include "shearlab/dem/run.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "shearlab/core/error.hpp"
+#include "shearlab/core/fs.hpp"
+#include "shearlab/core/hdf5.hpp"
+#include "shearlab/core/progress.hpp"
+
+namespace shearlab::dem {
+
+namespace fs = std::filesystem;
+
+std::string describe(const EngineInfo& i) {
+  std::ostringstream os;
+  os << i.beads << " beads, " << i.chains << " chains (" << i.links << " links, " << i.bends << " bends), "
+     << i.walls << " walls in " << i.groups << " groups; dt = " << i.dt_s << " s (stability limit "
+     << i.dt_limit_s << " s from " << i.dt_limit_reason << "); lightest bead " << i.min_mass_kg
+     << " kg; density scale " << i.density_scale << "; " << i.threads << " threads";
+  return os.str();
+}
+
+namespace {
+
+std::vector<std::string> series_columns(const Engine& e) {
+  std::vector<std::string> c{
+      "step",      "time_s",         "kinetic_translational_J", "kinetic_rotational_J", "potential_gravity_J",
+      "elastic_J", "total_energy_J", "frictional_contacts",     "coordination"};
+  for (std::size_t g = 0; g < e.group_count(); ++g) {
+    const auto n = e.group_state(static_cast<int>(g)).name;
+    for (const char* s : {"_fx_N", "_fy_N", "_fz_N", "_dx_m", "_dy_m", "_dz_m"}) c.push_back(n + s);
+  }
+  return c;
+}
+
+void write_series_row(core::H5File& f, const Engine& e) {
+  const auto en = e.energies();
+  const double nc = static_cast<double>(e.frictional_contact_count());
+  std::vector<double> row{static_cast<double>(e.step_count()),
+                          e.time_s(),
+                          en.kinetic_translational_J,
+                          en.kinetic_rotational_J,
+                          en.potential_gravity_J,
+                          en.elastic_J,
+                          en.total(),
+                          nc,
+                          2.0 * nc / static_cast<double>(e.size())};
+  for (std::size_t g = 0; g < e.group_count(); ++g) {
+    const auto s = e.group_state(static_cast<int>(g));
+    for (int a = 0; a < 3; ++a) row.push_back(s.force_N[a]);
+    for (int a = 0; a < 3; ++a) row.push_back(s.displacement_m[a]);
+  }
+  f.append_rows("/series/table", row, row.size());
+}
+
+std::string snap_name(std::int64_t step) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "s%012lld", static_cast<long long>(step));
+  return buf;
+}
+
+void write_snapshot(core::H5File& f, const Engine& e, bool contacts) {
+  const auto s = e.snapshot();
+  const std::string g = "/snapshots/" + snap_name(s.step);
+  if (f.exists(g)) return;
+  f.create_group(g);
+  f.set_attr(g, "step", static_cast<std::int64_t>(s.step));
+  f.set_attr(g, "time_s", s.time_s);
+  const std::size_t n = e.size();
+  auto w3 = [&](const std::string& name, const std::vector<double>& v, const char* unit) {
+    f.write(g + "/" + name, v, {n, 3});
+    f.set_attr(g + "/" + name, "units", unit);
+  };
+  w3("position", s.position_m, "m");
+  w3("velocity", s.velocity_m_s, "m/s");
+  w3("angular_velocity", s.angular_velocity_rad_s, "rad/s");
+  w3("rotation", s.rotation_rad, "rad");
+  f.write(g + "/radius", s.radius_m);
+  f.set_attr(g + "/radius", "units", "m");
+  f.write(g + "/chain_id", s.chain_id);
+  f.write(g + "/chain_index", s.chain_index);
+  f.write(g + "/bend_angle", s.bend_angle_deg);
+  f.set_attr(g + "/bend_angle", "units", "deg");
+  if (!contacts) return;
+  const auto c = e.contacts();
+  const std::size_t m = c.size();
+  std::vector<std::int64_t> pair(2 * m);
+  std::vector<std::uint8_t> kind(m);
+  std::vector<double> fn(3 * m), ft(3 * m), br(3 * m), ov(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    pair[2 * k] = c[k].a;
+    pair[2 * k + 1] = c[k].b;
+    kind[k] = static_cast<std::uint8_t>(c[k].kind);
+    for (int a = 0; a < 3; ++a) {
+      fn[3 * k + a] = c[k].normal_force_N[a];
+      ft[3 * k + a] = c[k].tangential_force_N[a];
+      br[3 * k + a] = c[k].branch_m[a];
+    }
+    ov[k] = c[k].overlap_m;
+  }
+  const std::string cg = g + "/contacts";
+  f.create_group(cg);
+  f.set_attr(cg, "kind_names", "0 frictional, 1 link, 2 wall (b is then the wall index)");
+  f.write(cg + "/pair", pair, {m, 2});
+  f.write(cg + "/kind", kind);
+  f.write(cg + "/normal_force", fn, {m, 3});
+  f.set_attr(cg + "/normal_force", "units", "N");
+  f.write(cg + "/tangential_force", ft, {m, 3});
+  f.set_attr(cg + "/tangential_force", "units", "N");
+  f.write(cg + "/branch", br, {m, 3});
+  f.set_attr(cg + "/branch", "units", "m");
+  f.write(cg + "/overlap", ov);
+  f.set_attr(cg + "/overlap", "units", "m");
+  const auto links = e.links();
+  if (!links.empty()) {
+    const std::string lg = g + "/links";
+    f.create_group(lg);
+    std::vector<std::int64_t> lp;
+    std::vector<double> lf, ld;
+    for (const auto& l : links) {
+      lp.push_back(l.a);
+      lp.push_back(l.b);
+      lf.push_back(l.force_N);
+      ld.push_back(l.distance_m);
+    }
+    f.write(lg + "/pair", lp, {links.size(), 2});
+    f.write(lg + "/force", lf);
+    f.set_attr(lg + "/force", "units", "N");
+    f.set_attr(lg + "/force", "sign", "> 0 compressive, < 0 tensile");
+    f.write(lg + "/distance", ld);
+    f.set_attr(lg + "/distance", "units", "m");
+  }
+}
+
+void write_xdmf(const std::string& h5_path, const std::string& xmf_path) {
+  auto f = core::H5File::open(h5_path);
+  const std::string h5 = fs::path(h5_path).filename().string();
+  std::ostringstream x;
+  x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n<Domain>\n"
+    << "<Grid Name=\"beads\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  if (f.exists("/snapshots")) {
+    for (const auto& s : f.list("/snapshots")) {
+      const std::string g = "/snapshots/" + s;
+      const auto n = f.dims(g + "/radius").at(0);
+      x << "<Grid Name=\"" << s << "\" GridType=\"Uniform\">\n<Time Value=\"" << f.attr_double(g, "time_s")
+        << "\"/>\n<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\"/>\n"
+        << "<Geometry GeometryType=\"XYZ\"><DataItem Dimensions=\"" << n
+        << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5 << ":" << g
+        << "/position</DataItem></Geometry>\n";
+      for (const char* v : {"velocity", "angular_velocity", "rotation"})
+        x << "<Attribute Name=\"" << v
+          << "\" AttributeType=\"Vector\" Center=\"Node\"><DataItem Dimensions=\"" << n
+          << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5 << ":" << g << "/" << v
+          << "</DataItem></Attribute>\n";
+      for (const char* v : {"radius", "bend_angle"})
+        x << "<Attribute Name=\"" << v
+          << "\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"" << n
+          << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5 << ":" << g << "/" << v
+          << "</DataItem></Attribute>\n";
+      for (const char* v : {"chain_id", "chain_index"})
+        x << "<Attribute Name=\"" << v
+          << "\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"" << n
+          << "\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" << h5 << ":" << g << "/" << v
+          << "</DataItem></Attribute>\n";
+      x << "</Grid>\n";
+    }
+  }
+  x << "</Grid>\n</Domain>\n</Xdmf>\n";
+  core::write_text_atomic(xmf_path, x.str());
+}
+
+/// Copies src to dst through a temporary name and a rename (atomic).
+void copy_atomic(const std::string& src, const std::string& dst) {
+  const std::string tmp = dst + ".tmp";
+  std::error_code ec;
+  fs::copy_file(src, tmp, fs::copy_options::overwrite_existing, ec);
+  if (ec) throw OutputError("cannot write checkpoint '" + tmp + "': " + ec.message());
+  fs::rename(tmp, dst, ec);
+  if (ec) throw OutputError("cannot move '" + tmp + "' to '" + dst + "': " + ec.message());
+}
+
+class ProgressLine {
+ public:
+  ProgressLine(bool on, std::int64_t total, double dt) : on_(on), total_(total), dt_(dt) {
+    tty_ = isatty(STDERR_FILENO) != 0;
+    start_ = last_ = std::chrono::steady_clock::now();
+  }
+  void update(std::int64_t step, std::int64_t done_here, bool force = false) {
+    if (!on_) return;
+    const auto now = std::chrono::steady_clock::now();
+    const double since = std::chrono::duration<double>(now - last_).count();
+    if (!force && since < (tty_ ? 0.5 : 5.0)) return;
+    last_ = now;
+    const double el = std::chrono::duration<double>(now - start_).count();
+    const double rate = el > 0 ? done_here / el : 0;
+    const double eta = rate > 0 ? (total_ - step) / rate : -1;
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "[dem] step %lld/%lld  t = %.6g/%.6g s  %.4g steps/s  elapsed %s  ETA %s",
+                  static_cast<long long>(step), static_cast<long long>(total_), step * dt_, total_ * dt_,
+                  rate, core::format_duration(el).c_str(), core::format_duration(eta).c_str());
+    if (tty_)
+      std::fprintf(stderr, "\r%s\033[K", buf);
+    else
+      std::fprintf(stderr, "%s\n", buf);
+    std::fflush(stderr);
+  }
+  void done() {
+    if (on_ && tty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool on_, tty_ = false;
+  std::int64_t total_;
+  double dt_;
+  std::chrono::steady_clock::time_point start_, last_;
+};
+
+}  // namespace
+
+RunSummary run_scene(const Scene& scene, const core::Json& config, const RunOptions& opt) {
+  if (opt.output_path.empty()) throw ConfigError("no output file given: pass -o run.h5");
+  core::guard_output(opt.output_path, opt.force);
+  const std::string partial = opt.output_path + ".partial";
+  const std::string ckpt = opt.output_path + ".ckpt";
+  const std::string xmf = fs::path(opt.output_path).replace_extension(".xmf").string();
+  const std::string cfg = config.dump();
+
+  Engine e(scene);  // validates everything before any step or file
+  RunSummary sum;
+  sum.info = e.info();
+  core::H5File f = [&] {
+    if (opt.resume && core::file_exists(ckpt)) {
+      {
+        auto c = core::H5File::open(ckpt);
+        if (c.attr_string("/", "config_json") != cfg)
+          throw InputError("checkpoint '" + ckpt +
+                           "' was written for a different configuration: rerun without --resume (or restore "
+                           "the original scene and --set options)");
+      }
+      std::error_code ec;
+      fs::copy_file(ckpt, partial, fs::copy_options::overwrite_existing, ec);
+      if (ec) throw OutputError("cannot copy '" + ckpt + "' to '" + partial + "': " + ec.message());
+      auto h = core::H5File::open(partial, true);
+      e.load_state(h, "/checkpoint");
+      sum.resumed = true;
+      sum.resumed_from_step = e.step_count();
+      return h;
+    }
+    auto h = core::H5File::create(partial);
+    h.stamp_root(kDemSchema, kDemSchemaVersion, cfg);
+    const auto& i = e.info();
+    h.create_group("/info");
+    h.set_attr("/info", "beads", static_cast<std::int64_t>(i.beads));
+    h.set_attr("/info", "chains", static_cast<std::int64_t>(i.chains));
+    h.set_attr("/info", "links", static_cast<std::int64_t>(i.links));
+    h.set_attr("/info", "dt_s", i.dt_s);
+    h.set_attr("/info", "dt_limit_s", i.dt_limit_s);
+    h.set_attr("/info", "dt_limit_reason", i.dt_limit_reason);
+    h.set_attr("/info", "density_scale", i.density_scale);
+    h.set_attr("/info", "threads", i.threads);
+    h.set_attr("/info", "link_force_sign", "> 0 compressive, < 0 tensile");
+    h.create_group("/series");
+    h.write("/series/columns", series_columns(e));
+    if (scene.output.series_every > 0) write_series_row(h, e);
+    if (scene.output.snapshot_every > 0) write_snapshot(h, e, scene.output.contacts);
+    return h;
+  }();
+
+  const std::int64_t total = scene.time.steps;
+  const auto& out = scene.output;
+  auto next_multiple = [](std::int64_t s, std::int64_t every) {
+    return every > 0 ? (s / every + 1) * every : std::numeric_limits<std::int64_t>::max();
+  };
+  ProgressLine progress(opt.progress, total, e.info().dt_s);
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::int64_t first = e.step_count();
+  while (e.step_count() < total) {
+    const std::int64_t s = e.step_count();
+    std::int64_t target =
+        std::min({total, next_multiple(s, out.series_every), next_multiple(s, out.snapshot_every),
+                  next_multiple(s, out.checkpoint_every), s + 200});
+    if (opt.stop_after_step >= 0 && opt.stop_after_step > s) target = std::min(target, opt.stop_after_step);
+    e.step(target - s);
+    const std::int64_t now = e.step_count();
+    if (out.series_every > 0 && now % out.series_every == 0) write_series_row(f, e);
+    if (out.snapshot_every > 0 && now % out.snapshot_every == 0) write_snapshot(f, e, out.contacts);
+    if (out.checkpoint_every > 0 && now % out.checkpoint_every == 0 && now < total) {
+      f.remove("/checkpoint");
+      e.save_state(f, "/checkpoint");
+      f.close();
+      copy_atomic(partial, ckpt);
+      f = core::H5File::open(partial, true);
+    }
+    progress.update(now, now - first);
+    if (opt.stop_after_step >= 0 && now >= opt.stop_after_step) {
+      sum.stopped_early = true;
+      break;
+    }
+  }
+  progress.update(e.step_count(), e.step_count() - first, true);
+  progress.done();
+  sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  sum.steps = e.step_count() - first;
+  sum.final_step = e.step_count();
+  sum.simulated_s = e.time_s();
+  sum.particle_steps_per_s = sum.wall_s > 0 ? sum.steps * static_cast<double>(e.size()) / sum.wall_s : 0;
+  sum.times = e.stage_times();
+  if (sum.stopped_early) {
+    f.close();
+    return sum;
+  }
+  write_snapshot(f, e, out.contacts);  // the final state, always
+  f.remove("/checkpoint");
+  f.close();
+  std::error_code ec;
+  fs::rename(partial, opt.output_path, ec);
+  if (ec) throw OutputError("cannot move '" + partial + "' to '" + opt.output_path + "': " + ec.message());
+  fs::remove(ckpt, ec);
+  write_xdmf(opt.output_path, xmf);
+  return sum;
+}
+
+}  // namespace shearlab::dem

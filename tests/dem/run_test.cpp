@@ -1,0 +1,341 @@
+// Engine-level guarantees (reproducibility, contact history across rebuilds,
+// periodic boundaries, moving walls) and the run driver (HDF5, XDMF,
+// checkpoint/restart, CLI).
+#include "shearlab/dem/run.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "shearlab/core/hdf5.hpp"
+#include "shearlab/dem/engine.hpp"
+#include "test_util.hpp"
+
+namespace shearlab::dem {
+namespace {
+
+constexpr double kR = 1e-3;
+
+// n beads on a jittered lattice in a box with 5 walls, falling.
+Scene box_scene(int n, int threads) {
+  Scene s;
+  s.threads = threads;
+  const double L = 0.02;
+  int k = 0;
+  for (int iz = 0; k < n; ++iz)
+    for (int iy = 0; iy < 8 && k < n; ++iy)
+      for (int ix = 0; ix < 8 && k < n; ++ix, ++k)
+        s.particles.positions_m.push_back({0.0015 + ix * 0.0024 + 1e-4 * std::sin(7.0 * k),
+                                           0.0015 + iy * 0.0024 + 1e-4 * std::cos(3.0 * k),
+                                           0.0015 + iz * 0.0024});
+  s.particles.radius_m = {kR};
+  s.particles.initial_velocity_m_s = {0, 0, -0.3};
+  s.contact.mu_r = 0.1;
+  for (int a = 0; a < 3; ++a)
+    for (int side = 0; side < (a < 2 ? 2 : 1); ++side) {
+      Wall w;
+      w.normal = {0, 0, 0};
+      w.point_m[a] = side ? L : 0.0;
+      w.normal[a] = side ? -1.0 : 1.0;
+      s.walls.push_back(w);
+    }
+  s.neighbor.sort_every_rebuilds = 3;
+  return s;
+}
+
+TEST(DemEngine, SameSceneAndThreadsGiveBitIdenticalResults) {
+  const Scene s = box_scene(200, 2);
+  Engine a(s), b(s);
+  a.step(2500);
+  b.step(2500);
+  ASSERT_GT(a.rebuild_count(), 5);
+  const auto sa = a.snapshot(), sb = b.snapshot();
+  EXPECT_EQ(sa.position_m, sb.position_m);
+  EXPECT_EQ(sa.angular_velocity_rad_s, sb.angular_velocity_rad_s);
+  EXPECT_GT(a.frictional_contact_count(), 0u);
+  // 1 and 2 threads agree to rounding over a short run (different sum order)
+  Scene s1 = s;
+  s1.threads = 1;
+  Engine c(s1);
+  c.step(300);
+  Engine d(s);
+  d.step(300);
+  for (std::size_t i = 0; i < c.size(); ++i) EXPECT_NEAR(c.position(i)[2], d.position(i)[2], 1e-9);
+}
+
+TEST(DemEngine, StaticFrictionHoldsAcrossNeighbourRebuildsAndReordering) {
+  // Bead 1 pressed sideways against the fixed bead 0 by gravity's x part;
+  // its z part is held by static friction (rolling blocked by mu_r). Bead 2
+  // flies by fast, forcing rebuilds (with reordering) every few steps.
+  Scene s;
+  s.threads = 2;
+  const double g = 9.81;
+  s.gravity_m_s2 = {-g, 0, -0.3 * g};
+  s.contact.mu_s = 0.5;
+  s.contact.mu_r = 2.0;
+  const double m = 8500.0 * 4.0 / 3.0 * 3.14159265358979 * kR * kR * kR;
+  s.particles.positions_m = {{0, 0, 0}, {2 * kR - m * g / 1e5, 0, 0}, {0.01, 0.01, 0.0}};
+  s.particles.velocities_m_s = {{0, 0, 0}, {0, 0, 0}, {0, 5.0, 0}};
+  s.particles.radius_m = {kR};
+  s.particles.fixed = {0};
+  s.neighbor.sort_every_rebuilds = 1;
+  s.domain.min_m = {-0.02, -0.02, -0.02};
+  s.domain.max_m = {0.02, 0.02, 0.02};
+  Engine e(s);
+  e.step(2000);
+  const double z1 = e.position(1)[2];
+  const auto r1 = e.rebuild_count();
+  e.step(20000);
+  EXPECT_GT(e.rebuild_count() - r1, 200);
+  EXPECT_LT(std::abs(e.position(1)[2] - z1), 1e-9);
+}
+
+TEST(DemEngine, PeriodicBeadWrapsAndCollidesAcrossTheBoundary) {
+  Scene s;
+  s.threads = 1;
+  s.gravity_m_s2 = {0, 0, 0};
+  s.domain.min_m = {0, 0, 0};
+  s.domain.max_m = {0.02, 0.02, 0.01};
+  s.domain.periodic_x = true;
+  s.contact.restitution = 1.0;
+  s.contact.mu_s = 0;
+  // two beads that meet across x = 0
+  s.particles.positions_m = {{0.0012, 0.01, 0.005}, {0.0188, 0.01, 0.005}};
+  s.particles.velocities_m_s = {{-0.1, 0, 0}, {0.1, 0, 0}};
+  s.particles.radius_m = {kR};
+  Engine e(s);
+  e.step(static_cast<std::int64_t>(0.01 / e.info().dt_s));
+  // elastic head-on collision of equal masses: velocities exchanged
+  EXPECT_NEAR(e.velocity(0)[0], 0.1, 1e-3);
+  EXPECT_NEAR(e.velocity(1)[0], -0.1, 1e-3);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_GE(e.position(i)[0], 0.0);
+    EXPECT_LT(e.position(i)[0], 0.02);
+  }
+}
+
+TEST(DemEngine, MovingWallGroupsDragBeadsAndReportTheirForce) {
+  // a bead resting on a floor that moves at 1 cm/s: friction accelerates it
+  Scene s;
+  s.threads = 1;
+  const double m = 8500.0 * 4.0 / 3.0 * 3.14159265358979 * kR * kR * kR;
+  s.particles.positions_m = {{0, 0, kR - m * 9.81 / 1e5}};
+  s.particles.radius_m = {kR};
+  Wall w;
+  w.type = WallType::Rect;
+  w.point_m = {0, 0, 0};
+  w.half_u_m = {0.05, 0, 0};
+  w.half_v_m = {0, 0.05, 0};
+  w.group = "belt";
+  s.walls = {w};
+  WallGroup g;
+  g.name = "belt";
+  g.mode = GroupMode::Velocity;
+  g.velocity_m_s = {0.01, 0, 0};
+  s.groups = {g};
+  Engine e(s);
+  const int belt = e.group_index("belt");
+  e.step(static_cast<std::int64_t>(0.05 / e.info().dt_s));
+  EXPECT_NEAR(e.group_state(belt).displacement_m[0], 0.01 * e.time_s(), 1e-9);
+  EXPECT_NEAR(e.group_state(belt).force_N[2], -m * 9.81, 1e-6);
+  // rolls with the belt: v = 2/7 v_belt for a sphere dragged from rest
+  EXPECT_NEAR(e.velocity(0)[0], 2.0 / 7.0 * 0.01, 1e-4);
+}
+
+TEST(DemEngine, ServoGroupHoldsItsTargetForce) {
+  Scene s = box_scene(128, 1);
+  s.particles.initial_velocity_m_s = {0, 0, 0};
+  s.gravity_m_s2 = {0, 0, 0};
+  s.local_damping = 0.5;
+  Wall lid;
+  lid.point_m = {0, 0, 0.0015 + 0.0024 + kR + 5e-5};
+  lid.normal = {0, 0, -1};
+  lid.group = "lid";
+  s.walls.push_back(lid);
+  WallGroup g;
+  g.name = "lid";
+  g.mode = GroupMode::Servo;
+  g.servo_axis = {0, 0, -1};
+  g.servo_target_force_N = 2.0;
+  g.servo_gain_m_s_N = 0.01;
+  g.servo_max_speed_m_s = 0.05;
+  s.groups = {g};
+  Engine e(s);
+  e.step(60000);
+  const auto st = e.group_state(e.group_index("lid"));
+  EXPECT_NEAR(st.force_N[2], 2.0, 0.02 * 2.0);  // beads push the lid up with the target force
+}
+
+Scene small_run_scene() {
+  Scene s = box_scene(200, 2);
+  s.time.steps = 3000;
+  s.output.series_every = 100;
+  s.output.snapshot_every = 1000;
+  s.output.checkpoint_every = 700;
+  s.chains.chain_length = 0;
+  return s;
+}
+
+TEST(DemRun, KilledRunResumesFromItsCheckpointBitForBit) {
+  test::TempDir tmp;
+  const Scene s = small_run_scene();
+  const core::Json cfg = to_json(s);
+  RunOptions o;
+  o.progress = false;
+  o.output_path = tmp / "full.h5";
+  run_scene(s, cfg, o);
+
+  RunOptions k = o;
+  k.output_path = tmp / "killed.h5";
+  k.stop_after_step = 1900;  // after the checkpoint at 1400, mid-interval
+  auto part = run_scene(s, cfg, k);
+  EXPECT_TRUE(part.stopped_early);
+  EXPECT_FALSE(test::exists(k.output_path));
+  EXPECT_TRUE(test::exists(k.output_path + ".ckpt"));
+  k.stop_after_step = -1;
+  k.resume = true;
+  auto rest = run_scene(s, cfg, k);
+  EXPECT_TRUE(rest.resumed);
+  EXPECT_EQ(rest.resumed_from_step, 1400);
+  EXPECT_FALSE(test::exists(k.output_path + ".ckpt"));
+
+  auto a = core::H5File::open(o.output_path);
+  auto b = core::H5File::open(k.output_path);
+  EXPECT_EQ(a.read_double("/series/table"), b.read_double("/series/table"));
+  EXPECT_EQ(a.list("/snapshots"), b.list("/snapshots"));
+  for (const auto& snap : a.list("/snapshots")) {
+    for (const char* d : {"position", "velocity", "angular_velocity", "rotation"})
+      EXPECT_EQ(a.read_double("/snapshots/" + snap + "/" + d), b.read_double("/snapshots/" + snap + "/" + d))
+          << snap << "/" << d;
+    EXPECT_EQ(a.read_double("/snapshots/" + snap + "/contacts/tangential_force"),
+              b.read_double("/snapshots/" + snap + "/contacts/tangential_force"));
+  }
+}
+
+TEST(DemRun, OutputHoldsSeriesSnapshotsContactsAndAnXdmfSidecar) {
+  test::TempDir tmp;
+  Scene s = small_run_scene();
+  s.output.checkpoint_every = 0;
+  s.time.steps = 4000;
+  s.output.series_every = 400;
+  s.output.snapshot_every = 4000;
+  s.chains.lists = {{0, 1}};  // beads 0 and 1 are 2.4 mm apart: linkable
+  s.links.k_link_N_m = 1e5;   // keeps dt (and so the settling at step 4000) as without the link
+  RunOptions o;
+  o.progress = false;
+  o.output_path = tmp / "run.h5";
+  run_scene(s, to_json(s), o);
+  auto f = core::H5File::open(o.output_path);
+  f.require_schema("shearlab.dem", 1);
+  const auto cols = f.read_strings("/series/columns");
+  std::vector<std::size_t> dims;
+  const auto table = f.read_double("/series/table", &dims);
+  ASSERT_EQ(dims.size(), 2u);
+  EXPECT_EQ(dims[0], 11u);  // steps 0, 400, ..., 4000
+  EXPECT_EQ(dims[1], cols.size());
+  EXPECT_EQ(cols[1], "time_s");
+  const auto snaps = f.list("/snapshots");
+  ASSERT_EQ(snaps.size(), 2u);  // 0 and 4000
+  const std::string g = "/snapshots/" + snaps[1];
+  EXPECT_EQ(f.dims(g + "/position"), (std::vector<std::size_t>{200, 3}));
+  const auto kind = f.read_uint8(g + "/contacts/kind");
+  EXPECT_GT(kind.size(), 30u);
+  EXPECT_EQ(std::count(kind.begin(), kind.end(), 1), 1);  // the one link
+  EXPECT_GT(std::count(kind.begin(), kind.end(), 2), 5);  // wall contacts
+  EXPECT_EQ(f.read_int32(g + "/chain_id")[1], 0);
+  EXPECT_EQ(f.read_int32(g + "/chain_index")[1], 1);
+  EXPECT_EQ(f.read_int32(g + "/chain_id")[2], -1);
+  const std::string xmf = test::slurp(tmp / "run.xmf");
+  EXPECT_NE(xmf.find("Polyvertex"), std::string::npos);
+  EXPECT_NE(xmf.find("run.h5:" + g + "/position"), std::string::npos);
+  EXPECT_NE(xmf.find("chain_index"), std::string::npos);
+}
+
+TEST(DemCli, RunWritesTheOutputAndRefusesToOverwriteWithoutForce) {
+  test::TempDir tmp;
+  Scene s = box_scene(64, 1);
+  s.time.steps = 200;
+  std::ofstream(tmp / "scene.json") << to_json(s).dump(2);
+  auto r = test::run_cli("dem run " + (tmp / "scene.json") + " -o " + (tmp / "out.h5") +
+                         " --set time.steps=300 --threads 1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("steps/s"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("t = "), std::string::npos) << r.err;
+  auto f = core::H5File::open(tmp / "out.h5");
+  EXPECT_EQ(f.list("/snapshots").size(), 1u);
+  EXPECT_NE(f.attr_string("/", "config_json").find("\"steps\":300"), std::string::npos);
+  r = test::run_cli("dem run " + (tmp / "scene.json") + " -o " + (tmp / "out.h5"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
+  r = test::run_cli("dem check " + (tmp / "scene.json") + " --set contact.mu=1");
+  EXPECT_EQ(r.exit_code, 2);
+  r = test::run_cli("dem check " + (tmp / "scene.json") + " --set contact.kn_N_m=-1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("dem.contact.kn_N_m = -1"), std::string::npos) << r.err;
+  r = test::run_cli("dem check " + (tmp / "scene.json"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("64 beads"), std::string::npos) << r.out;
+}
+
+TEST(DemCli, ProcessKilledMidRunResumesToTheSameResult) {
+  test::TempDir tmp;
+  Scene s = small_run_scene();
+  s.threads = 1;
+  std::ofstream(tmp / "scene.json") << to_json(s).dump(2);
+  const std::string scene = tmp / "scene.json";
+  auto r = test::run_cli("dem run " + scene + " -o " + (tmp / "a.h5") + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_cli("dem run " + scene + " -o " + (tmp / "b.h5") + " -q --stop-after-step 2500");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_FALSE(test::exists(tmp / "b.h5"));
+  r = test::run_cli("dem run " + scene + " -o " + (tmp / "b.h5") + " -q --resume");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto a = core::H5File::open(tmp / "a.h5");
+  auto b = core::H5File::open(tmp / "b.h5");
+  const auto last = a.list("/snapshots").back();
+  EXPECT_EQ(a.read_double("/snapshots/" + last + "/position"),
+            b.read_double("/snapshots/" + last + "/position"));
+  // a resume with another configuration is refused
+  r = test::run_cli("dem run " + scene + " -o " + (tmp / "c.h5") + " -q --stop-after-step 800");
+  r = test::run_cli("dem run " + scene + " -o " + (tmp / "c.h5") + " -q --resume --set contact.mu_s=0.2");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("different configuration"), std::string::npos) << r.err;
+}
+
+TEST(DemCli, RunKilledBySigkillAtAnyMomentResumesToTheSameResult) {
+  // A real SIGKILL at an arbitrary moment (before, during or after a
+  // checkpoint); whatever it hits, --resume must end with the uninterrupted result.
+  test::TempDir tmp;
+  Scene s = box_scene(1000, 1);
+  s.time.steps = 20000;
+  s.output.series_every = 500;
+  s.output.snapshot_every = 10000;
+  s.output.checkpoint_every = 1000;
+  std::ofstream(tmp / "scene.json") << to_json(s).dump(2);
+  const std::string scene = tmp / "scene.json";
+  auto r = test::run_cli("dem run " + scene + " -o " + (tmp / "a.h5") + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  int resumed = 0;
+  for (const char* at : {"0.3", "0.8"}) {
+    const std::string out = tmp / (std::string("k") + at + ".h5");
+    r = test::run_cli("dem run " + scene + " -o " + out + " -q & pid=$!; sleep " + at +
+                      "; kill -9 $pid; wait $pid");
+    if (!test::exists(out)) {  // (on a very fast machine the run may have finished)
+      ++resumed;
+      r = test::run_cli("dem run " + scene + " -o " + out + " -q --resume");
+      ASSERT_EQ(r.exit_code, 0) << r.err;
+    }
+    auto a = core::H5File::open(tmp / "a.h5");
+    auto b = core::H5File::open(out);
+    EXPECT_EQ(a.read_double("/series/table"), b.read_double("/series/table")) << "killed at " << at << " s";
+    const auto last = a.list("/snapshots").back();
+    EXPECT_EQ(a.read_double("/snapshots/" + last + "/position"),
+              b.read_double("/snapshots/" + last + "/position"));
+  }
+  EXPECT_GE(resumed, 1);  // at least the early kill hit a running simulation
+}
+
+}  // namespace
+}  // namespace shearlab::dem

@@ -3,11 +3,19 @@
 
 #include "commands.hpp"
 #include "shearlab/core/error.hpp"
+#include "shearlab/dem/scene.hpp"
+#include "shearlab/piv/options.hpp"
+#include "shearlab/strain/options.hpp"
+#include "shearlab/synth/synth.hpp"
 
 namespace shearlab::app {
 
 // Each module adds its branch here (module name -> its defaults as JSON).
 core::Json default_config(const std::string& module) {
+  if (module == "synth") return synth::default_synth_config_json();
+  if (module == "piv") return piv::to_json(piv::PivOptions{});
+  if (module == "strain") return strain::to_json(strain::StrainOptions{});
+  if (module == "dem") return dem::to_json(dem::Scene{});
   throw ConfigError("unknown module '" + module + "' for --defaults");
 }
 
@@ -25,9 +33,11 @@ core::Json load_config(const std::string& config_path, const std::vector<std::st
 }
 
 void register_config(CLI::App& root) {
-  auto* cmd = root.add_subcommand("config", "Print a module's default configuration as JSON (edit it, pass it back with --config)");
+  auto* cmd = root.add_subcommand(
+      "config", "Print a module's default configuration as JSON (edit it, pass it back with --config)");
   auto module = std::make_shared<std::string>();
-  cmd->add_option("--defaults", *module, "Module whose defaults to print: piv, synth, strain, dem")->required();
+  cmd->add_option("--defaults", *module, "Module whose defaults to print: piv, synth, strain, dem")
+      ->required();
   cmd->callback([module] { std::cout << default_config(*module).dump(2) << "\n"; });
 }
 

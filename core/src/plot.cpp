@@ -34,6 +34,7 @@ Rgb interp(const double (&table)[N][3], double t) {
 cv::Scalar bgr(Rgb c) { return cv::Scalar(c.b, c.g, c.r); }
 
 std::string fmt(double v) {
+  if (v == 0.0) v = 0.0;  // no "-0" tick labels
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.3g", v);
   return buf;
@@ -161,10 +162,23 @@ void Figure::axes(const std::string& xlabel, const std::string& ylabel, double t
   for (double y = std::ceil(m.y0 / sy) * sy; y <= m.y1 + 1e-9 * sy; y += sy) {
     cv::Point2d p = m.to_px(m.x0, y);
     cv::line(m.canvas, cv::Point(m.left - 5, int(p.y)), cv::Point(m.left, int(p.y)), cv::Scalar(0, 0, 0));
-    m.text(fmt(y / d), cv::Point(8, int(p.y) + 4), 0.4);
+    m.text(fmt(y / d), cv::Point(24, int(p.y) + 4), 0.4);
   }
   m.text(xlabel, cv::Point(m.left + m.pw / 2 - 40, m.top + m.ph + 40), 0.5);
-  m.text(ylabel, cv::Point(4, m.top - 8), 0.45);
+  // The y label is drawn rotated along the left edge, clear of the ticks and the title.
+  int baseline = 0;
+  cv::Size ts = cv::getTextSize(ylabel, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, &baseline);
+  if (ts.width > 0) {
+    cv::Mat label(ts.height + baseline + 4, ts.width + 4, CV_8UC3, cv::Scalar(255, 255, 255));
+    cv::putText(label, ylabel, cv::Point(2, ts.height + 2), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
+                cv::LINE_AA);
+    cv::Mat rotated;
+    cv::rotate(label, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
+    int y0 = std::max(0, m.top + m.ph / 2 - rotated.rows / 2);
+    int h = std::min(rotated.rows, m.canvas.rows - y0);
+    int w = std::min(rotated.cols, 22);
+    rotated(cv::Rect(0, 0, w, h)).copyTo(m.canvas(cv::Rect(1, y0, w, h)));
+  }
 }
 
 void Figure::background(const ImageF& image, double data_per_px) {

@@ -27,6 +27,19 @@ if [ ! -f "$build/build.ninja" ] && [ ! -f "$build/Makefile" ]; then
 fi
 cmake --build "$build" --target bench_dem -j "${JOBS:-2}" >/dev/null
 B="$build/bench/dem/bench_dem"
+# The anchors run from Debian's packages; install them when missing (SKIP_ANCHORS=1 runs shearlab only).
+if [ "${SKIP_ANCHORS:-0}" != 1 ]; then
+  missing=()
+  command -v lmp >/dev/null 2>&1 || missing+=(lammps)
+  command -v liggghts >/dev/null 2>&1 || missing+=(liggghts)
+  command -v mpirun >/dev/null 2>&1 || missing+=(openmpi-bin)
+  if [ ${#missing[@]} -gt 0 ]; then
+    echo "bench/dem: installing the anchors' Debian packages: ${missing[*]}" >&2
+    SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO=sudo
+    $SUDO apt-get update -q >/dev/null
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q "${missing[@]}" >/dev/null
+  fi
+fi
 [ -d "$anchors" ] || { echo "bench/dem: anchors not found at $anchors" >&2; exit 2; }
 
 tmp="$(mktemp -d /tmp/shearlab-dem-bench.XXXXXX)"

@@ -26,6 +26,7 @@ struct PivArgs {
   int threads = -1;
   double mm_per_px = 0.0;
   double frame_interval_s = 0.0;
+  double shear_speed_mm_per_s = 0.0;
   int stride = 1;
   int first = 0;
   int last = -1;
@@ -77,6 +78,12 @@ void run(const PivArgs& a) {
                       " is invalid: must be > 0 (or omitted)");
   if (a.frame_interval_s > 0.0 && a.mm_per_px <= 0.0)
     throw ConfigError("--frame-interval-s needs --mm-per-px: velocities are written in mm/s");
+  if (a.shear_speed_mm_per_s < 0.0)
+    throw ConfigError("--shear-speed-mm-per-s = " + std::to_string(a.shear_speed_mm_per_s) +
+                      " is invalid: must be > 0 (or omitted)");
+  if (a.shear_speed_mm_per_s > 0.0 && (a.mm_per_px <= 0.0 || a.frame_interval_s <= 0.0))
+    throw ConfigError(
+        "--shear-speed-mm-per-s needs --mm-per-px and --frame-interval-s: velocities are normalised in mm/s");
 
   piv::BatchOptions b;
   b.output = a.output;
@@ -84,12 +91,14 @@ void run(const PivArgs& a) {
   b.png_dir = a.png;
   b.calibration.mm_per_px = a.mm_per_px;
   b.calibration.frame_interval_s = a.frame_interval_s;
+  b.calibration.shear_speed_mm_per_s = a.shear_speed_mm_per_s;
   b.progress = !a.quiet;
   core::Json stored;
   piv::PivOptions for_file = opt;
   for_file.threads = 0;
   stored["piv"] = piv::to_json(for_file);
   stored["calibration"] = {{"mm_per_px", a.mm_per_px}, {"frame_interval_s", a.frame_interval_s}};
+  if (a.shear_speed_mm_per_s > 0.0) stored["calibration"]["shear_speed_mm_per_s"] = a.shear_speed_mm_per_s;
 
   piv::BatchSummary s;
   if (a.inputs.size() == 2) {
@@ -160,6 +169,10 @@ void register_piv(CLI::App& root) {
   cmd->add_option("--mm-per-px", a->mm_per_px, "Image scale (mm per px): adds u_mm, v_mm to the HDF5 file");
   cmd->add_option("--frame-interval-s", a->frame_interval_s,
                   "Time between consecutive frames (s), with --mm-per-px: adds vx_mm_per_s, vy_mm_per_s");
+  cmd->add_option(
+      "--shear-speed-mm-per-s", a->shear_speed_mm_per_s,
+      "Shear speed of the box (mm/s), with --mm-per-px and --frame-interval-s: adds vx_norm, vy_norm "
+      "(velocity / shear speed)");
   cmd->add_option("--stride", a->stride, "Folder: analyse pairs (i, i + stride) (default 1)");
   cmd->add_option("--first", a->first, "Folder: first frame index, 0-based (default 0)");
   cmd->add_option("--last", a->last, "Folder: last frame index, inclusive (default: the last frame)");

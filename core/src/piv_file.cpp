@@ -28,6 +28,7 @@ PivFileWriter PivFileWriter::create(const std::string& path, const PivHeader& h)
   f.set_attr("/", "image_height_px", static_cast<std::int64_t>(h.image_height_px));
   f.set_attr("/", "mm_per_px", h.calibration.mm_per_px);
   f.set_attr("/", "frame_interval_s", h.calibration.frame_interval_s);
+  f.set_attr("/", "shear_speed_mm_per_s", h.calibration.shear_speed_mm_per_s);
   f.create_group("/pairs");
   f.flush();
   w.calibration_ = h.calibration;
@@ -44,6 +45,8 @@ PivFileWriter PivFileWriter::resume(const std::string& path, const std::string& 
                      "or choose another output");
   w.calibration_.mm_per_px = f.attr_double("/", "mm_per_px");
   w.calibration_.frame_interval_s = f.attr_double("/", "frame_interval_s");
+  if (f.has_attr("/", "shear_speed_mm_per_s"))
+    w.calibration_.shear_speed_mm_per_s = f.attr_double("/", "shear_speed_mm_per_s");
   for (const auto& name : f.list("/pairs")) {
     // A pair group counts only once its last dataset was written.
     if (f.has_attr("/pairs/" + name, "complete")) w.done_.insert(std::strtoll(name.c_str(), nullptr, 10));
@@ -75,6 +78,15 @@ void PivFileWriter::write_pair(std::int64_t index, const PivPair& p) {
     file_.set_attr(g + (t > 0 ? "/vx_mm_per_s" : "/u_mm"), "units", unit);
     file_.write(g + (t > 0 ? "/vy_mm_per_s" : "/v_mm"), vm, dims);
     file_.set_attr(g + (t > 0 ? "/vy_mm_per_s" : "/v_mm"), "units", unit);
+    if (t > 0 && calibration_.has_shear_speed()) {
+      // Velocity as a fraction of the shear speed (1 = moving with the box half).
+      for (auto& a : um) a /= calibration_.shear_speed_mm_per_s;
+      for (auto& a : vm) a /= calibration_.shear_speed_mm_per_s;
+      file_.write(g + "/vx_norm", um, dims);
+      file_.set_attr(g + "/vx_norm", "units", "1 (velocity / shear_speed_mm_per_s)");
+      file_.write(g + "/vy_norm", vm, dims);
+      file_.set_attr(g + "/vy_norm", "units", "1 (velocity / shear_speed_mm_per_s)");
+    }
   }
   file_.set_attr(g, "frame_a", p.frame_a);
   file_.set_attr(g, "frame_b", p.frame_b);
@@ -96,6 +108,8 @@ PivHeader read_piv_header(const std::string& path) {
   h.image_height_px = static_cast<int>(f.attr_int("/", "image_height_px"));
   h.calibration.mm_per_px = f.attr_double("/", "mm_per_px");
   h.calibration.frame_interval_s = f.attr_double("/", "frame_interval_s");
+  if (f.has_attr("/", "shear_speed_mm_per_s"))
+    h.calibration.shear_speed_mm_per_s = f.attr_double("/", "shear_speed_mm_per_s");
   h.config_json = f.attr_string("/", "config_json");
   return h;
 }
@@ -120,7 +134,7 @@ std::vector<PivPair> read_piv_pairs(const std::string& path) {
     fld.valid = f.read_uint8(g + "/valid");
     for (const auto& member : f.list(g)) {
       if (member == "u" || member == "v" || member == "valid" || member == "u_mm" || member == "v_mm" ||
-          member == "vx_mm_per_s" || member == "vy_mm_per_s")
+          member == "vx_mm_per_s" || member == "vy_mm_per_s" || member == "vx_norm" || member == "vy_norm")
         continue;
       fld.extra[member] = f.read_double(g + "/" + member);
     }

@@ -22,8 +22,13 @@ inline constexpr int kPivSchemaVersion = 1;
 struct Calibration {
   double mm_per_px = 0.0;         ///< image scale, mm per pixel
   double frame_interval_s = 0.0;  ///< time between consecutive frames, s
+  /// Speed of the moving half of the shear box, mm/s: velocities are also
+  /// written normalised by it (the paper's normalised velocity profiles).
+  /// Needs mm_per_px and frame_interval_s.
+  double shear_speed_mm_per_s = 0.0;
   bool has_length() const { return mm_per_px > 0.0; }
   bool has_time() const { return frame_interval_s > 0.0; }
+  bool has_shear_speed() const { return shear_speed_mm_per_s > 0.0 && has_length() && has_time(); }
 };
 
 /// One analysed pair. field positions are window centres in frame A (px),
@@ -37,7 +42,7 @@ struct PivPair {
 
 /// Header of a PIV file: everything but the pairs.
 struct PivHeader {
-  std::vector<double> x_px, y_px;       ///< grid shared by all pairs
+  std::vector<double> x_px, y_px;        ///< grid shared by all pairs
   std::vector<std::string> frame_files;  ///< all frames of the sequence, natural order
   int image_width_px = 0, image_height_px = 0;
   Calibration calibration;

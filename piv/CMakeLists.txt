@@ -1,4 +1,5 @@
 add_library(shearlab_piv
+  src/accuracy.cpp
   src/options.cpp
   src/image.cpp
   src/mask.cpp

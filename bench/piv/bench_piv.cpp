@@ -21,6 +21,7 @@
 
 #include "shearlab/core/csv.hpp"
 #include "shearlab/core/json_options.hpp"
+#include "shearlab/piv/accuracy.hpp"
 #include "shearlab/piv/piv.hpp"
 #ifdef SHEARLAB_HAVE_SYNTH
 #include "shearlab/synth/synth.hpp"
@@ -111,39 +112,11 @@ void truth_at(const Case& c, double x, double y, double& u, double& v) {
   }
 }
 
-struct Errors {
-  double rms_u = 0, rms_v = 0, bias_u = 0, bias_v = 0;
-  int outliers = 0, n = 0;
-};
+using Errors = piv::FieldErrors;
 
-/// The anchor's error measure: interior nodes (2-vector border dropped),
-/// inliers |err| <= 0.5 px, rms and mean of the inlier errors.
+/// The anchor's error measure (piv/accuracy.hpp) against a case's truth.
 Errors errors(const Case& c, const core::VectorField& f) {
-  Errors e;
-  double su = 0, sv = 0, su2 = 0, sv2 = 0;
-  for (std::size_t i = 2; i + 2 < f.ny(); ++i)
-    for (std::size_t j = 2; j + 2 < f.nx(); ++j) {
-      const std::size_t k = f.index(i, j);
-      double tu, tv;
-      truth_at(c, f.x[j], f.y[i], tu, tv);
-      const double eu = f.u[k] - tu, ev = f.v[k] - tv;
-      if (!(std::abs(eu) <= 0.5 && std::abs(ev) <= 0.5)) {
-        ++e.outliers;
-        continue;
-      }
-      su += eu;
-      sv += ev;
-      su2 += eu * eu;
-      sv2 += ev * ev;
-      ++e.n;
-    }
-  if (e.n) {
-    e.bias_u = su / e.n;
-    e.bias_v = sv / e.n;
-    e.rms_u = std::sqrt(su2 / e.n);
-    e.rms_v = std::sqrt(sv2 / e.n);
-  }
-  return e;
+  return piv::field_errors(f, [&](double x, double y, double& u, double& v) { truth_at(c, x, y, u, v); });
 }
 
 struct Loaded {

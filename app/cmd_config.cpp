@@ -20,8 +20,9 @@ core::Json default_config(const std::string& module) {
 }
 
 core::Json load_config(const std::string& config_path, const std::vector<std::string>& overrides,
-                       const std::string& module) {
+                       const std::string& module, const core::Json& preset) {
   core::Json j = default_config(module);
+  if (!preset.is_null()) j.merge_patch(preset);
   if (!config_path.empty()) {
     core::Json user = core::load_json_file(config_path);
     if (!user.is_object()) throw ConfigError("config file '" + config_path + "' must hold a JSON object");

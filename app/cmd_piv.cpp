@@ -54,14 +54,8 @@ std::vector<int> parse_windows(const std::string& text) {
 
 void run(const PivArgs& a) {
   // Defaults, then the preset, then the config file, then --set, then flags.
-  core::Json j = default_config("piv");
-  if (!a.preset.empty()) j.merge_patch(piv::preset_json(a.preset));
-  if (!a.config.empty()) {
-    core::Json user = core::load_json_file(a.config);
-    if (!user.is_object()) throw ConfigError("config file '" + a.config + "' must hold a JSON object");
-    j.merge_patch(user);
-  }
-  for (const auto& o : a.sets) core::apply_override(j, o);
+  core::Json j =
+      load_config(a.config, a.sets, "piv", a.preset.empty() ? core::Json() : piv::preset_json(a.preset));
   if (!a.windows.empty()) j["windows_px"] = parse_windows(a.windows);
   if (a.overlap >= 0.0) j["overlap"] = a.overlap;
   piv::PivOptions opt;

@@ -20,9 +20,10 @@ void register_dem(CLI::App& root);
 /// same form --config accepts. Throws ConfigError for an unknown module.
 core::Json default_config(const std::string& module);
 
-/// Reads --config FILE (if given) and applies --set overrides; the result is
-/// what the module's from_json() maps onto its options.
+/// The module's defaults, then preset (a partial JSON such as a named preset,
+/// may be empty), then --config FILE (if given), then the --set overrides; the
+/// result is what the module's from_json() maps onto its options.
 core::Json load_config(const std::string& config_path, const std::vector<std::string>& overrides,
-                       const std::string& module);
+                       const std::string& module, const core::Json& preset = core::Json());
 
 }  // namespace shearlab::app

@@ -204,6 +204,8 @@ struct GroupRt {
   double disp[3] = {0, 0, 0};
   double vel[3] = {0, 0, 0};
   double force[3] = {0, 0, 0};
+  double osc_t0 = 0;    ///< time the oscillation started (its phase origin), s
+  double integral = 0;  ///< servo: time integral of the force error, N s
 };
 
 template <class T>
@@ -843,7 +845,7 @@ void Engine::Impl::update_groups(bool advance) {
     const auto& c = g.cfg;
     if (c.mode == GroupMode::Velocity) {
       const double w = 2 * kPi * c.oscillation_frequency_hz;
-      const double tm = time - 0.5 * dt;  // mid-step velocity moves the walls by a step
+      const double tm = time - 0.5 * dt - g.osc_t0;  // mid-step velocity moves the walls by a step
       for (int a = 0; a < 3; ++a) {
         const double vmid = c.velocity_m_s[a] + c.oscillation_amplitude_m[a] * w * std::cos(w * tm);
         if (advance) g.disp[a] += vmid * dt;
@@ -853,7 +855,15 @@ void Engine::Impl::update_groups(bool advance) {
       // PFC-style servo: speed proportional to the force error, clamped.
       double fapp = 0;
       for (int a = 0; a < 3; ++a) fapp -= g.force[a] * c.servo_axis[a];
-      double v = c.servo_gain_m_s_N * (c.servo_target_force_N - fapp);
+      const double err = c.servo_target_force_N - fapp;
+      double v = c.servo_gain_m_s_N * err;
+      if (c.servo_integral_time_s > 0) {
+        // PI: the integral only grows while the speed is not clamped (no
+        // wind-up during a long approach).
+        const double vi = c.servo_gain_m_s_N * (err + (g.integral + err * dt) / c.servo_integral_time_s);
+        if (std::abs(vi) < c.servo_max_speed_m_s && advance) g.integral += err * dt;
+        v = c.servo_gain_m_s_N * (err + g.integral / c.servo_integral_time_s);
+      }
       v = std::clamp(v, -c.servo_max_speed_m_s, c.servo_max_speed_m_s);
       for (int a = 0; a < 3; ++a) {
         g.vel[a] = v * c.servo_axis[a];
@@ -1310,6 +1320,37 @@ void Engine::set_group_velocity(int g, const Vec3& v) {
   r.cfg.oscillation_amplitude_m = {0, 0, 0};
 }
 void Engine::set_servo_target(int g, double f) { impl_->groups.at(g).cfg.servo_target_force_N = f; }
+void Engine::set_group_motion(int g, const Vec3& v, const Vec3& amplitude, double frequency_hz) {
+  auto& r = impl_->groups.at(g);
+  r.cfg.mode = GroupMode::Velocity;
+  r.cfg.velocity_m_s = v;
+  r.cfg.oscillation_amplitude_m = amplitude;
+  r.cfg.oscillation_frequency_hz = frequency_hz;
+  r.osc_t0 = impl_->time;
+}
+void Engine::set_group_servo(int g, const Vec3& axis, double target_force_N, double gain_m_s_N,
+                             double max_speed_m_s, double integral_time_s) {
+  auto& r = impl_->groups.at(g);
+  const double n = std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+  if (!(n > 0)) throw ConfigError("servo axis must be a non-zero vector");
+  r.cfg.mode = GroupMode::Servo;
+  for (int a = 0; a < 3; ++a) r.cfg.servo_axis[a] = axis[a] / n;
+  r.cfg.servo_target_force_N = target_force_N;
+  r.cfg.servo_gain_m_s_N = gain_m_s_N;
+  r.cfg.servo_max_speed_m_s = max_speed_m_s;
+  r.cfg.servo_integral_time_s = integral_time_s;
+  r.integral = 0;
+}
+void Engine::shift_group(int g, const Vec3& delta) {
+  auto& r = impl_->groups.at(g);
+  for (int a = 0; a < 3; ++a) r.disp[a] += delta[a];
+  // The neighbour test compares against the displacement at the last
+  // rebuild, so the next step rebuilds the wall candidates.
+}
+void Engine::set_local_damping(double alpha) {
+  if (!(alpha >= 0 && alpha < 1)) throw ConfigError("local damping must lie in [0, 1)");
+  impl_->sc.local_damping = alpha;
+}
 
 std::size_t Engine::frictional_contact_count() const {
   std::size_t n = 0;
@@ -1568,11 +1609,19 @@ void Engine::save_state(core::H5File& f, const std::string& g) const {
     gs.push_back(static_cast<double>(static_cast<int>(gr.cfg.mode)));
     for (int a = 0; a < 3; ++a) gs.push_back(gr.cfg.velocity_m_s[a]);
     gs.push_back(gr.cfg.servo_target_force_N);
+    for (int a = 0; a < 3; ++a) gs.push_back(gr.cfg.oscillation_amplitude_m[a]);
+    gs.push_back(gr.cfg.oscillation_frequency_hz);
+    gs.push_back(gr.osc_t0);
+    for (int a = 0; a < 3; ++a) gs.push_back(gr.cfg.servo_axis[a]);
+    gs.push_back(gr.cfg.servo_gain_m_s_N);
+    gs.push_back(gr.cfg.servo_max_speed_m_s);
+    gs.push_back(gr.cfg.servo_integral_time_s);
+    gs.push_back(gr.integral);
   }
   f.write(g + "/groups", gs);
   f.write(g + "/counters",
           std::vector<std::int64_t>{m.step, m.rebuilds, m.N, static_cast<std::int64_t>(m.T)});
-  f.write(g + "/scalars", std::vector<double>{m.time, m.dt});
+  f.write(g + "/scalars", std::vector<double>{m.time, m.dt, m.sc.local_damping});
 }
 
 void Engine::load_state(const core::H5File& f, const std::string& g) {
@@ -1611,10 +1660,12 @@ void Engine::load_state(const core::H5File& f, const std::string& g) {
   m.hist = unflat(f.read_double(g + "/hist"));
   m.whist = unflat(f.read_double(g + "/whist"));
   const auto gs = f.read_double(g + "/groups");
-  if (gs.size() != m.groups.size() * 14)
-    throw InputError("checkpoint '" + f.path() + "' has a different number of wall groups than the scene");
+  constexpr std::size_t kRec = 26;  // doubles per group record
+  if (gs.size() != m.groups.size() * kRec)
+    throw InputError("checkpoint '" + f.path() +
+                     "' has a different number of wall groups than the scene (or an older layout)");
   for (std::size_t q = 0; q < m.groups.size(); ++q) {
-    const double* p = &gs[q * 14];
+    const double* p = &gs[q * kRec];
     auto& gr = m.groups[q];
     for (int a = 0; a < 3; ++a) {
       gr.disp[a] = p[a];
@@ -1624,12 +1675,23 @@ void Engine::load_state(const core::H5File& f, const std::string& g) {
     }
     gr.cfg.mode = static_cast<GroupMode>(static_cast<int>(p[9]));
     gr.cfg.servo_target_force_N = p[13];
+    for (int a = 0; a < 3; ++a) {
+      gr.cfg.oscillation_amplitude_m[a] = p[14 + a];
+      gr.cfg.servo_axis[a] = p[19 + a];
+    }
+    gr.cfg.oscillation_frequency_hz = p[17];
+    gr.osc_t0 = p[18];
+    gr.cfg.servo_gain_m_s_N = p[22];
+    gr.cfg.servo_max_speed_m_s = p[23];
+    gr.cfg.servo_integral_time_s = p[24];
+    gr.integral = p[25];
   }
   m.step = counters[0];
   m.rebuilds = counters[1];
   const auto sc = f.read_double(g + "/scalars");
   m.time = sc.at(0);
   m.dt = sc.at(1);
+  if (sc.size() > 2) m.sc.local_damping = sc[2];
   m.info.dt_s = m.dt;
   for (std::int64_t i = 0; i < m.N; ++i) m.where[m.id[i]] = static_cast<std::int32_t>(i);
 }

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "run_io.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/fs.hpp"
 #include "shearlab/core/hdf5.hpp"
@@ -59,16 +60,56 @@ void write_series_row(core::H5File& f, const Engine& e) {
   f.append_rows("/series/table", row, row.size());
 }
 
+class ProgressLine {
+ public:
+  ProgressLine(bool on, std::int64_t total, double dt) : on_(on), total_(total), dt_(dt) {
+    tty_ = isatty(STDERR_FILENO) != 0;
+    start_ = last_ = std::chrono::steady_clock::now();
+  }
+  void update(std::int64_t step, std::int64_t done_here, bool force = false) {
+    if (!on_) return;
+    const auto now = std::chrono::steady_clock::now();
+    const double since = std::chrono::duration<double>(now - last_).count();
+    if (!force && since < (tty_ ? 0.5 : 5.0)) return;
+    last_ = now;
+    const double el = std::chrono::duration<double>(now - start_).count();
+    const double rate = el > 0 ? done_here / el : 0;
+    const double eta = rate > 0 ? (total_ - step) / rate : -1;
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "[dem] step %lld/%lld  t = %.6g/%.6g s  %.4g steps/s  elapsed %s  ETA %s",
+                  static_cast<long long>(step), static_cast<long long>(total_), step * dt_, total_ * dt_,
+                  rate, core::format_duration(el).c_str(), core::format_duration(eta).c_str());
+    if (tty_)
+      std::fprintf(stderr, "\r%s\033[K", buf);
+    else
+      std::fprintf(stderr, "%s\n", buf);
+    std::fflush(stderr);
+  }
+  void done() {
+    if (on_ && tty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool on_, tty_ = false;
+  std::int64_t total_;
+  double dt_;
+  std::chrono::steady_clock::time_point start_, last_;
+};
+
+}  // namespace
+
+namespace detail {
+
 std::string snap_name(std::int64_t step) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "s%012lld", static_cast<long long>(step));
   return buf;
 }
 
-void write_snapshot(core::H5File& f, const Engine& e, bool contacts) {
+std::string write_snapshot(core::H5File& f, const Engine& e, bool contacts) {
   const auto s = e.snapshot();
   const std::string g = "/snapshots/" + snap_name(s.step);
-  if (f.exists(g)) return;
+  if (f.exists(g)) return g;
   f.create_group(g);
   f.set_attr(g, "step", static_cast<std::int64_t>(s.step));
   f.set_attr(g, "time_s", s.time_s);
@@ -87,7 +128,7 @@ void write_snapshot(core::H5File& f, const Engine& e, bool contacts) {
   f.write(g + "/chain_index", s.chain_index);
   f.write(g + "/bend_angle", s.bend_angle_deg);
   f.set_attr(g + "/bend_angle", "units", "deg");
-  if (!contacts) return;
+  if (!contacts) return g;
   const auto c = e.contacts();
   const std::size_t m = c.size();
   std::vector<std::int64_t> pair(2 * m);
@@ -136,6 +177,7 @@ void write_snapshot(core::H5File& f, const Engine& e, bool contacts) {
     f.write(lg + "/distance", ld);
     f.set_attr(lg + "/distance", "units", "m");
   }
+  return g;
 }
 
 void write_xdmf(const std::string& h5_path, const std::string& xmf_path) {
@@ -185,43 +227,38 @@ void copy_atomic(const std::string& src, const std::string& dst) {
   if (ec) throw OutputError("cannot move '" + tmp + "' to '" + dst + "': " + ec.message());
 }
 
-class ProgressLine {
- public:
-  ProgressLine(bool on, std::int64_t total, double dt) : on_(on), total_(total), dt_(dt) {
-    tty_ = isatty(STDERR_FILENO) != 0;
-    start_ = last_ = std::chrono::steady_clock::now();
+core::H5File reopen_checkpoint(const std::string& ckpt, const std::string& partial, const std::string& cfg) {
+  {
+    auto c = core::H5File::open(ckpt);
+    if (c.attr_string("/", "config_json") != cfg)
+      throw InputError("checkpoint '" + ckpt +
+                       "' was written for a different configuration: rerun without --resume (or restore "
+                       "the original scene and --set options)");
   }
-  void update(std::int64_t step, std::int64_t done_here, bool force = false) {
-    if (!on_) return;
-    const auto now = std::chrono::steady_clock::now();
-    const double since = std::chrono::duration<double>(now - last_).count();
-    if (!force && since < (tty_ ? 0.5 : 5.0)) return;
-    last_ = now;
-    const double el = std::chrono::duration<double>(now - start_).count();
-    const double rate = el > 0 ? done_here / el : 0;
-    const double eta = rate > 0 ? (total_ - step) / rate : -1;
-    char buf[256];
-    std::snprintf(buf, sizeof buf, "[dem] step %lld/%lld  t = %.6g/%.6g s  %.4g steps/s  elapsed %s  ETA %s",
-                  static_cast<long long>(step), static_cast<long long>(total_), step * dt_, total_ * dt_,
-                  rate, core::format_duration(el).c_str(), core::format_duration(eta).c_str());
-    if (tty_)
-      std::fprintf(stderr, "\r%s\033[K", buf);
-    else
-      std::fprintf(stderr, "%s\n", buf);
-    std::fflush(stderr);
-  }
-  void done() {
-    if (on_ && tty_) std::fprintf(stderr, "\n");
-  }
+  std::error_code ec;
+  fs::copy_file(ckpt, partial, fs::copy_options::overwrite_existing, ec);
+  if (ec) throw OutputError("cannot copy '" + ckpt + "' to '" + partial + "': " + ec.message());
+  return core::H5File::open(partial, true);
+}
 
- private:
-  bool on_, tty_ = false;
-  std::int64_t total_;
-  double dt_;
-  std::chrono::steady_clock::time_point start_, last_;
-};
+void write_info(core::H5File& h, const EngineInfo& i) {
+  h.create_group("/info");
+  h.set_attr("/info", "beads", static_cast<std::int64_t>(i.beads));
+  h.set_attr("/info", "chains", static_cast<std::int64_t>(i.chains));
+  h.set_attr("/info", "links", static_cast<std::int64_t>(i.links));
+  h.set_attr("/info", "dt_s", i.dt_s);
+  h.set_attr("/info", "dt_limit_s", i.dt_limit_s);
+  h.set_attr("/info", "dt_limit_reason", i.dt_limit_reason);
+  h.set_attr("/info", "density_scale", i.density_scale);
+  h.set_attr("/info", "threads", i.threads);
+  h.set_attr("/info", "link_force_sign", "> 0 compressive, < 0 tensile");
+}
 
-}  // namespace
+}  // namespace detail
+
+using detail::copy_atomic;
+using detail::write_snapshot;
+using detail::write_xdmf;
 
 RunSummary run_scene(const Scene& scene, const core::Json& config, const RunOptions& opt) {
   if (opt.output_path.empty()) throw ConfigError("no output file given: pass -o run.h5");
@@ -236,17 +273,7 @@ RunSummary run_scene(const Scene& scene, const core::Json& config, const RunOpti
   sum.info = e.info();
   core::H5File f = [&] {
     if (opt.resume && core::file_exists(ckpt)) {
-      {
-        auto c = core::H5File::open(ckpt);
-        if (c.attr_string("/", "config_json") != cfg)
-          throw InputError("checkpoint '" + ckpt +
-                           "' was written for a different configuration: rerun without --resume (or restore "
-                           "the original scene and --set options)");
-      }
-      std::error_code ec;
-      fs::copy_file(ckpt, partial, fs::copy_options::overwrite_existing, ec);
-      if (ec) throw OutputError("cannot copy '" + ckpt + "' to '" + partial + "': " + ec.message());
-      auto h = core::H5File::open(partial, true);
+      auto h = detail::reopen_checkpoint(ckpt, partial, cfg);
       e.load_state(h, "/checkpoint");
       sum.resumed = true;
       sum.resumed_from_step = e.step_count();
@@ -254,17 +281,7 @@ RunSummary run_scene(const Scene& scene, const core::Json& config, const RunOpti
     }
     auto h = core::H5File::create(partial);
     h.stamp_root(kDemSchema, kDemSchemaVersion, cfg);
-    const auto& i = e.info();
-    h.create_group("/info");
-    h.set_attr("/info", "beads", static_cast<std::int64_t>(i.beads));
-    h.set_attr("/info", "chains", static_cast<std::int64_t>(i.chains));
-    h.set_attr("/info", "links", static_cast<std::int64_t>(i.links));
-    h.set_attr("/info", "dt_s", i.dt_s);
-    h.set_attr("/info", "dt_limit_s", i.dt_limit_s);
-    h.set_attr("/info", "dt_limit_reason", i.dt_limit_reason);
-    h.set_attr("/info", "density_scale", i.density_scale);
-    h.set_attr("/info", "threads", i.threads);
-    h.set_attr("/info", "link_force_sign", "> 0 compressive, < 0 tensile");
+    detail::write_info(h, e.info());
     h.create_group("/series");
     h.write("/series/columns", series_columns(e));
     if (scene.output.series_every > 0) write_series_row(h, e);

@@ -21,9 +21,7 @@ const std::vector<std::pair<GroupMode, const char*>>& group_mode_names() {
   return n;
 }
 
-namespace {
-
-Json law_json(const ContactLaw& c) {
+Json to_json(const ContactLaw& c) {
   return Json{{"kn_N_m", c.kn_N_m},
               {"kt_over_kn", c.kt_over_kn},
               {"restitution", c.restitution},
@@ -34,7 +32,7 @@ Json law_json(const ContactLaw& c) {
               {"rolling_damping_ratio", c.rolling_damping_ratio}};
 }
 
-void read_law(JsonReader r, ContactLaw& c) {
+void read_contact_law(JsonReader r, ContactLaw& c) {
   r.get("kn_N_m", c.kn_N_m);
   r.get("kt_over_kn", c.kt_over_kn);
   r.get("restitution", c.restitution);
@@ -46,7 +44,7 @@ void read_law(JsonReader r, ContactLaw& c) {
   r.finish();
 }
 
-void validate_law(const std::string& p, const ContactLaw& c) {
+void validate_contact_law(const std::string& p, const ContactLaw& c) {
   check_range(p + ".kn_N_m", c.kn_N_m, 0.0, 1e12, false, true, "the normal stiffness must be positive");
   check_range(p + ".kt_over_kn", c.kt_over_kn, 0.0, 10.0);
   check_range(p + ".restitution", c.restitution, 0.0, 1.0, false, true);
@@ -57,6 +55,33 @@ void validate_law(const std::string& p, const ContactLaw& c) {
   check_range(p + ".rolling_damping_ratio", c.rolling_damping_ratio, 0.0, 1.0);
 }
 
+Json to_json(const LinkLaw& l) {
+  return Json{{"gap_max_m", l.gap_max_m},
+              {"k_link_N_m", l.k_link_N_m},
+              {"link_damping_ratio", l.link_damping_ratio},
+              {"theta_max_deg", l.theta_max_deg},
+              {"k_theta_Nm_rad", l.k_theta_Nm_rad}};
+}
+
+void read_link_law(JsonReader c, LinkLaw& l) {
+  c.get("gap_max_m", l.gap_max_m);
+  c.get("k_link_N_m", l.k_link_N_m);
+  c.get("link_damping_ratio", l.link_damping_ratio);
+  c.get("theta_max_deg", l.theta_max_deg);
+  c.get("k_theta_Nm_rad", l.k_theta_Nm_rad);
+  c.finish();
+}
+
+void validate_link_law(const std::string& p, const LinkLaw& l) {
+  check_range(p + ".gap_max_m", l.gap_max_m, 0.0, 1.0);
+  check_range(p + ".k_link_N_m", l.k_link_N_m, 0.0, 1e12, false, true, "the link stiffness must be positive");
+  check_range(p + ".link_damping_ratio", l.link_damping_ratio, 0.0, 1.0);
+  check_range(p + ".theta_max_deg", l.theta_max_deg, 0.0, 180.0, true, false);
+  check_range(p + ".k_theta_Nm_rad", l.k_theta_Nm_rad, 0.0, 1e9);
+}
+
+namespace {
+
 double norm(const Vec3& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
 }  // namespace
@@ -66,14 +91,9 @@ Json to_json(const Scene& s) {
   j["gravity_m_s2"] = s.gravity_m_s2;
   j["local_damping"] = s.local_damping;
   j["threads"] = s.threads;
-  j["contact"] = law_json(s.contact);
-  j["wall_contact"] = law_json(s.wall_contact);
-  const auto& l = s.links;
-  j["links"] = Json{{"gap_max_m", l.gap_max_m},
-                    {"k_link_N_m", l.k_link_N_m},
-                    {"link_damping_ratio", l.link_damping_ratio},
-                    {"theta_max_deg", l.theta_max_deg},
-                    {"k_theta_Nm_rad", l.k_theta_Nm_rad}};
+  j["contact"] = to_json(s.contact);
+  j["wall_contact"] = to_json(s.wall_contact);
+  j["links"] = to_json(s.links);
   const auto& p = s.particles;
   j["particles"] = Json{{"file", p.file},
                         {"positions_m", p.positions_m},
@@ -109,7 +129,8 @@ Json to_json(const Scene& s) {
                           {"servo_axis", g.servo_axis},
                           {"servo_target_force_N", g.servo_target_force_N},
                           {"servo_gain_m_s_N", g.servo_gain_m_s_N},
-                          {"servo_max_speed_m_s", g.servo_max_speed_m_s}});
+                          {"servo_max_speed_m_s", g.servo_max_speed_m_s},
+                          {"servo_integral_time_s", g.servo_integral_time_s}});
   }
   j["groups"] = groups;
   j["neighbor"] =
@@ -134,18 +155,9 @@ Scene scene_from_json(const Json& j, const std::string& base_dir) {
   r.get("gravity_m_s2", s.gravity_m_s2);
   r.get("local_damping", s.local_damping);
   r.get("threads", s.threads);
-  read_law(r.child("contact"), s.contact);
-  read_law(r.child("wall_contact"), s.wall_contact);
-  {
-    auto c = r.child("links");
-    auto& l = s.links;
-    c.get("gap_max_m", l.gap_max_m);
-    c.get("k_link_N_m", l.k_link_N_m);
-    c.get("link_damping_ratio", l.link_damping_ratio);
-    c.get("theta_max_deg", l.theta_max_deg);
-    c.get("k_theta_Nm_rad", l.k_theta_Nm_rad);
-    c.finish();
-  }
+  read_contact_law(r.child("contact"), s.contact);
+  read_contact_law(r.child("wall_contact"), s.wall_contact);
+  read_link_law(r.child("links"), s.links);
   {
     auto c = r.child("particles");
     auto& p = s.particles;
@@ -204,6 +216,7 @@ Scene scene_from_json(const Json& j, const std::string& base_dir) {
       g.get("servo_target_force_N", grp.servo_target_force_N);
       g.get("servo_gain_m_s_N", grp.servo_gain_m_s_N);
       g.get("servo_max_speed_m_s", grp.servo_max_speed_m_s);
+      g.get("servo_integral_time_s", grp.servo_integral_time_s);
       g.finish();
       s.groups.push_back(grp);
     }
@@ -264,14 +277,9 @@ void Scene::validate() const {
     check(std::isfinite(gravity_m_s2[a]), "dem.gravity_m_s2", core::to_message(Json(gravity_m_s2)), "finite");
   check_range("dem.local_damping", local_damping, 0.0, 1.0, true, false);
   check_range("dem.threads", threads, 0, 4096);
-  validate_law("dem.contact", contact);
-  validate_law("dem.wall_contact", wall_contact);
-  check_range("dem.links.gap_max_m", links.gap_max_m, 0.0, 1.0);
-  check_range("dem.links.k_link_N_m", links.k_link_N_m, 0.0, 1e12, false, true,
-              "the link stiffness must be positive");
-  check_range("dem.links.link_damping_ratio", links.link_damping_ratio, 0.0, 1.0);
-  check_range("dem.links.theta_max_deg", links.theta_max_deg, 0.0, 180.0, true, false);
-  check_range("dem.links.k_theta_Nm_rad", links.k_theta_Nm_rad, 0.0, 1e9);
+  validate_contact_law("dem.contact", contact);
+  validate_contact_law("dem.wall_contact", wall_contact);
+  validate_link_law("dem.links", links);
   check_range("dem.particles.density_kg_m3", particles.density_kg_m3, 0.0, 1e6, false, true,
               "the density (and so the mass) must be positive");
   check_range("dem.particles.density_scale", particles.density_scale, 0.0, 1e12, false, true);
@@ -320,6 +328,7 @@ void Scene::validate() const {
     check_range(p + ".servo_target_force_N", g.servo_target_force_N, 0.0, 1e12);
     check_range(p + ".servo_gain_m_s_N", g.servo_gain_m_s_N, 0.0, 1e12);
     check_range(p + ".servo_max_speed_m_s", g.servo_max_speed_m_s, 0.0, 1e6, false, true);
+    check_range(p + ".servo_integral_time_s", g.servo_integral_time_s, 0.0, 1e6);
   }
   for (std::size_t k = 0; k < walls.size(); ++k) {
     const auto& w = walls[k];

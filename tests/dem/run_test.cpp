@@ -168,6 +168,51 @@ TEST(DemEngine, ServoGroupHoldsItsTargetForce) {
   EXPECT_NEAR(st.force_N[2], 2.0, 0.02 * 2.0);  // beads push the lid up with the target force
 }
 
+// One bead between a floor rising at u (a dilating sample, seen from the
+// platen) and a servo lid. A proportional servo must move at u, so it lags
+// by exactly e = u / G; integral action removes that lag.
+double servo_lag_N(double integral_time_s) {
+  Scene s;
+  s.threads = 1;
+  s.gravity_m_s2 = {0, 0, 0};
+  s.particles.positions_m = {{0, 0, 1e-3}};
+  s.particles.radius_m = {1e-3};
+  s.contact.restitution = 0.3;
+  s.wall_contact = s.contact;
+  Wall floor;
+  floor.normal = {0, 0, 1};
+  floor.group = "floor";
+  Wall lid;
+  lid.point_m = {0, 0, 2e-3};
+  lid.normal = {0, 0, -1};
+  lid.group = "lid";
+  s.walls = {floor, lid};
+  WallGroup fg;
+  fg.name = "floor";
+  fg.mode = GroupMode::Velocity;
+  fg.velocity_m_s = {0, 0, 1e-3};
+  WallGroup lg;
+  lg.name = "lid";
+  lg.mode = GroupMode::Servo;
+  lg.servo_axis = {0, 0, -1};
+  lg.servo_target_force_N = 1.0;
+  lg.servo_gain_m_s_N = 0.01;
+  lg.servo_max_speed_m_s = 1.0;
+  lg.servo_integral_time_s = integral_time_s;
+  s.groups = {fg, lg};
+  s.domain.min_m = {-0.01, -0.01, -0.01};
+  s.domain.max_m = {0.01, 0.01, 0.05};
+  Engine e(s);
+  e.step(static_cast<std::int64_t>(0.05 / e.info().dt_s));
+  return e.group_state(e.group_index("lid")).force_N[2] - 1.0;  // pushed back harder than asked
+}
+
+TEST(DemEngine, ProportionalServoLagsByRateOverGainAndIntegralActionRemovesIt) {
+  const double u = 1e-3, gain = 0.01;
+  EXPECT_NEAR(servo_lag_N(0.0), u / gain, 0.01 * u / gain);  // 0.1 N
+  EXPECT_LT(std::abs(servo_lag_N(0.002)), 1e-3 * u / gain);
+}
+
 Scene small_run_scene() {
   Scene s = box_scene(200, 2);
   s.time.steps = 3000;

@@ -134,6 +134,20 @@ class Engine {
   void set_group_velocity(int group, const Vec3& velocity_m_s);
   /// Changes a servo group's target force.
   void set_servo_target(int group, double force_N);
+  /// Prescribed velocity plus an oscillation A sin(2 pi f (t - t_now)) that
+  /// starts now (tapping); amplitude 0 or f = 0 for none.
+  void set_group_motion(int group, const Vec3& velocity_m_s, const Vec3& amplitude_m = {0, 0, 0},
+                        double frequency_hz = 0.0);
+  /// Switches a group to servo control with these settings (see WallGroup).
+  void set_group_servo(int group, const Vec3& axis, double target_force_N, double gain_m_s_N,
+                       double max_speed_m_s, double integral_time_s = 0.0);
+  /// Moves a group by delta at once (parking a platen right above the beads
+  /// instead of driving it down from far away). Only for walls out of
+  /// contact: a jump into beads creates large overlaps.
+  void shift_group(int group, const Vec3& delta_m);
+  /// Local damping alpha in [0, 1) from the next step on (preparation vs
+  /// shearing); saved with the state.
+  void set_local_damping(double alpha);
 
   Energies energies() const;
   std::vector<ContactRecord> contacts() const;

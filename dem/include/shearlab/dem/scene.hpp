@@ -112,6 +112,10 @@ struct WallGroup {
   double servo_gain_m_s_N = 1.0e-3;
   /// Servo mode: speed limit, m/s, > 0.
   double servo_max_speed_m_s = 0.01;
+  /// Servo mode: integral time T_i, s; > 0 adds integral action
+  /// v = gain (e + (1/T_i) int e dt), which removes the steady lag of a
+  /// proportional servo while the sample dilates; 0 = proportional only.
+  double servo_integral_time_s = 0.0;
 };
 
 /// Where the beads start.
@@ -221,6 +225,14 @@ struct Scene {
 };
 
 core::Json to_json(const Scene& scene);
+core::Json to_json(const ContactLaw& law);
+core::Json to_json(const LinkLaw& law);
+/// Readers and checks of the laws, shared with the direct shear protocol;
+/// path prefixes the key names in messages.
+void read_contact_law(core::JsonReader reader, ContactLaw& law);
+void read_link_law(core::JsonReader reader, LinkLaw& law);
+void validate_contact_law(const std::string& path, const ContactLaw& law);
+void validate_link_law(const std::string& path, const LinkLaw& law);
 /// Defaults + the keys present in j; unknown keys are ConfigErrors.
 Scene scene_from_json(const core::Json& j, const std::string& base_dir = ".");
 

@@ -1,0 +1,29 @@
+// Output helpers shared by dem::run_scene and the direct shear protocol
+// (internal to the dem library).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "shearlab/core/hdf5.hpp"
+#include "shearlab/dem/engine.hpp"
+
+namespace shearlab::dem::detail {
+
+/// "s000000001234": snapshot group names sort by step.
+std::string snap_name(std::int64_t step);
+/// Writes /snapshots/<name> (positions, velocities, ..., contacts and links
+/// when asked) unless it exists; returns the group path.
+std::string write_snapshot(core::H5File& f, const Engine& e, bool contacts);
+/// XDMF sidecar listing every snapshot of the (closed) HDF5 file.
+void write_xdmf(const std::string& h5_path, const std::string& xmf_path);
+/// The /info attributes (bead, chain and link counts, dt and its limit, ...).
+void write_info(core::H5File& f, const EngineInfo& info);
+/// Checks that the checkpoint was written for this configuration (the
+/// complete JSON), copies it over the partial output and opens that for
+/// writing. Throws InputError / OutputError.
+core::H5File reopen_checkpoint(const std::string& ckpt, const std::string& partial, const std::string& cfg);
+/// Copies src to dst through a temporary name and a rename (atomic).
+void copy_atomic(const std::string& src, const std::string& dst);
+
+}  // namespace shearlab::dem::detail

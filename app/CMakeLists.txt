@@ -4,7 +4,8 @@ add_executable(shearlab
   cmd_synth.cpp
   cmd_piv.cpp
   cmd_strain.cpp
-  cmd_dem.cpp)
+  cmd_dem.cpp
+  cmd_dem_sweep.cpp)
 target_link_libraries(shearlab PRIVATE shearlab::core CLI11::CLI11)
 foreach(m synth piv strain dem compare)
   if(TARGET shearlab_${m})

@@ -3,6 +3,7 @@
 
 #include "commands.hpp"
 #include "shearlab/core/error.hpp"
+#include "shearlab/dem/direct_shear.hpp"
 #include "shearlab/dem/scene.hpp"
 #include "shearlab/piv/options.hpp"
 #include "shearlab/strain/options.hpp"
@@ -16,6 +17,7 @@ core::Json default_config(const std::string& module) {
   if (module == "piv") return piv::to_json(piv::PivOptions{});
   if (module == "strain") return strain::to_json(strain::StrainOptions{});
   if (module == "dem") return dem::to_json(dem::Scene{});
+  if (module == "direct_shear") return dem::to_json(dem::DirectShearOptions{});
   throw ConfigError("unknown module '" + module + "' for --defaults");
 }
 
@@ -37,7 +39,8 @@ void register_config(CLI::App& root) {
   auto* cmd = root.add_subcommand(
       "config", "Print a module's default configuration as JSON (edit it, pass it back with --config)");
   auto module = std::make_shared<std::string>();
-  cmd->add_option("--defaults", *module, "Module whose defaults to print: piv, synth, strain, dem")
+  cmd->add_option("--defaults", *module,
+                  "Module whose defaults to print: piv, synth, strain, dem, direct_shear")
       ->required();
   cmd->callback([module] { std::cout << default_config(*module).dump(2) << "\n"; });
 }

@@ -1,11 +1,17 @@
 // shearlab dem: discrete-element simulation of bead chains.
 //   shearlab dem run scene.json -o run.h5 [--set key.path=value ...] [--force] [--resume] [--threads N]
 //   shearlab dem check scene.json [--set ...]
+//   shearlab dem sweep base.json -o dir [--N ...] [--sigma-kpa ...]   (app/cmd_dem_sweep.cpp)
+// A scene with "scene": "direct_shear" runs the direct shear protocol
+// (dem/direct_shear.hpp) and may write its series as CSV (--csv).
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 
 #include "commands.hpp"
+#include "shearlab/core/error.hpp"
+#include "shearlab/core/json_options.hpp"
+#include "shearlab/dem/direct_shear.hpp"
 #include "shearlab/dem/engine.hpp"
 #include "shearlab/dem/run.hpp"
 #include "shearlab/dem/scene.hpp"
@@ -17,6 +23,7 @@ namespace {
 struct DemArgs {
   std::string scene;
   std::string output;
+  std::string csv;
   std::vector<std::string> sets;
   bool force = false;
   bool resume = false;
@@ -24,6 +31,54 @@ struct DemArgs {
   int threads = -1;
   long long stop_after = -1;
 };
+
+/// A direct-shear configuration ("scene": "direct_shear") rather than a
+/// plain engine scene.
+bool is_direct_shear_file(const std::string& path) {
+  return dem::is_direct_shear(core::load_json_file(path));
+}
+
+dem::DirectShearOptions load_direct_shear(const DemArgs& a, core::Json& config) {
+  config = load_config(a.scene, a.sets, "direct_shear");
+  if (a.threads >= 0) config["threads"] = a.threads;
+  return dem::direct_shear_from_json(config);
+}
+
+void run_direct_shear_cmd(const DemArgs& a) {
+  core::Json config;
+  const auto o = load_direct_shear(a, config);
+  dem::RunOptions r;
+  r.output_path = a.output;
+  r.force = a.force;
+  r.resume = a.resume;
+  r.progress = !a.quiet;
+  r.stop_after_step = a.stop_after;
+  const auto s = dem::run_direct_shear(o, config, r, a.csv);
+  if (!a.quiet) {
+    std::fprintf(stderr, "[dem] %s\n", dem::describe(s.run.info).c_str());
+    if (s.run.resumed)
+      std::fprintf(stderr, "[dem] resumed from the checkpoint at step %lld\n",
+                   static_cast<long long>(s.run.resumed_from_step));
+    std::fprintf(stderr, "[dem] %lld steps in %.1f s: %.4g particle-steps/s\n",
+                 static_cast<long long>(s.run.steps), s.run.wall_s, s.run.particle_steps_per_s);
+  }
+  if (s.run.stopped_early) {
+    std::fprintf(stderr, "[dem] stopped after step %lld on request; continue with --resume\n",
+                 static_cast<long long>(s.run.final_step));
+    return;
+  }
+  std::fprintf(
+      stderr,
+      "[dem] direct shear: %zu beads, packing fraction %.4f and height %.5g m after consolidation at "
+      "%.5g Pa; gamma %.4g, peak eta %.4f, final eta %.4f; normal stress within %.2f %%; largest "
+      "inertial number %.3g; %zu beads escaped\n",
+      s.beads, s.packing_fraction, s.height_m, s.normal_stress_Pa, s.final_strain, s.peak_stress_ratio,
+      s.final_stress_ratio, 100 * s.max_stress_error, s.max_inertial_number, s.escaped);
+  std::fprintf(stderr,
+               "[dem] wall time by stage: pour %.1f s, tap %.1f s, consolidate %.1f s, shear %.1f s\n",
+               s.stage_wall_s[0], s.stage_wall_s[1], s.stage_wall_s[2], s.stage_wall_s[3]);
+  std::printf("%s\n", a.output.c_str());
+}
 
 dem::Scene load_scene(const DemArgs& a, core::Json& config) {
   config = load_config(a.scene, a.sets, "dem");
@@ -47,6 +102,8 @@ void register_dem(CLI::App& root) {
   run->add_option("-o,--output", a->output, "Output HDF5 file (an XDMF sidecar .xmf is written beside it)")
       ->required();
   run->add_option("--set", a->sets, "Override a scene key: key.path=value (repeatable)");
+  run->add_option("--csv", a->csv,
+                  "Direct shear scenes: also write the shear series (one row per output interval) as CSV");
   run->add_flag("--force", a->force, "Overwrite an existing output");
   run->add_flag("--resume", a->resume, "Continue from OUTPUT.ckpt if a previous run left one");
   run->add_option("--threads", a->threads, "OpenMP threads (overrides the scene's 'threads'; 0 = default)");
@@ -55,6 +112,10 @@ void register_dem(CLI::App& root) {
                   "Testing aid: stop after this step as if killed (leaves OUTPUT.partial and OUTPUT.ckpt)")
       ->group("");
   run->callback([a] {
+    if (is_direct_shear_file(a->scene)) return run_direct_shear_cmd(*a);
+    if (!a->csv.empty())
+      throw ConfigError("--csv is for direct shear scenes (\"scene\": \"direct_shear\"); '" + a->scene +
+                        "' is a plain engine scene: read its /series from the HDF5 file");
     core::Json config;
     const dem::Scene scene = load_scene(*a, config);
     dem::RunOptions o;
@@ -88,10 +149,17 @@ void register_dem(CLI::App& root) {
   check->add_option("--threads", a->threads, "OpenMP threads");
   check->callback([a] {
     core::Json config;
+    if (is_direct_shear_file(a->scene)) {
+      const auto o = load_direct_shear(*a, config);
+      dem::Engine e(dem::direct_shear_scene(o));
+      std::printf("%s\n", dem::describe(e.info()).c_str());
+      return;
+    }
     const dem::Scene scene = load_scene(*a, config);
     dem::Engine e(scene);
     std::printf("%s\n", dem::describe(e.info()).c_str());
   });
+  register_dem_sweep(dem_cmd);
 }
 
 }  // namespace shearlab::app

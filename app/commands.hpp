@@ -15,6 +15,8 @@ void register_synth(CLI::App& root);
 void register_piv(CLI::App& root);
 void register_strain(CLI::App& root);
 void register_dem(CLI::App& root);
+/// `shearlab dem sweep` (app/cmd_dem_sweep.cpp), added under the dem command.
+void register_dem_sweep(CLI::App* dem_cmd);
 
 /// Default configuration of a module as JSON ("piv", "strain", ...), the
 /// same form --config accepts. Throws ConfigError for an unknown module.

@@ -2,7 +2,9 @@ add_library(shearlab_dem
   src/scene.cpp
   src/engine.cpp
   src/run.cpp
-  src/chain_growth.cpp)
+  src/chain_growth.cpp
+  src/direct_shear.cpp
+  src/sweep.cpp)
 add_library(shearlab::dem ALIAS shearlab_dem)
 target_include_directories(shearlab_dem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(shearlab_dem PUBLIC shearlab::core PRIVATE OpenMP::OpenMP_CXX)

@@ -121,7 +121,8 @@ struct Figure::Impl {
   }
 };
 
-Figure::Figure(double x0, double x1, double y0, double y1, int plot_width_px, bool y_up) : impl_(new Impl) {
+Figure::Figure(double x0, double x1, double y0, double y1, int plot_width_px, bool y_up, int plot_height_px)
+    : impl_(new Impl) {
   auto& m = *impl_;
   if (!(x1 > x0)) x1 = x0 + 1;
   if (!(y1 > y0)) y1 = y0 + 1;
@@ -133,6 +134,7 @@ Figure::Figure(double x0, double x1, double y0, double y1, int plot_width_px, bo
   m.pw = std::max(100, plot_width_px);
   m.ph = std::max(60, static_cast<int>(std::lround(m.pw * (y1 - y0) / (x1 - x0))));
   m.ph = std::min(m.ph, 4 * m.pw);
+  if (plot_height_px > 0) m.ph = std::max(60, plot_height_px);
   m.canvas = cv::Mat(m.top + m.ph + m.bottom, m.left + m.pw + m.right, CV_8UC3, cv::Scalar(255, 255, 255));
   cv::rectangle(m.canvas, m.plot_rect(), cv::Scalar(235, 235, 235), cv::FILLED);
 }
@@ -309,6 +311,30 @@ void Figure::scale_arrow(double length_data, double scale, const std::string& la
 void Figure::save_png(const std::string& path) const {
   AtomicPath out(path);
   if (!cv::imwrite(out.temp(), impl_->canvas)) throw OutputError("cannot write PNG '" + path + "'");
+  out.commit();
+}
+
+void tile_pngs(const std::vector<std::string>& inputs, int columns, const std::string& output) {
+  if (inputs.empty()) throw ConfigError("tile_pngs: no input images for '" + output + "'");
+  if (columns < 1) throw ConfigError("tile_pngs: columns = " + std::to_string(columns) + " must be >= 1");
+  std::vector<cv::Mat> images;
+  int w = 0, h = 0;
+  for (const auto& p : inputs) {
+    cv::Mat m = cv::imread(p, cv::IMREAD_COLOR);
+    if (m.empty()) throw InputError("cannot read image '" + p + "'");
+    w = std::max(w, m.cols);
+    h = std::max(h, m.rows);
+    images.push_back(m);
+  }
+  const int n = static_cast<int>(images.size());
+  const int cols = std::min(columns, n), rows = (n + cols - 1) / cols;
+  cv::Mat canvas(rows * h, cols * w, CV_8UC3, cv::Scalar(255, 255, 255));
+  for (int k = 0; k < n; ++k) {
+    const cv::Mat& m = images[static_cast<std::size_t>(k)];
+    m.copyTo(canvas(cv::Rect((k % cols) * w, (k / cols) * h, m.cols, m.rows)));
+  }
+  AtomicPath out(output);
+  if (!cv::imwrite(out.temp(), canvas)) throw OutputError("cannot write PNG '" + output + "'");
   out.commit();
 }
 

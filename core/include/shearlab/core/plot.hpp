@@ -31,7 +31,11 @@ std::pair<double, double> auto_range(const std::vector<double>& values, bool sym
 
 class Figure {
  public:
-  Figure(double x0, double x1, double y0, double y1, int plot_width_px = 800, bool y_up = false);
+  /// The plot area is plot_width_px wide and, by default (plot_height_px <=
+  /// 0), as high as keeps one data unit the same length on both axes (maps,
+  /// fields); pass plot_height_px for graphs whose axes have different units.
+  Figure(double x0, double x1, double y0, double y1, int plot_width_px = 800, bool y_up = false,
+         int plot_height_px = 0);
   ~Figure();
   Figure(const Figure&) = delete;
   Figure& operator=(const Figure&) = delete;
@@ -71,5 +75,11 @@ class Figure {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// Tiles PNG images into one, row by row, `columns` per row (the last row
+/// padded with white), each cell the size of the largest input; written
+/// atomically. For grids of panels drawn one Figure each. Throws InputError
+/// if an input cannot be read, ConfigError if inputs is empty or columns < 1.
+void tile_pngs(const std::vector<std::string>& inputs, int columns, const std::string& output);
 
 }  // namespace shearlab::core

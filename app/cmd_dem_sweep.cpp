@@ -1,0 +1,98 @@
+// shearlab dem sweep: the paper's matrix of direct shear tests and its
+// figures (docs/dem.md, "Sweep").
+//   shearlab dem sweep BASE.json -o DIR [--N 1,4,8,10,12,24] [--sigma-kpa 30,60,100]
+//                      [--set key=value ...] [--threads T] [--force] [-q]
+//   shearlab dem sweep --plot-only -o DIR
+#include <cstdio>
+#include <memory>
+
+#include "commands.hpp"
+#include "shearlab/core/error.hpp"
+#include "shearlab/core/fs.hpp"
+#include "shearlab/dem/sweep.hpp"
+
+namespace shearlab::app {
+
+namespace {
+
+struct SweepArgs {
+  std::string base;
+  std::string output;
+  std::vector<int> beads_per_chain = dem::SweepOptions{}.beads_per_chain;
+  std::vector<double> normal_stress_kPa = dem::SweepOptions{}.normal_stress_kPa;
+  std::vector<std::string> sets;
+  double hardening_from_strain = dem::SweepOptions{}.hardening_from_strain;
+  int threads = -1;
+  bool force = false;
+  bool quiet = false;
+  bool plot_only = false;
+};
+
+void print_outputs(const dem::SweepOutputs& o) {
+  std::printf("%s\n%s\n%s\n", o.strain_png.c_str(), o.dilatancy_png.c_str(), o.summary_csv.c_str());
+}
+
+}  // namespace
+
+void register_dem_sweep(CLI::App* dem_cmd) {
+  auto a = std::make_shared<SweepArgs>();
+  auto* cmd = dem_cmd->add_subcommand(
+      "sweep",
+      "Direct shear tests for every chain length N and normal stress, then the paper's stress-ratio figures "
+      "(resumable: finished runs are skipped)");
+  cmd->add_option("base", a->base,
+                  "Direct-shear config JSON (\"scene\": \"direct_shear\"; see 'shearlab config --defaults "
+                  "direct_shear'); not needed with --plot-only");
+  cmd->add_option("-o,--output", a->output, "Output folder: one N<N>_<sigma>kPa.h5/.csv per run, figures")
+      ->required();
+  cmd->add_option("--N", a->beads_per_chain, "Chain lengths (beads per chain), comma-separated")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--sigma-kpa", a->normal_stress_kPa, "Normal stresses in kPa, comma-separated")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--set", a->sets, "Override a key of BASE for every run: key.path=value (repeatable)");
+  cmd->add_option("--threads", a->threads,
+                  "OpenMP threads per run (overrides BASE's 'threads'; 0 = default)");
+  cmd->add_option("--hardening-from", a->hardening_from_strain,
+                  "summary.csv 'hardening' = eta(final) - eta(gamma = this strain)")
+      ->capture_default_str();
+  cmd->add_flag("--force", a->force, "Rerun every case, overwriting finished runs and ignoring checkpoints");
+  cmd->add_flag("--plot-only", a->plot_only,
+                "Only redraw the figures and summary.csv from the CSVs in the output folder");
+  cmd->add_flag("-q,--quiet", a->quiet, "No progress lines");
+  cmd->callback([a] {
+    if (a->plot_only) {
+      if (!a->base.empty())
+        throw ConfigError("--plot-only reads the CSVs in -o DIR: drop the config '" + a->base + "'");
+      core::check(a->hardening_from_strain > 0, "--hardening-from", a->hardening_from_strain, "> 0");
+      print_outputs(dem::plot_sweep(a->output, a->hardening_from_strain));
+      return;
+    }
+    if (a->base.empty())
+      throw ConfigError("dem sweep needs the direct-shear config BASE.json (or --plot-only to redraw)");
+    dem::SweepOptions o;
+    o.beads_per_chain = a->beads_per_chain;
+    o.normal_stress_kPa = a->normal_stress_kPa;
+    o.output_dir = a->output;
+    o.force = a->force;
+    o.progress = !a->quiet;
+    o.hardening_from_strain = a->hardening_from_strain;
+    o.validate();  // before reading BASE: a bad matrix is the quicker message
+    for (const auto& set : a->sets)
+      for (const char* key : {"sample.beads_per_chain=", "shear.normal_stress_Pa="})
+        if (set.rfind(key, 0) == 0)
+          throw ConfigError("--set " + set + " conflicts with the sweep matrix: use --N and --sigma-kpa");
+    core::ensure_dir(o.output_dir);
+    core::Json config = load_config(a->base, a->sets, "direct_shear");
+    if (a->threads >= 0) config["threads"] = a->threads;
+    const dem::SweepSummary s = dem::run_sweep(config, o);
+    for (const auto& w : s.warnings) std::fprintf(stderr, "[sweep] warning: %s\n", w.c_str());
+    if (!a->quiet)
+      std::fprintf(stderr, "[sweep] %zu runs: %zu ran, %zu resumed, %zu finished before\n", s.cases, s.ran,
+                   s.resumed, s.skipped);
+    print_outputs(s.outputs);
+  });
+}
+
+}  // namespace shearlab::app

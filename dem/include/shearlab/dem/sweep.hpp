@@ -1,0 +1,174 @@
+// The paper's matrix of direct shear tests (`../shared/seeds/`, Figs. 2-3):
+// every chain length N against every normal stress sigma_n, one
+// run_direct_shear() each, then the two paper figures and a table. This is
+// what `shearlab dem sweep` calls.
+//
+//   dem::SweepOptions o;                         // N = 1..24, 30/60/100 kPa
+//   o.output_dir = "sweep";
+//   auto s = dem::run_sweep(base_config, o);     // runs, plots, summary.csv
+//
+// Files in the output folder, for each case (N, sigma) the stem
+// "N<N>_<sigma>kPa" (sigma printed as an integer when integral, else with
+// up to 10 significant digits: "N12_30kPa", "N1_30.88kPa"):
+//   <stem>.h5            the run (dem::run_direct_shear); its presence means
+//                        "finished": a later sweep skips the case
+//   <stem>.h5.ckpt       checkpoint of an unfinished run: a later sweep
+//                        continues it (RunOptions::resume)
+//   <stem>.csv           the shear series (columns direct_shear_columns())
+//   <stem>.summary.json  the run's DirectShearSummary figures (beads, wall
+//                        time, ...), written when the run finishes
+// and for the whole folder (every <stem>.csv present, not only this matrix,
+// so a sweep extended in several invocations plots as one):
+//   stress_ratio_strain.png     Fig. 2: eta vs shear strain gamma, one
+//                               panel per N, one line per sigma_n
+//   stress_ratio_dilatancy.png  Fig. 3: eta vs dilatancy dh/d(delta)
+//   summary.csv                 one row per case (SweepRow)
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "shearlab/core/json_options.hpp"
+#include "shearlab/dem/direct_shear.hpp"
+#include "shearlab/dem/run.hpp"
+
+namespace shearlab::dem {
+
+struct SweepOptions {
+  /// Chain lengths N (beads per chain), each >= 1; duplicates are dropped.
+  /// Default: the paper's simulated lengths.
+  std::vector<int> beads_per_chain{1, 4, 8, 10, 12, 24};
+  /// Normal stresses sigma_n, kPa, each > 0; duplicates are dropped. The
+  /// paper's experiments span 30.88 to 100.75 kPa.
+  std::vector<double> normal_stress_kPa{30, 60, 100};
+  /// Output folder, created if missing (required).
+  std::string output_dir;
+  /// Rerun every case, overwriting finished runs and ignoring checkpoints.
+  bool force = false;
+  /// "[sweep] run k/M ..." lines and each run's own progress on stderr.
+  bool progress = true;
+  /// Shear strain gamma at which the reference stress ratio of the
+  /// "hardening" column is read, > 0 (see SweepRow::hardening).
+  double hardening_from_strain = 0.05;
+
+  /// Throws ConfigError naming the offending value (empty matrix, N < 1,
+  /// sigma <= 0, no output folder, hardening_from_strain <= 0).
+  void validate() const;
+};
+
+/// One cell of the matrix and its files.
+struct SweepCase {
+  int beads_per_chain = 1;
+  double normal_stress_kPa = 0;
+  std::string stem;          ///< "N12_30kPa"
+  std::string h5_path;       ///< <dir>/<stem>.h5
+  std::string csv_path;      ///< <dir>/<stem>.csv
+  std::string summary_path;  ///< <dir>/<stem>.summary.json
+};
+
+/// What a sweep does with a case.
+enum class SweepCaseState {
+  Run,     ///< no finished output: run it
+  Resume,  ///< <stem>.h5.ckpt left by an unfinished run: continue it
+  Done,    ///< <stem>.h5 exists: skip it
+};
+
+/// "30", "30.88", "100.75": sigma in kPa as it appears in file names.
+std::string format_kpa(double kpa);
+/// "N12_30kPa".
+std::string sweep_stem(int beads_per_chain, double normal_stress_kPa);
+SweepCase sweep_case(const std::string& dir, int beads_per_chain, double normal_stress_kPa);
+/// The matrix in run order: N outer, sigma inner, each in the order given.
+std::vector<SweepCase> sweep_cases(const SweepOptions& o);
+SweepCaseState sweep_case_state(const SweepCase& c, bool force);
+/// Cases whose <stem>.csv is in dir, sorted by N then sigma (names that do
+/// not parse as a stem are ignored). Empty if dir is missing.
+std::vector<SweepCase> find_sweep_cases(const std::string& dir);
+
+/// The base configuration with sample.beads_per_chain = N and
+/// shear.normal_stress_Pa = sigma * 1000 (rounded to 1 mPa so 30.88 kPa
+/// gives 30880 Pa exactly).
+core::Json sweep_case_config(const core::Json& base_config, const SweepCase& c);
+
+/// How a sweep runs one case; injectable so the bookkeeping can be tested
+/// without the DEM.
+struct SweepRunner {
+  /// Throws ConfigError if config is not a valid case; called for every case
+  /// before the first run, so a typo fails at once. May be empty.
+  std::function<void(const core::Json& config)> check;
+  /// Runs the case writing c.h5_path (as options.output_path) and c.csv_path.
+  std::function<DirectShearSummary(const core::Json& config, const SweepCase& c, const RunOptions& options)>
+      run;
+};
+
+/// direct_shear_from_json() and run_direct_shear().
+SweepRunner direct_shear_runner();
+
+/// One row of summary.csv. NaN where a value is not available.
+struct SweepRow {
+  int beads_per_chain = 0;
+  double normal_stress_kPa = 0;
+  /// Bead count, from <stem>.summary.json.
+  double beads = 0;
+  /// Column packing_fraction of the first series row (start of shearing).
+  double packing_fraction = 0;
+  /// Largest stress ratio eta = tau / sigma and the shear strain where it is
+  /// reached (raw series, no smoothing).
+  double peak_stress_ratio = 0, strain_at_peak = 0;
+  /// Shear strain and stress ratio of the last row (with a finite eta).
+  double final_strain = 0, final_stress_ratio = 0;
+  /// eta(final) - eta(gamma = hardening_from_strain), eta interpolated
+  /// linearly in gamma: > 0 strain hardening (long chains), < 0 softening
+  /// after the peak (loose beads, N = 1). NaN if the run ends before that
+  /// strain.
+  double hardening = 0;
+  /// Last finite dilatancy dh/d(delta) (the centred window leaves the last
+  /// rows NaN).
+  double final_dilatancy = 0;
+  /// Largest column inertial_number (quasi-static: << 1e-3).
+  double max_inertial_number = 0;
+  /// Wall-clock time of the run, s, from <stem>.summary.json; of the last
+  /// invocation only when the run was resumed.
+  double wall_s = 0;
+};
+
+/// Header of summary.csv, in order.
+const std::vector<std::string>& sweep_summary_columns();
+
+/// The row of a case from its CSV (and its summary.json if present).
+/// Throws InputError naming the CSV if it is missing, empty or lacks a
+/// column.
+SweepRow summarize_case(const SweepCase& c, double hardening_from_strain = 0.05);
+
+struct SweepOutputs {
+  std::string strain_png, dilatancy_png, summary_csv;
+  std::vector<SweepRow> rows;
+};
+
+/// Writes the two figures and summary.csv in dir for the given cases
+/// (overwriting earlier ones: they are derived files). Throws InputError
+/// if cases is empty.
+SweepOutputs write_sweep_outputs(const std::vector<SweepCase>& cases, const std::string& dir,
+                                 double hardening_from_strain = 0.05);
+
+struct SweepSummary {
+  std::size_t cases = 0;    ///< cases in the matrix
+  std::size_t ran = 0;      ///< run from the start
+  std::size_t resumed = 0;  ///< continued from a checkpoint
+  std::size_t skipped = 0;  ///< finished before
+  std::vector<std::string> warnings;
+  SweepOutputs outputs;
+};
+
+/// Runs every case of the matrix not finished before (see SweepCaseState),
+/// then write_sweep_outputs() over every <stem>.csv in o.output_dir. A run
+/// that throws stops the sweep (finished cases stay; rerun to continue).
+SweepSummary run_sweep(const core::Json& base_config, const SweepOptions& o,
+                       const SweepRunner& runner = direct_shear_runner());
+
+/// write_sweep_outputs() over the CSVs already in dir; throws InputError
+/// "no N*_*kPa.csv in DIR: run the sweep first" if there are none.
+SweepOutputs plot_sweep(const std::string& dir, double hardening_from_strain = 0.05);
+
+}  // namespace shearlab::dem

@@ -1,0 +1,514 @@
+#include "shearlab/dem/sweep.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <regex>
+#include <set>
+
+#include "shearlab/core/csv.hpp"
+#include "shearlab/core/error.hpp"
+#include "shearlab/core/fs.hpp"
+#include "shearlab/core/hdf5.hpp"
+#include "shearlab/core/plot.hpp"
+
+namespace shearlab::dem {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Panel size: the grid's cells are all alike, so one figure's panels compare.
+constexpr int kPanelPlotWidthPx = 420;
+constexpr int kPanelPlotHeightPx = 300;
+
+// One colour per normal stress, fixed by its rank among the sweep's
+// stresses (matplotlib's tab10), so a stress keeps its colour in every panel.
+const core::Rgb kPalette[] = {{31, 119, 180},  {255, 127, 14}, {44, 160, 44},   {214, 39, 40},
+                              {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {127, 127, 127},
+                              {188, 189, 34},  {23, 190, 207}};
+
+template <class T>
+std::vector<T> unique_in_order(const std::vector<T>& v) {
+  std::vector<T> out;
+  for (const T& x : v)
+    if (std::find(out.begin(), out.end(), x) == out.end()) out.push_back(x);
+  return out;
+}
+
+std::string format_double(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+// True if path starts with the HDF5 signature (so a stray file of that name
+// is not handed to the HDF5 library).
+bool is_hdf5(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char b[8] = {};
+  return in.read(b, 8) && std::string(b, 8) == std::string("\x89HDF\r\n\x1a\n", 8);
+}
+
+// The series of one case as read from its CSV: only the columns used here;
+// absent optional columns are all-NaN.
+struct Series {
+  std::vector<double> strain, eta, dilatancy, packing, inertial;
+};
+
+Series read_series(const SweepCase& c) {
+  if (!core::file_exists(c.csv_path))
+    throw InputError("'" + c.csv_path + "' is missing: rerun the sweep for N = " +
+                     std::to_string(c.beads_per_chain) + ", " + format_kpa(c.normal_stress_kPa) + " kPa");
+  const core::CsvTable t = core::read_csv(c.csv_path);
+  if (t.rows() == 0)
+    throw InputError("'" + c.csv_path + "' has no rows: delete it and its .h5, then rerun the sweep");
+  Series s;
+  s.strain = t.column("shear_strain", c.csv_path);
+  s.eta = t.column("stress_ratio", c.csv_path);
+  auto optional = [&](const char* name) {
+    return t.find(name) >= 0 ? t.column(name, c.csv_path) : std::vector<double>(t.rows(), kNaN);
+  };
+  s.dilatancy = optional("dilatancy");
+  s.packing = optional("packing_fraction");
+  s.inertial = optional("inertial_number");
+  return s;
+}
+
+// Linear interpolation of y at x = x0 along a series increasing in x,
+// skipping non-finite points; NaN if the series does not reach x0.
+double interpolate_at(const std::vector<double>& x, const std::vector<double>& y, double x0) {
+  double xa = kNaN, ya = kNaN;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    if (!std::isfinite(x[k]) || !std::isfinite(y[k])) continue;
+    if (x[k] >= x0) {
+      if (x[k] == x0 || !std::isfinite(xa)) return x[k] == x0 ? y[k] : kNaN;
+      return ya + (y[k] - ya) * (x0 - xa) / (x[k] - xa);
+    }
+    xa = x[k];
+    ya = y[k];
+  }
+  return kNaN;
+}
+
+SweepRow row_from_series(const SweepCase& c, const Series& s, double hardening_from_strain) {
+  SweepRow r;
+  r.beads_per_chain = c.beads_per_chain;
+  r.normal_stress_kPa = c.normal_stress_kPa;
+  r.beads = kNaN;
+  r.wall_s = kNaN;
+  r.packing_fraction = s.packing.empty() ? kNaN : s.packing.front();
+  r.peak_stress_ratio = r.strain_at_peak = r.final_strain = r.final_stress_ratio = kNaN;
+  for (std::size_t k = 0; k < s.eta.size(); ++k) {
+    if (!std::isfinite(s.eta[k]) || !std::isfinite(s.strain[k])) continue;
+    if (!(s.eta[k] <= r.peak_stress_ratio)) {  // also replaces the initial NaN
+      r.peak_stress_ratio = s.eta[k];
+      r.strain_at_peak = s.strain[k];
+    }
+    r.final_strain = s.strain[k];
+    r.final_stress_ratio = s.eta[k];
+  }
+  r.hardening = r.final_stress_ratio - interpolate_at(s.strain, s.eta, hardening_from_strain);
+  r.final_dilatancy = kNaN;
+  for (double d : s.dilatancy)
+    if (std::isfinite(d)) r.final_dilatancy = d;
+  r.max_inertial_number = kNaN;
+  for (double i : s.inertial)
+    if (std::isfinite(i) && !(i <= r.max_inertial_number)) r.max_inertial_number = i;
+  if (core::file_exists(c.summary_path)) {
+    const core::Json j = core::load_json_file(c.summary_path);
+    if (j.contains("beads") && j["beads"].is_number()) r.beads = j["beads"].get<double>();
+    if (j.contains("wall_s") && j["wall_s"].is_number()) r.wall_s = j["wall_s"].get<double>();
+  } else if (is_hdf5(c.h5_path)) {
+    // A run made without the sweep (shearlab dem run): the same figures
+    // from the attributes run_direct_shear() writes.
+    const auto f = core::H5File::open(c.h5_path);
+    if (f.has_attr("/info", "beads")) r.beads = f.attr_double("/info", "beads");
+    if (f.has_attr("/direct_shear", "wall_s_this_invocation"))
+      r.wall_s = f.attr_double("/direct_shear", "wall_s_this_invocation");
+  }
+  return r;
+}
+
+void write_case_summary(const SweepCase& c, const DirectShearSummary& s) {
+  core::Json j;
+  j["beads_per_chain"] = c.beads_per_chain;
+  j["normal_stress_kPa"] = c.normal_stress_kPa;
+  j["beads"] = s.beads;
+  j["packing_fraction"] = s.packing_fraction;
+  j["height_m"] = s.height_m;
+  j["normal_stress_Pa"] = s.normal_stress_Pa;
+  j["max_stress_error"] = s.max_stress_error;
+  j["max_inertial_number"] = s.max_inertial_number;
+  j["escaped"] = s.escaped;
+  j["final_strain"] = s.final_strain;
+  j["peak_stress_ratio"] = s.peak_stress_ratio;
+  j["final_stress_ratio"] = s.final_stress_ratio;
+  j["wall_s"] = s.run.wall_s;
+  j["steps"] = s.run.steps;
+  j["final_step"] = s.run.final_step;
+  j["resumed"] = s.run.resumed;
+  j["warnings"] = s.warnings;
+  core::write_text_atomic(c.summary_path, j.dump(2) + "\n");
+}
+
+// Temporary panel images beside the figures, removed however the drawing
+// ends.
+class PanelFiles {
+ public:
+  PanelFiles(std::string dir, std::string tag) : dir_(std::move(dir)), tag_(std::move(tag)) {}
+  ~PanelFiles() {
+    std::error_code ec;
+    for (const auto& p : paths_) fs::remove(p, ec);
+  }
+  PanelFiles(const PanelFiles&) = delete;
+  PanelFiles& operator=(const PanelFiles&) = delete;
+  std::string next() {
+    paths_.push_back(dir_ + "/.tmp-" + std::to_string(getpid()) + "-" + tag_ + "-panel" +
+                     std::to_string(paths_.size()) + ".png");
+    return paths_.back();
+  }
+  const std::vector<std::string>& paths() const { return paths_; }
+
+ private:
+  std::string dir_, tag_;
+  std::vector<std::string> paths_;
+};
+
+// Range of the finite values of all series, padded by pad (fraction of the
+// span) on each side.
+std::pair<double, double> padded_range(const std::vector<const std::vector<double>*>& series, double pad) {
+  std::vector<double> all;
+  for (const auto* s : series) all.insert(all.end(), s->begin(), s->end());
+  auto [lo, hi] = core::auto_range(all);
+  const double span = hi - lo;
+  return {lo - pad * span, hi + pad * span};
+}
+
+struct Panel {
+  int beads_per_chain;
+  std::vector<std::size_t> cases;  // indices into the case list, by sigma
+};
+
+// Grid of panels: one row up to 3, 2 x 2 for 4 (as the paper's Figs. 2-3),
+// else 3 per row.
+int grid_columns(std::size_t panels) {
+  if (panels <= 3) return static_cast<int>(panels);
+  return panels == 4 ? 2 : 3;
+}
+
+// One figure: a panel per N, x from x_of, y = eta, a coloured line per
+// sigma. The axis ranges are shared by all panels.
+void draw_figure(const std::vector<SweepCase>& cases, const std::vector<Series>& series,
+                 const std::vector<Panel>& panels, const std::vector<double>& stresses,
+                 std::vector<double> Series::*x_of, std::pair<double, double> x_range,
+                 std::pair<double, double> y_range, const std::string& xlabel, const std::string& dir,
+                 const std::string& output, const std::string& tag) {
+  PanelFiles files(dir, tag);
+  for (const Panel& p : panels) {
+    core::Figure fig(x_range.first, x_range.second, y_range.first, y_range.second, kPanelPlotWidthPx, true,
+                     kPanelPlotHeightPx);
+    fig.title("N = " + std::to_string(p.beads_per_chain));
+    fig.axes(xlabel, "stress ratio eta");
+    std::vector<std::pair<core::Rgb, std::string>> legend;
+    for (std::size_t k : p.cases) {
+      const auto rank = static_cast<std::size_t>(
+          std::find(stresses.begin(), stresses.end(), cases[k].normal_stress_kPa) - stresses.begin());
+      const core::Rgb colour = kPalette[rank % (sizeof kPalette / sizeof kPalette[0])];
+      fig.line(series[k].*x_of, series[k].eta, colour, 2);
+      legend.push_back({colour, format_kpa(cases[k].normal_stress_kPa) + " kPa"});
+    }
+    fig.legend(legend);
+    fig.save_png(files.next());
+  }
+  core::tile_pngs(files.paths(), grid_columns(panels.size()), output);
+}
+
+// The runner's one-line error with the case it belongs to and, for a
+// checkpoint that cannot be continued (another BASE, --set or --threads),
+// how to start the case over.
+DirectShearSummary run_case(const SweepRunner& runner, const core::Json& config, const SweepCase& c,
+                            const RunOptions& ro) {
+  auto context = [&](const Error& e) {
+    std::string m = "sweep case " + c.stem + ": " + e.what();
+    if (ro.resume)
+      m += " (a sweep continues a checkpoint only with the same BASE, --set and --threads; delete '" +
+           c.h5_path + ".ckpt' to start this case over)";
+    return m;
+  };
+  try {
+    return runner.run(config, c, ro);
+  } catch (const ConfigError& e) {
+    throw ConfigError(context(e));
+  } catch (const InputError& e) {
+    throw InputError(context(e));
+  } catch (const OutputError& e) {
+    throw OutputError(context(e));
+  }
+}
+
+}  // namespace
+
+void SweepOptions::validate() const {
+  if (beads_per_chain.empty() || normal_stress_kPa.empty())
+    throw ConfigError(
+        "the sweep matrix is empty: give at least one chain length (--N) and one normal stress "
+        "(--sigma-kpa)");
+  for (int n : beads_per_chain) core::check(n >= 1, "--N", n, ">= 1 (beads per chain)");
+  for (double s : normal_stress_kPa)
+    core::check(std::isfinite(s) && s > 0, "--sigma-kpa", format_double(s), "> 0 (normal stress, kPa)");
+  if (output_dir.empty()) throw ConfigError("the sweep needs an output folder: pass -o DIR");
+  core::check(std::isfinite(hardening_from_strain) && hardening_from_strain > 0,
+              "sweep hardening_from_strain", hardening_from_strain, "> 0");
+}
+
+std::string format_kpa(double kpa) {
+  const double r = std::round(kpa);
+  if (std::abs(kpa - r) <= 1e-9 * std::max(1.0, std::abs(kpa))) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%lld", static_cast<long long>(r));
+    return buf;
+  }
+  return format_double(kpa);
+}
+
+std::string sweep_stem(int beads_per_chain, double normal_stress_kPa) {
+  return "N" + std::to_string(beads_per_chain) + "_" + format_kpa(normal_stress_kPa) + "kPa";
+}
+
+SweepCase sweep_case(const std::string& dir, int beads_per_chain, double normal_stress_kPa) {
+  SweepCase c;
+  c.beads_per_chain = beads_per_chain;
+  c.normal_stress_kPa = normal_stress_kPa;
+  c.stem = sweep_stem(beads_per_chain, normal_stress_kPa);
+  const std::string base = (fs::path(dir) / c.stem).string();
+  c.h5_path = base + ".h5";
+  c.csv_path = base + ".csv";
+  c.summary_path = base + ".summary.json";
+  return c;
+}
+
+std::vector<SweepCase> sweep_cases(const SweepOptions& o) {
+  std::vector<SweepCase> out;
+  for (int n : unique_in_order(o.beads_per_chain))
+    for (double s : unique_in_order(o.normal_stress_kPa)) out.push_back(sweep_case(o.output_dir, n, s));
+  return out;
+}
+
+SweepCaseState sweep_case_state(const SweepCase& c, bool force) {
+  if (force) return SweepCaseState::Run;
+  if (core::file_exists(c.h5_path)) return SweepCaseState::Done;
+  if (core::file_exists(c.h5_path + ".ckpt")) return SweepCaseState::Resume;
+  return SweepCaseState::Run;
+}
+
+std::vector<SweepCase> find_sweep_cases(const std::string& dir) {
+  std::vector<SweepCase> out;
+  if (!core::is_directory(dir)) return out;
+  static const std::regex stem(R"(N([0-9]+)_([0-9]+(\.[0-9]+)?)kPa\.csv)");
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    const std::string name = e.path().filename().string();
+    std::smatch m;
+    if (!std::regex_match(name, m, stem)) continue;
+    const long n = std::stol(m[1].str());
+    const double s = std::stod(m[2].str());
+    if (n < 1 || n > std::numeric_limits<int>::max() || !(s > 0)) continue;
+    SweepCase c = sweep_case(dir, static_cast<int>(n), s);
+    // "N01_30.0kPa.csv" parses but is not the stem we would write: skip it
+    // rather than read a file under another name.
+    if (c.stem + ".csv" != name) continue;
+    out.push_back(c);
+  }
+  std::sort(out.begin(), out.end(), [](const SweepCase& a, const SweepCase& b) {
+    return a.beads_per_chain != b.beads_per_chain ? a.beads_per_chain < b.beads_per_chain
+                                                  : a.normal_stress_kPa < b.normal_stress_kPa;
+  });
+  return out;
+}
+
+core::Json sweep_case_config(const core::Json& base_config, const SweepCase& c) {
+  core::Json j = base_config;
+  if (!j.contains("sample") || !j["sample"].is_object()) j["sample"] = core::Json::object();
+  if (!j.contains("shear") || !j["shear"].is_object()) j["shear"] = core::Json::object();
+  j["sample"]["beads_per_chain"] = c.beads_per_chain;
+  j["shear"]["normal_stress_Pa"] = std::round(c.normal_stress_kPa * 1e6) / 1e3;
+  return j;
+}
+
+SweepRunner direct_shear_runner() {
+  SweepRunner r;
+  r.check = [](const core::Json& config) { (void)direct_shear_from_json(config); };
+  r.run = [](const core::Json& config, const SweepCase& c, const RunOptions& options) {
+    return run_direct_shear(direct_shear_from_json(config), config, options, c.csv_path);
+  };
+  return r;
+}
+
+const std::vector<std::string>& sweep_summary_columns() {
+  static const std::vector<std::string> names = {"N",
+                                                 "normal_stress_kPa",
+                                                 "beads",
+                                                 "packing_fraction",
+                                                 "peak_stress_ratio",
+                                                 "strain_at_peak",
+                                                 "final_strain",
+                                                 "final_stress_ratio",
+                                                 "hardening",
+                                                 "final_dilatancy",
+                                                 "max_inertial_number",
+                                                 "wall_s"};
+  return names;
+}
+
+SweepRow summarize_case(const SweepCase& c, double hardening_from_strain) {
+  return row_from_series(c, read_series(c), hardening_from_strain);
+}
+
+SweepOutputs write_sweep_outputs(const std::vector<SweepCase>& cases, const std::string& dir,
+                                 double hardening_from_strain) {
+  if (cases.empty()) throw InputError("no N*_*kPa.csv in '" + dir + "': run the sweep first");
+  core::ensure_dir(dir);
+  std::vector<Series> series;
+  SweepOutputs out;
+  for (const auto& c : cases) {
+    series.push_back(read_series(c));
+    out.rows.push_back(row_from_series(c, series.back(), hardening_from_strain));
+  }
+
+  // Panels by N, curves by sigma, both ascending; colours by sigma's rank.
+  std::vector<std::size_t> order(cases.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return cases[a].beads_per_chain != cases[b].beads_per_chain
+               ? cases[a].beads_per_chain < cases[b].beads_per_chain
+               : cases[a].normal_stress_kPa < cases[b].normal_stress_kPa;
+  });
+  std::vector<Panel> panels;
+  std::set<double> stress_set;
+  for (std::size_t k : order) {
+    if (panels.empty() || panels.back().beads_per_chain != cases[k].beads_per_chain)
+      panels.push_back({cases[k].beads_per_chain, {}});
+    panels.back().cases.push_back(k);
+    stress_set.insert(cases[k].normal_stress_kPa);
+  }
+  const std::vector<double> stresses(stress_set.begin(), stress_set.end());
+
+  std::vector<const std::vector<double>*> etas, strains, dilatancies;
+  for (const auto& s : series) {
+    etas.push_back(&s.eta);
+    strains.push_back(&s.strain);
+    dilatancies.push_back(&s.dilatancy);
+  }
+  // eta from 0 (or below, if negative) with headroom for the legend box in
+  // the top right corner.
+  auto eta_range = padded_range(etas, 0.0);
+  const double eta_span = eta_range.second - std::min(0.0, eta_range.first);
+  eta_range.first = eta_range.first < 0 ? eta_range.first - 0.05 * eta_span : 0.0;
+  eta_range.second += 0.3 * eta_span;
+  auto strain_range = padded_range(strains, 0.0);
+  strain_range.first = std::min(0.0, strain_range.first);
+  const auto dilatancy_range = padded_range(dilatancies, 0.05);
+
+  out.strain_png = (fs::path(dir) / "stress_ratio_strain.png").string();
+  out.dilatancy_png = (fs::path(dir) / "stress_ratio_dilatancy.png").string();
+  out.summary_csv = (fs::path(dir) / "summary.csv").string();
+  draw_figure(cases, series, panels, stresses, &Series::strain, strain_range, eta_range, "shear strain gamma",
+              dir, out.strain_png, "strain");
+  draw_figure(cases, series, panels, stresses, &Series::dilatancy, dilatancy_range, eta_range,
+              "dilatancy dh/d(delta)", dir, out.dilatancy_png, "dilatancy");
+
+  core::CsvTable t;
+  t.header = sweep_summary_columns();
+  t.columns.assign(t.header.size(), {});
+  for (const auto& r : out.rows) {
+    const double v[] = {static_cast<double>(r.beads_per_chain),
+                        r.normal_stress_kPa,
+                        r.beads,
+                        r.packing_fraction,
+                        r.peak_stress_ratio,
+                        r.strain_at_peak,
+                        r.final_strain,
+                        r.final_stress_ratio,
+                        r.hardening,
+                        r.final_dilatancy,
+                        r.max_inertial_number,
+                        r.wall_s};
+    for (std::size_t k = 0; k < t.header.size(); ++k) t.columns[k].push_back(v[k]);
+  }
+  core::write_csv(out.summary_csv, t);
+  return out;
+}
+
+SweepSummary run_sweep(const core::Json& base_config, const SweepOptions& o, const SweepRunner& runner) {
+  o.validate();
+  if (!runner.run) throw Error("internal: run_sweep without a runner");
+  core::ensure_dir(o.output_dir);
+  const std::vector<SweepCase> cases = sweep_cases(o);
+  std::vector<core::Json> configs;
+  for (const auto& c : cases) {
+    configs.push_back(sweep_case_config(base_config, c));
+    if (runner.check) runner.check(configs.back());
+  }
+
+  SweepSummary sum;
+  sum.cases = cases.size();
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const SweepCase& c = cases[k];
+    const SweepCaseState state = sweep_case_state(c, o.force);
+    if (o.progress)
+      std::fprintf(stderr, "[sweep] run %zu/%zu N=%d sigma=%s kPa%s\n", k + 1, cases.size(),
+                   c.beads_per_chain, format_kpa(c.normal_stress_kPa).c_str(),
+                   state == SweepCaseState::Done     ? ": done"
+                   : state == SweepCaseState::Resume ? ": resuming from the checkpoint"
+                                                     : "");
+    if (state == SweepCaseState::Done) {
+      ++sum.skipped;
+      if (!core::file_exists(c.csv_path))
+        sum.warnings.push_back(c.stem + ": '" + c.h5_path + "' exists but '" + c.csv_path +
+                               "' does not: it is left out of the plots (rerun it with --force)");
+      continue;
+    }
+    RunOptions ro;
+    ro.output_path = c.h5_path;
+    // Without a finished .h5 (or with --force) the CSV and summary of the
+    // case are stale: they must not survive the run nor block it.
+    ro.force = state == SweepCaseState::Run;
+    ro.resume = state == SweepCaseState::Resume;
+    ro.progress = o.progress;
+    std::error_code ec;
+    fs::remove(c.csv_path, ec);
+    fs::remove(c.summary_path, ec);
+    const DirectShearSummary s = run_case(runner, configs[k], c, ro);
+    if (s.run.stopped_early)
+      throw Error("internal: run " + c.stem + " stopped early; rerun the sweep to continue it");
+    write_case_summary(c, s);
+    if (o.progress)
+      std::fprintf(
+          stderr, "[sweep] %s finished: %zu beads, peak eta %.4f, final eta %.4f at gamma %.4g, %.1f s\n",
+          c.stem.c_str(), s.beads, s.peak_stress_ratio, s.final_stress_ratio, s.final_strain, s.run.wall_s);
+    ++(ro.resume ? sum.resumed : sum.ran);
+    for (const auto& w : s.warnings) sum.warnings.push_back(c.stem + ": " + w);
+  }
+
+  const std::vector<SweepCase> present = find_sweep_cases(o.output_dir);
+  if (present.empty())
+    throw InputError("no N*_*kPa.csv in '" + o.output_dir +
+                     "' after the sweep: the runs wrote no CSV (rerun with --force)");
+  sum.outputs = write_sweep_outputs(present, o.output_dir, o.hardening_from_strain);
+  return sum;
+}
+
+SweepOutputs plot_sweep(const std::string& dir, double hardening_from_strain) {
+  const std::vector<SweepCase> cases = find_sweep_cases(dir);
+  if (cases.empty()) throw InputError("no N*_*kPa.csv in '" + dir + "': run the sweep first");
+  return write_sweep_outputs(cases, dir, hardening_from_strain);
+}
+
+}  // namespace shearlab::dem

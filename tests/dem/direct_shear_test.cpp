@@ -1,0 +1,270 @@
+// The direct shear protocol (issue 5): servo, containment, restart, bad
+// configurations, the series and its definitions.
+#include "shearlab/dem/direct_shear.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "../test_util.hpp"
+#include "shearlab/core/csv.hpp"
+#include "shearlab/core/error.hpp"
+#include "shearlab/core/hdf5.hpp"
+#include "shearlab/dem/engine.hpp"
+
+using namespace shearlab;
+
+namespace {
+
+std::string quick_scene() { return test::source_dir() + "/data_samples/dem/quick.json"; }
+
+core::Json quick_json() { return core::load_json_file(quick_scene()); }
+
+/// The quick scene with defaults filled in, as the CLI merges it.
+dem::DirectShearOptions quick_options(core::Json& config) {
+  config = dem::to_json(dem::DirectShearOptions{});
+  config.merge_patch(quick_json());
+  config["threads"] = 1;  // ctest runs binaries side by side: no OpenMP spinning
+  return dem::direct_shear_from_json(config);
+}
+
+/// One quick-scene run shared by the tests that only read its results.
+class QuickShear : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    core::Json config;
+    const auto o = quick_options(config);
+    dem::RunOptions r;
+    r.output_path = *dir_ / "quick.h5";
+    r.progress = false;
+    summary_ = new dem::DirectShearSummary(dem::run_direct_shear(o, config, r, *dir_ / "quick.csv"));
+    table_ = new core::CsvTable(core::read_csv(*dir_ / "quick.csv"));
+  }
+  static void TearDownTestSuite() {
+    delete table_;
+    delete summary_;
+    delete dir_;
+  }
+  static const std::vector<double>& col(const std::string& name) { return table_->column(name, "quick.csv"); }
+  static test::TempDir* dir_;
+  static dem::DirectShearSummary* summary_;
+  static core::CsvTable* table_;
+};
+test::TempDir* QuickShear::dir_ = nullptr;
+dem::DirectShearSummary* QuickShear::summary_ = nullptr;
+core::CsvTable* QuickShear::table_ = nullptr;
+
+}  // namespace
+
+TEST_F(QuickShear, ServoHoldsTheNormalStressWithinTwoPercentWhileShearing) {
+  const auto& sigma = col("normal_stress_Pa");
+  const auto& gamma = col("shear_strain");
+  ASSERT_GT(sigma.size(), 20u);
+  for (std::size_t i = 1; i < sigma.size(); ++i)
+    EXPECT_NEAR(sigma[i] / 30000.0, 1.0, 0.02) << "at shear strain " << gamma[i];
+  EXPECT_LT(summary_->max_stress_error, 0.02);
+}
+
+TEST_F(QuickShear, NoBeadEscapesThroughTheGapOrOverAWall) {
+  for (double e : col("escaped")) EXPECT_EQ(e, 0.0);
+  EXPECT_EQ(summary_->escaped, 0u);
+  // Every bead is still in the final snapshot (the engine never drops one).
+  auto f = core::H5File::open(*dir_ / "quick.h5");
+  const auto snaps = f.list("/snapshots");
+  ASSERT_FALSE(snaps.empty());
+  EXPECT_EQ(f.dims("/snapshots/" + snaps.back() + "/radius").at(0), summary_->beads);
+  EXPECT_EQ(static_cast<std::size_t>(f.attr_int("/direct_shear", "beads")), summary_->beads);
+}
+
+TEST_F(QuickShear, SeriesHasTheDocumentedColumnsAndReachesTheTargetStrain) {
+  for (const char* c :
+       {"shear_strain", "shear_displacement_m", "shear_stress_Pa", "normal_stress_Pa", "stress_ratio",
+        "dilatancy", "volumetric_strain", "packing_fraction", "z", "z_nc", "inertial_number"})
+    EXPECT_GE(table_->find(c), 0) << c;
+  const auto& gamma = col("shear_strain");
+  EXPECT_NEAR(gamma.front(), 0.0, 1e-12);
+  EXPECT_NEAR(gamma.back(), 0.1, 1e-4);
+  // gamma = delta / L, eta = tau / sigma, Z counts the links on top of Z_nc
+  // (the CSV keeps 9 significant digits).
+  const auto &delta = col("shear_displacement_m"), &tau = col("shear_stress_Pa"),
+             &sigma = col("normal_stress_Pa"), &eta = col("stress_ratio"), &z = col("z"), &znc = col("z_nc");
+  for (std::size_t i = 0; i < gamma.size(); ++i) {
+    EXPECT_NEAR(gamma[i], delta[i] / 0.016, 1e-8);
+    EXPECT_NEAR(eta[i], tau[i] / sigma[i], 1e-8 * std::abs(eta[i]) + 1e-12);
+    EXPECT_NEAR(z[i] - znc[i], 2.0 * 3.0 / 4.0, 1e-7);  // N = 4: 3 links per 4 beads
+  }
+  EXPECT_LT(col("inertial_number").back(), 1e-3);
+}
+
+TEST_F(QuickShear, StressRatioAndPackingHaveThePhysicalMagnitudes) {
+  // Loose frictional chains under 30 kPa: the shear stress builds up from
+  // about 0 to the order of the normal stress; the packing is that of a
+  // random loose packing in a small box with walls.
+  const auto& eta = col("stress_ratio");
+  EXPECT_LT(std::abs(eta.front()), 0.2);
+  double peak = 0;
+  for (double v : eta) peak = std::max(peak, v);
+  EXPECT_GT(peak, 0.3);
+  EXPECT_LT(peak, 1.5);
+  EXPECT_GT(summary_->packing_fraction, 0.40);
+  EXPECT_LT(summary_->packing_fraction, 0.66);
+}
+
+TEST_F(QuickShear, SnapshotsMarkTheDeformationRegion) {
+  auto f = core::H5File::open(*dir_ / "quick.h5");
+  const auto snaps = f.list("/snapshots");
+  ASSERT_GE(snaps.size(), 3u);  // gamma = 0, 0.05, 0.1
+  const double zc = f.attr_double("/direct_shear", "shear_plane_z_m");
+  const double hr = f.attr_double("/direct_shear", "region_thickness_m");
+  EXPECT_NEAR(hr, 6 * 0.002, 1e-12);
+  const std::string g = "/snapshots/" + snaps.back();
+  const auto mask = f.read_uint8(g + "/in_deformation_region");
+  const auto pos = f.read_double(g + "/position");
+  std::size_t inside = 0;
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    if (mask[i]) {
+      ++inside;
+      EXPECT_LE(std::abs(pos[3 * i + 2] - zc), 0.5 * hr + 1e-9);
+    }
+  }
+  EXPECT_GT(inside, mask.size() / 5);
+  EXPECT_LT(inside, mask.size());
+}
+
+TEST(DirectShear, RestartMidShearReproducesTheUninterruptedCurve) {
+  test::TempDir tmp;
+  core::Json config;
+  auto o = quick_options(config);
+  config["shear"]["target_strain"] = 0.03;
+  config["preparation"]["taps"] = 2;
+  o = dem::direct_shear_from_json(config);
+  dem::RunOptions r;
+  r.progress = false;
+  r.output_path = tmp / "a.h5";
+  const auto a = dem::run_direct_shear(o, config, r, tmp / "a.csv");
+  const auto ta = core::read_csv(tmp / "a.csv");
+  const auto& steps = ta.column("step", "a.csv");
+  const auto stop = static_cast<std::int64_t>(steps[steps.size() / 2]) + 37;  // mid-shear, between rows
+
+  r.output_path = tmp / "b.h5";
+  r.stop_after_step = stop;
+  const auto b1 = dem::run_direct_shear(o, config, r, tmp / "b.csv");
+  EXPECT_TRUE(b1.run.stopped_early);
+  EXPECT_FALSE(test::exists(tmp / "b.h5"));
+  EXPECT_TRUE(test::exists(tmp / "b.h5.ckpt"));
+  r.stop_after_step = -1;
+  r.resume = true;
+  const auto b2 = dem::run_direct_shear(o, config, r, tmp / "b.csv");
+  EXPECT_TRUE(b2.run.resumed);
+  EXPECT_GT(b2.run.resumed_from_step, static_cast<std::int64_t>(steps[1]));
+
+  auto fa = core::H5File::open(tmp / "a.h5");
+  auto fb = core::H5File::open(tmp / "b.h5");
+  EXPECT_EQ(fa.read_double("/direct_shear/series"), fb.read_double("/direct_shear/series"));
+  EXPECT_EQ(fa.read_double("/direct_shear/preparation"), fb.read_double("/direct_shear/preparation"));
+  const auto sa = fa.list("/snapshots"), sb = fb.list("/snapshots");
+  ASSERT_EQ(sa, sb);
+  EXPECT_EQ(fa.read_double("/snapshots/" + sa.back() + "/position"),
+            fb.read_double("/snapshots/" + sb.back() + "/position"));
+  EXPECT_EQ(test::slurp(tmp / "a.csv"), test::slurp(tmp / "b.csv"));
+  EXPECT_EQ(a.final_stress_ratio, b2.final_stress_ratio);
+}
+
+TEST(DirectShear, BadConfigurationsAreOneLineErrorsNamingTheKey) {
+  struct Case {
+    const char* set;
+    const char* key;
+  };
+  const Case cases[] = {
+      {"box.width_m=0.0015", "direct_shear.box.width_m"},   // narrower than a bead
+      {"box.length_m=0.001", "direct_shear.box.length_m"},  //
+      {"shear.normal_stress_Pa=0", "direct_shear.shear.normal_stress_Pa"},
+      {"shear.normal_stress_Pa=-5", "direct_shear.shear.normal_stress_Pa"},
+      {"sample.beads_per_chain=0", "direct_shear.sample.beads_per_chain"},
+      {"box.gap_m=0.002", "direct_shear.box.gap_m"},  // as wide as a bead
+      {"shear.speed_m_s=0", "direct_shear.shear.speed_m_s"},
+      {"contact.kn_N_m=-1", "direct_shear.contact.kn_N_m"},
+      {"shear.target_strain=1.5", "direct_shear.shear.target_strain"},
+  };
+  for (const auto& c : cases) {
+    core::Json j = dem::to_json(dem::DirectShearOptions{});
+    core::apply_override(j, c.set);
+    try {
+      dem::direct_shear_from_json(j);
+      ADD_FAILURE() << c.set << " was accepted";
+    } catch (const ConfigError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(c.key), std::string::npos) << m;
+      EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+    }
+  }
+  // An unknown key (apply_override refuses it, so put it in by hand).
+  {
+    core::Json j = dem::to_json(dem::DirectShearOptions{});
+    j["box"]["colour"] = 2;
+    EXPECT_THROW(dem::direct_shear_from_json(j), ConfigError);
+  }
+  // Through the CLI: exit code 2, one line, nothing written.
+  test::TempDir tmp;
+  const auto r =
+      test::run_cli("dem run " + quick_scene() + " -o " + (tmp / "x.h5") + " --set shear.speed_m_s=0 -q");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("direct_shear.shear.speed_m_s"), std::string::npos) << r.err;
+  EXPECT_FALSE(test::exists(tmp / "x.h5"));
+  EXPECT_FALSE(test::exists(tmp / "x.h5.partial"));
+}
+
+TEST(DirectShear, SceneIsAClosedSplitBoxWithTheSampleInside) {
+  core::Json config;
+  const auto o = quick_options(config);
+  const auto s = dem::direct_shear_scene(o);
+  EXPECT_EQ(s.walls.size(), 12u);
+  ASSERT_EQ(s.groups.size(), 3u);
+  EXPECT_EQ(s.groups[0].name, "lower");
+  EXPECT_EQ(s.groups[1].name, "upper");
+  EXPECT_EQ(s.groups[2].name, "platen");
+  const double gap = 0.5e-3;  // half the bead radius by default
+  EXPECT_DOUBLE_EQ(o.gap(), gap);
+  // The upper side walls start a gap above the lower ones.
+  EXPECT_NEAR(s.walls[1].point_m[2] + s.walls[1].half_v_m[2] + gap,
+              s.walls[6].point_m[2] - s.walls[6].half_v_m[2], 1e-12);
+  const double platen_z = s.walls[11].point_m[2];
+  for (const auto& p : s.particles.positions_m) {
+    EXPECT_GE(p[0], 1e-3 - 1e-12);
+    EXPECT_LE(p[0], 0.016 - 1e-3 + 1e-12);
+    EXPECT_GE(p[1], 1e-3 - 1e-12);
+    EXPECT_LE(p[1], 0.016 - 1e-3 + 1e-12);
+    EXPECT_GE(p[2], 1e-3 - 1e-12);
+    EXPECT_LT(p[2], platen_z);
+  }
+  // Enough beads to fill the box to its depth at the expected packing.
+  const double vb = 4.0 / 3.0 * M_PI * 1e-9;
+  const double fill = s.particles.positions_m.size() * vb / (0.016 * 0.016 * (0.012 + gap));
+  EXPECT_NEAR(fill, dem::expected_packing_for(4), 0.02);
+  EXPECT_EQ(s.chains.chain_length, 4);
+}
+
+TEST(DirectShear, DilatancyIsTheWindowedSlopeOfTheHeight) {
+  std::vector<double> x, y, q;
+  for (int i = 0; i <= 100; ++i) {
+    const double d = i * 1e-4;
+    x.push_back(d);
+    y.push_back(0.02 + 0.15 * d + ((i % 2) ? 1e-7 : -1e-7));  // linear + alternating noise
+    q.push_back(3.0 * d * d);
+  }
+  const auto s = dem::windowed_slope(x, y, 5e-4);
+  for (std::size_t i = 0; i < s.size(); ++i) EXPECT_NEAR(s[i], 0.15, 2e-3) << i;
+  // A centred window gives the exact derivative of a parabola away from the ends.
+  const auto sq = dem::windowed_slope(x, q, 5e-4);
+  for (std::size_t i = 5; i + 5 < sq.size(); ++i) EXPECT_NEAR(sq[i], 6.0 * x[i], 1e-9) << i;
+  EXPECT_TRUE(std::isnan(dem::windowed_slope({1.0}, {2.0}, 1.0)[0]));
+}
+
+TEST(DirectShear, DefaultsPrintAndReadBackUnchanged) {
+  const auto r = test::run_cli("config --defaults direct_shear");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = core::Json::parse(r.out);
+  EXPECT_EQ(dem::to_json(dem::direct_shear_from_json(j)), j);
+}

@@ -2,9 +2,14 @@
 // configurations, the series and its definitions.
 #include "shearlab/dem/direct_shear.hpp"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 #include "../test_util.hpp"
@@ -30,30 +35,49 @@ dem::DirectShearOptions quick_options(core::Json& config) {
 }
 
 /// One quick-scene run shared by the tests that only read its results.
+/// CTest runs each test in its own process, so the run is cached in a
+/// folder named after this test binary's identity (size and mtime): the
+/// first process runs it under a file lock, the others read its files.
 class QuickShear : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new test::TempDir();
-    core::Json config;
-    const auto o = quick_options(config);
-    dem::RunOptions r;
-    r.output_path = *dir_ / "quick.h5";
-    r.progress = false;
-    summary_ = new dem::DirectShearSummary(dem::run_direct_shear(o, config, r, *dir_ / "quick.csv"));
-    table_ = new core::CsvTable(core::read_csv(*dir_ / "quick.csv"));
+    struct stat st {};
+    stat("/proc/self/exe", &st);
+    dir_ = (std::filesystem::temp_directory_path() /
+            ("shearlab_quickshear_" + std::to_string(st.st_size) + "_" + std::to_string(st.st_mtime)))
+               .string();
+    std::filesystem::create_directories(dir_);
+    const int lock = open((dir_ + "/lock").c_str(), O_CREAT | O_RDWR, 0644);
+    flock(lock, LOCK_EX);
+    if (!test::exists(dir_ + "/done")) {
+      for (const char* f : {"quick.h5", "quick.csv", "quick.h5.partial", "quick.h5.ckpt"})
+        std::filesystem::remove(dir_ + "/" + f);
+      core::Json config;
+      const auto o = quick_options(config);
+      dem::RunOptions r;
+      r.output_path = dir_ + "/quick.h5";
+      r.progress = false;
+      const auto s = dem::run_direct_shear(o, config, r, dir_ + "/quick.csv");
+      std::ofstream(dir_ + "/done") << s.beads << " " << s.max_stress_error << " " << s.escaped << " "
+                                    << s.packing_fraction << "\n";
+    }
+    std::ifstream in(dir_ + "/done");
+    in >> beads_ >> max_stress_error_ >> escaped_ >> packing_;
+    flock(lock, LOCK_UN);
+    close(lock);
+    table_ = new core::CsvTable(core::read_csv(dir_ + "/quick.csv"));
   }
-  static void TearDownTestSuite() {
-    delete table_;
-    delete summary_;
-    delete dir_;
-  }
+  static void TearDownTestSuite() { delete table_; }
   static const std::vector<double>& col(const std::string& name) { return table_->column(name, "quick.csv"); }
-  static test::TempDir* dir_;
-  static dem::DirectShearSummary* summary_;
+  static std::string file(const std::string& name) { return dir_ + "/" + name; }
+  static std::string dir_;
+  static std::size_t beads_, escaped_;
+  static double max_stress_error_, packing_;
   static core::CsvTable* table_;
 };
-test::TempDir* QuickShear::dir_ = nullptr;
-dem::DirectShearSummary* QuickShear::summary_ = nullptr;
+std::string QuickShear::dir_;
+std::size_t QuickShear::beads_ = 0, QuickShear::escaped_ = 0;
+double QuickShear::max_stress_error_ = 0, QuickShear::packing_ = 0;
 core::CsvTable* QuickShear::table_ = nullptr;
 
 }  // namespace
@@ -64,18 +88,18 @@ TEST_F(QuickShear, ServoHoldsTheNormalStressWithinTwoPercentWhileShearing) {
   ASSERT_GT(sigma.size(), 20u);
   for (std::size_t i = 1; i < sigma.size(); ++i)
     EXPECT_NEAR(sigma[i] / 30000.0, 1.0, 0.02) << "at shear strain " << gamma[i];
-  EXPECT_LT(summary_->max_stress_error, 0.02);
+  EXPECT_LT(max_stress_error_, 0.02);
 }
 
 TEST_F(QuickShear, NoBeadEscapesThroughTheGapOrOverAWall) {
   for (double e : col("escaped")) EXPECT_EQ(e, 0.0);
-  EXPECT_EQ(summary_->escaped, 0u);
+  EXPECT_EQ(escaped_, 0u);
   // Every bead is still in the final snapshot (the engine never drops one).
-  auto f = core::H5File::open(*dir_ / "quick.h5");
+  auto f = core::H5File::open(file("quick.h5"));
   const auto snaps = f.list("/snapshots");
   ASSERT_FALSE(snaps.empty());
-  EXPECT_EQ(f.dims("/snapshots/" + snaps.back() + "/radius").at(0), summary_->beads);
-  EXPECT_EQ(static_cast<std::size_t>(f.attr_int("/direct_shear", "beads")), summary_->beads);
+  EXPECT_EQ(f.dims("/snapshots/" + snaps.back() + "/radius").at(0), beads_);
+  EXPECT_EQ(static_cast<std::size_t>(f.attr_int("/direct_shear", "beads")), beads_);
 }
 
 TEST_F(QuickShear, SeriesHasTheDocumentedColumnsAndReachesTheTargetStrain) {
@@ -108,12 +132,12 @@ TEST_F(QuickShear, StressRatioAndPackingHaveThePhysicalMagnitudes) {
   for (double v : eta) peak = std::max(peak, v);
   EXPECT_GT(peak, 0.3);
   EXPECT_LT(peak, 1.5);
-  EXPECT_GT(summary_->packing_fraction, 0.40);
-  EXPECT_LT(summary_->packing_fraction, 0.66);
+  EXPECT_GT(packing_, 0.40);
+  EXPECT_LT(packing_, 0.66);
 }
 
 TEST_F(QuickShear, SnapshotsMarkTheDeformationRegion) {
-  auto f = core::H5File::open(*dir_ / "quick.h5");
+  auto f = core::H5File::open(file("quick.h5"));
   const auto snaps = f.list("/snapshots");
   ASSERT_GE(snaps.size(), 3u);  // gamma = 0, 0.05, 0.1
   const double zc = f.attr_double("/direct_shear", "shear_plane_z_m");

@@ -2,7 +2,10 @@
 # The README's first command: installs what is missing, builds in Release and
 # runs the main job on the bundled data_samples/:
 #   bead images -> PIV displacement fields (HDF5 + quiver/contour PNGs)
-#   -> incremental Green-Lagrange strain, ZELs and shear-zone maps.
+#   -> incremental Green-Lagrange strain, ZELs and shear-zone maps;
+#   a reduced DEM direct shear test (chains poured, tapped, consolidated,
+#   sheared; data_samples/dem/quick.json) -> HDF5 + CSV + the paper's
+#   stress-ratio figures.
 # Results go to out/ (override with SHEARLAB_OUT). Running it again resumes:
 # finished PIV pairs are skipped, derived maps are redrawn.
 set -euo pipefail
@@ -18,4 +21,9 @@ echo "== PIV: data_samples/beads_shear -> $OUT/piv.h5" >&2
 echo "== strain: $OUT/piv.h5 -> $OUT/strain.h5" >&2
 "$BIN" strain "$OUT/piv.h5" -o "$OUT/strain.h5" --png "$OUT/strain_png" --force
 
-echo "shearlab: results in $OUT/ (piv.h5, strain.h5, piv_png/, strain_png/)" >&2
+echo "== DEM direct shear (reduced box, N = 1 and 4): $OUT/dem/" >&2
+# The sweep skips finished runs and continues interrupted ones, so a second
+# call only redraws the figures.
+"$BIN" dem sweep data_samples/dem/quick.json -o "$OUT/dem" --N 1,4 --sigma-kpa 30 --threads 1
+
+echo "shearlab: results in $OUT/ (piv.h5, strain.h5, piv_png/, strain_png/, dem/)" >&2

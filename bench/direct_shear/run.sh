@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Direct shear benchmark (issue 5): the wall time of full-size runs from
+# preparation to gamma = 0.2, and the box-size effect on the curves, from the
+# same scenes in a full-size (60 x 60 x 40 mm) and a half-size (30 x 30 x 20 mm)
+# box. Runs go through `shearlab dem sweep`, so finished runs are reused: set
+# FORCE=1 for fresh timings. Takes about 30-40 min on 2 cores the first time.
+# Environment: BUILD_DIR, THREADS (2), NS (1,12), SIGMAS_KPA (30), OUT.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+build="${BUILD_DIR:-$root/build-bench}"
+cmake --build "$build" --target shearlab >/dev/null
+bin="$build/app/shearlab"
+out="${OUT:-$root/out/bench_direct_shear}"
+threads="${THREADS:-2}"
+ns="${NS:-1,12}"
+sigmas="${SIGMAS_KPA:-30}"
+force=()
+if [ "${FORCE:-0}" = 1 ]; then force=(--force); fi
+base="$root/data_samples/dem/direct_shear_N1_30kPa.json"
+mkdir -p "$out"
+echo "--- full size 60 x 60 x 40 mm, N = $ns, sigma_n = $sigmas kPa, $threads threads"
+"$bin" dem sweep "$base" -o "$out/full" --N "$ns" --sigma-kpa "$sigmas" --threads "$threads" -q "${force[@]}"
+echo "--- half size 30 x 30 x 20 mm"
+"$bin" dem sweep "$base" -o "$out/half" --N "$ns" --sigma-kpa "$sigmas" --threads "$threads" -q "${force[@]}" \
+  --set box.length_m=0.03 --set box.width_m=0.03 --set box.depth_m=0.02
+echo "--- size effect (rows: full, then half; wall_s = preparation + shearing to gamma = 0.2)"
+for size in full half; do
+  awk -F, -v size="$size" 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next }
+    { printf "%-5s N=%-3s sigma=%-4s kPa  beads %6d  packing %.3f  peak eta %.3f at gamma %.3f  eta(0.2) %.3f  hardening %+.3f  final dilatancy %+.3f  I_max %.2e  wall %.0f s\n",
+        size, $c["N"], $c["normal_stress_kPa"], $c["beads"], $c["packing_fraction"], $c["peak_stress_ratio"],
+        $c["strain_at_peak"], $c["final_stress_ratio"], $c["hardening"], $c["final_dilatancy"],
+        $c["max_inertial_number"], $c["wall_s"] }' "$out/$size/summary.csv"
+done
+echo "figures: $out/{full,half}/stress_ratio_strain.png, stress_ratio_dilatancy.png"

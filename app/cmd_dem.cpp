@@ -96,9 +96,15 @@ void register_dem(CLI::App& root) {
   dem_cmd->require_subcommand(1);
   auto a = std::make_shared<DemArgs>();
 
-  auto* run =
-      dem_cmd->add_subcommand("run", "Run a scene and write time series, snapshots and contacts to HDF5");
-  run->add_option("scene", a->scene, "Scene JSON (see 'shearlab config --defaults dem')")->required();
+  auto* run = dem_cmd->add_subcommand(
+      "run",
+      "Run a scene and write time series, snapshots and contacts to HDF5; a scene with "
+      "\"scene\": \"direct_shear\" runs the paper's direct shear test "
+      "(e.g. data_samples/dem/quick.json)");
+  run->add_option(
+         "scene", a->scene,
+         "Scene JSON (see 'shearlab config --defaults dem' or 'shearlab config --defaults direct_shear')")
+      ->required();
   run->add_option("-o,--output", a->output, "Output HDF5 file (an XDMF sidecar .xmf is written beside it)")
       ->required();
   run->add_option("--set", a->sets, "Override a scene key: key.path=value (repeatable)");

@@ -3,7 +3,7 @@
 # preparation to gamma = 0.2, and the box-size effect on the curves, from the
 # same scenes in a full-size (60 x 60 x 40 mm) and a half-size (30 x 30 x 20 mm)
 # box. Runs go through `shearlab dem sweep`, so finished runs are reused: set
-# FORCE=1 for fresh timings. Takes about 30-40 min on 2 cores the first time.
+# FORCE=1 for fresh timings. Takes about 45 min on 2 idle cores the first time.
 # Environment: BUILD_DIR, THREADS (2), NS (1,12), SIGMAS_KPA (30), OUT.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"

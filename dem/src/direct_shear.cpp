@@ -686,8 +686,6 @@ class ShearRig {
     const double tau = 0.5 * (fu + fpx - fl) / A;
     const auto en = e_.energies();
     const double ke = en.kinetic_translational_J + en.kinetic_rotational_J;
-    const double rho = o_.density_kg_m3 * o_.density_scale;
-    const double hr = o_.shear.region_thickness_diameters * d_;
     row[cStep] = static_cast<double>(e_.step_count());
     row[cTime] = e_.time_s();
     row[cGamma] = delta / G_.L;
@@ -701,8 +699,7 @@ class ShearRig {
     row[cH] = h;
     row[cZ] = z_total();
     row[cZnc] = z_nc();
-    row[cI] = sigma > 0 ? (o_.shear.speed_m_s / hr) * d_ * std::sqrt(rho / sigma)
-                        : std::numeric_limits<double>::infinity();
+    row[cI] = inertial_number(sigma);
     row[cKe] = en.elastic_J > 0 ? ke / en.elastic_J : std::numeric_limits<double>::infinity();
     row[cArea] = A;
     row[cFu] = fu;
@@ -713,6 +710,15 @@ class ShearRig {
     row[cSmax] = m.smax;
     row[cEsc] = static_cast<double>(escaped());
     return row;
+  }
+
+  /// I = (v / h_r) d sqrt(rho_s / sigma), h_r the deformation-region
+  /// thickness; infinite without a normal stress.
+  double inertial_number(double sigma) const {
+    if (!(sigma > 0)) return std::numeric_limits<double>::infinity();
+    const double rho = o_.density_kg_m3 * o_.density_scale;
+    const double hr = o_.shear.region_thickness_diameters * d_;
+    return (o_.shear.speed_m_s / hr) * d_ * std::sqrt(rho / sigma);
   }
 
   /// Servo gain: servo_gain_fraction of the explicit bound 1/(k_n n_c dt)
@@ -792,11 +798,6 @@ class ShearRig {
     return m;
   }
 
-  int lower() const { return lower_; }
-  int upper() const { return upper_; }
-  int platen() const { return platen_; }
-  double area() const { return area_; }
-
  private:
   const DirectShearOptions& o_;
   Engine& e_;
@@ -806,14 +807,14 @@ class ShearRig {
   std::size_t links_ = 0;
 };
 
-void write_prep_row(core::H5File& f, const ShearRig& P, const Engine& e, int stage) {
+void write_prep_row(core::H5File& f, const ShearRig& P, const Engine& e, int stage, double unbalanced_ratio) {
   const auto en = e.energies();
   const double top = P.sample_top() - P.bottom_z();
   std::vector<double> row{static_cast<double>(e.step_count()),
                           e.time_s(),
                           static_cast<double>(stage),
                           en.kinetic_translational_J + en.kinetic_rotational_J,
-                          P.unbalanced_ratio(),
+                          unbalanced_ratio,
                           top,
                           P.height(),
                           P.platen_stress(),
@@ -933,9 +934,13 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
     if (f.exists("/checkpoint")) f.remove("/checkpoint");
     e.save_state(f, "/checkpoint");
     f.write("/checkpoint/protocol", p.pack());
-    f.close();
-    detail::copy_atomic(partial, ckpt);
-    f = core::H5File::open(partial, true);
+    detail::publish_checkpoint(f, partial, ckpt);
+  };
+  // A preparation row when one is due (every preparation_series_every_s).
+  auto prep_row = [&](double unbalanced_ratio) {
+    if (e.time_s() < p.next_prep_row_s) return;
+    write_prep_row(f, P, e, p.stage, unbalanced_ratio);
+    p.next_prep_row_s += o.output.preparation_series_every_s;
   };
   auto write_shear_snapshot = [&](double delta) {
     const std::string g = detail::write_snapshot(f, e, o.output.contacts);
@@ -952,9 +957,7 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
     if (opt.progress) std::fprintf(stderr, "[dem] warning: %s\n", w.c_str());
   };
 
-  const double I_nominal = (o.shear.speed_m_s / (o.shear.region_thickness_diameters * 2 * P.geo().r)) * 2 *
-                           P.geo().r *
-                           std::sqrt(o.density_kg_m3 * o.density_scale / o.shear.normal_stress_Pa);
+  const double I_nominal = P.inertial_number(o.shear.normal_stress_Pa);
   if (!sum.run.resumed && I_nominal > 1e-3)
     warn("inertial number " + std::to_string(I_nominal) +
          " > 1e-3 at the target normal stress: the shear is not quasi-static; lower shear.speed_m_s");
@@ -982,11 +985,9 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
     if (p.stage == kPour) {
       e.step(pr.check_every_steps);
       if (prog) prog->set(t_stage());
-      const bool settled = P.unbalanced_ratio() < pr.unbalanced_force_ratio;
-      if (e.time_s() >= p.next_prep_row_s) {
-        write_prep_row(f, P, e, p.stage);
-        p.next_prep_row_s += o.output.preparation_series_every_s;
-      }
+      const double ratio = P.unbalanced_ratio();
+      const bool settled = ratio < pr.unbalanced_force_ratio;
+      prep_row(ratio);
       if ((t_stage() >= pr.pour_min_s && settled) || t_stage() >= pr.pour_max_s) {
         if (!settled) p.pour_timeout = 1;
         p.prep_time_s[0] = t_stage();
@@ -1004,10 +1005,7 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
     } else if (p.stage == kTap) {
       e.step(std::min(pr.check_every_steps, std::max<std::int64_t>(0, p.phase_end_step - s)));
       if (prog) prog->set(t_stage());
-      if (e.time_s() >= p.next_prep_row_s) {
-        write_prep_row(f, P, e, p.stage);
-        p.next_prep_row_s += o.output.preparation_series_every_s;
-      }
+      if (e.time_s() >= p.next_prep_row_s) prep_row(P.unbalanced_ratio());
       if (e.step_count() >= p.phase_end_step) {
         if (p.tap_phase == 0) {
           p.tap_phase = 1;
@@ -1024,12 +1022,10 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
     } else if (p.stage == kConsolidate) {
       e.step(pr.check_every_steps);
       if (prog) prog->set(t_stage());
-      if (e.time_s() >= p.next_prep_row_s) {
-        write_prep_row(f, P, e, p.stage);
-        p.next_prep_row_s += o.output.preparation_series_every_s;
-      }
+      const double ratio = P.unbalanced_ratio();
+      prep_row(ratio);
       const double err = std::abs(P.platen_stress() - o.shear.normal_stress_Pa) / o.shear.normal_stress_Pa;
-      const bool eq = err < pr.stress_tolerance && P.unbalanced_ratio() < pr.unbalanced_force_ratio;
+      const bool eq = err < pr.stress_tolerance && ratio < pr.unbalanced_force_ratio;
       if ((t_stage() >= pr.consolidation_min_s && eq) || t_stage() >= pr.consolidation_max_s) {
         if (!eq) p.consolidation_timeout = 1;
         p.prep_time_s[2] = t_stage();

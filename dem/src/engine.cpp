@@ -1313,12 +1313,7 @@ GroupState Engine::group_state(int g) const {
   }
   return s;
 }
-void Engine::set_group_velocity(int g, const Vec3& v) {
-  auto& r = impl_->groups.at(g);
-  r.cfg.mode = GroupMode::Velocity;
-  r.cfg.velocity_m_s = v;
-  r.cfg.oscillation_amplitude_m = {0, 0, 0};
-}
+void Engine::set_group_velocity(int g, const Vec3& v) { set_group_motion(g, v); }
 void Engine::set_servo_target(int g, double f) { impl_->groups.at(g).cfg.servo_target_force_N = f; }
 void Engine::set_group_motion(int g, const Vec3& v, const Vec3& amplitude, double frequency_hz) {
   auto& r = impl_->groups.at(g);

@@ -227,6 +227,12 @@ void copy_atomic(const std::string& src, const std::string& dst) {
   if (ec) throw OutputError("cannot move '" + tmp + "' to '" + dst + "': " + ec.message());
 }
 
+void publish_checkpoint(core::H5File& f, const std::string& partial, const std::string& ckpt) {
+  f.close();
+  copy_atomic(partial, ckpt);
+  f = core::H5File::open(partial, true);
+}
+
 core::H5File reopen_checkpoint(const std::string& ckpt, const std::string& partial, const std::string& cfg) {
   {
     auto c = core::H5File::open(ckpt);
@@ -256,7 +262,6 @@ void write_info(core::H5File& h, const EngineInfo& i) {
 
 }  // namespace detail
 
-using detail::copy_atomic;
 using detail::write_snapshot;
 using detail::write_xdmf;
 
@@ -310,9 +315,7 @@ RunSummary run_scene(const Scene& scene, const core::Json& config, const RunOpti
     if (out.checkpoint_every > 0 && now % out.checkpoint_every == 0 && now < total) {
       f.remove("/checkpoint");
       e.save_state(f, "/checkpoint");
-      f.close();
-      copy_atomic(partial, ckpt);
-      f = core::H5File::open(partial, true);
+      detail::publish_checkpoint(f, partial, ckpt);
     }
     progress.update(now, now - first);
     if (opt.stop_after_step >= 0 && now >= opt.stop_after_step) {

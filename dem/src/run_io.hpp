@@ -23,7 +23,8 @@ void write_info(core::H5File& f, const EngineInfo& info);
 /// complete JSON), copies it over the partial output and opens that for
 /// writing. Throws InputError / OutputError.
 core::H5File reopen_checkpoint(const std::string& ckpt, const std::string& partial, const std::string& cfg);
-/// Copies src to dst through a temporary name and a rename (atomic).
-void copy_atomic(const std::string& src, const std::string& dst);
+/// Closes the partial output f (holding a fresh /checkpoint), copies it
+/// atomically to ckpt and reopens f for writing.
+void publish_checkpoint(core::H5File& f, const std::string& partial, const std::string& ckpt);
 
 }  // namespace shearlab::dem::detail

@@ -5,7 +5,6 @@ include(GoogleTest)
 add_library(shearlab_test_util STATIC test_util.cpp)
 target_compile_definitions(shearlab_test_util PRIVATE
   SHEARLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  SHEARLAB_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
   SHEARLAB_CLI="$<TARGET_FILE:shearlab>")
 
 # shearlab_add_test(<name> SOURCES <files...> LIBS <targets...>)
@@ -16,7 +15,6 @@ function(shearlab_add_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE
     SHEARLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    SHEARLAB_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
     SHEARLAB_CLI="$<TARGET_FILE:shearlab>")
   add_dependencies(${name} shearlab)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

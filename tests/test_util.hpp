@@ -1,5 +1,5 @@
-// Helpers shared by the tests: paths to the source tree, ../shared and the
-// built CLI, temporary folders, and running the CLI capturing its output.
+// Helpers shared by the tests: paths to the source tree, the bundled test
+// data (tests/data, see its PROVENANCE.md) and the built CLI, temporary folders, and running the CLI capturing its output.
 #pragma once
 
 #include <string>
@@ -7,7 +7,8 @@
 namespace shearlab::test {
 
 inline std::string source_dir() { return SHEARLAB_SOURCE_DIR; }
-inline std::string shared_dir() { return SHEARLAB_SHARED_DIR; }
+/// tests/data in the source tree: real images copied with their licences.
+inline std::string data_dir() { return std::string(SHEARLAB_SOURCE_DIR) + "/tests/data"; }
 inline std::string cli() { return SHEARLAB_CLI; }
 
 /// A fresh empty folder under the system temp dir, removed on destruction.

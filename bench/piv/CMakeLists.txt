@@ -1,6 +1,7 @@
 add_executable(bench_piv bench_piv.cpp)
 target_link_libraries(bench_piv PRIVATE shearlab::piv shearlab::core OpenMP::OpenMP_CXX)
-target_compile_definitions(bench_piv PRIVATE SHEARLAB_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
+target_compile_definitions(bench_piv PRIVATE SHEARLAB_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+  SHEARLAB_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data")
 if(TARGET shearlab_synth)
   target_link_libraries(bench_piv PRIVATE shearlab::synth)
   target_compile_definitions(bench_piv PRIVATE SHEARLAB_HAVE_SYNTH=1)

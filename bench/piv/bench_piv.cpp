@@ -1,6 +1,9 @@
 // PIV benchmark (not a test): speed on the real OpenPIV pairs and a
 // 1024x1024 synthetic pair beside OpenPIV's published figures, accuracy on
-// ../shared/data/piv_synthetic, and the speed-accuracy table.
+// the anchor set ../shared/data/piv_synthetic, and the speed-accuracy table.
+// The OpenPIV pairs (GPL) and the anchor set live beside the repository, not
+// in it: without ../shared those parts say so and are skipped; DIC Challenge
+// Sample 14 is read from tests/data.
 //
 //   bench_piv                 everything
 //   bench_piv speed           OpenPIV-settings speed + agreement with OpenPIV's fields
@@ -20,6 +23,7 @@
 #include <vector>
 
 #include "shearlab/core/csv.hpp"
+#include "shearlab/core/fs.hpp"
 #include "shearlab/core/json_options.hpp"
 #include "shearlab/piv/accuracy.hpp"
 #include "shearlab/piv/piv.hpp"
@@ -32,6 +36,15 @@ using namespace shearlab;
 namespace {
 
 const std::string kShared = SHEARLAB_SHARED_DIR;
+const std::string kTestData = SHEARLAB_TEST_DATA_DIR;
+
+/// False, with a line saying what is skipped, when the anchors' folder is absent.
+bool have_anchor_data(const std::string& dir, const char* part) {
+  if (core::is_directory(dir)) return true;
+  std::printf("\n== %s: skipped, '%s' not found (the anchors' data beside the repository) ==\n", part,
+              dir.c_str());
+  return false;
+}
 
 // ---- The anchor's published figures (../shared/anchors/piv.md, OpenPIV-python
 // 0.25.4 windef 32->16 px, 50 % overlap, 2 passes, measured on a 2-core Debian
@@ -247,6 +260,7 @@ void speed() {
     int anchor;
   };
   const std::string d = kShared + "/data/openpiv/";
+  if (!have_anchor_data(d, "Speed beside OpenPIV windef")) return;
   const Real reals[] = {{"exp1_001 511x369", d + "exp1_001_a.bmp", d + "exp1_001_b.bmp",
                          d + "test1_exp1_001_openpiv_windef_32-16_std.csv", 0},
                         {"2image 1008x1012", d + "2image_00.tif", d + "2image_01.tif",
@@ -412,7 +426,7 @@ void table(const std::vector<Loaded>& cases) {
 /// DIC Challenge Sample 14: measured amplitude (gain) against the local
 /// period, the spatial resolution of a configuration.
 void sample14(const piv::PivOptions& o) {
-  const std::string d = kShared + "/data/dice_challenge14/";
+  const std::string d = kTestData + "/dice_challenge14/";
   const auto ref = piv::load_image(d + "Sample14 Reference.tif");
   const double k1 = 3.3115e-6;
   std::printf(
@@ -546,7 +560,8 @@ int main(int argc, char** argv) {
       if (argc > 2) j.merge_patch(core::Json::parse(argv[2]));
       sample14(piv::options_from_json(j));
     }
-    if (mode == "accuracy" || mode == "all" || mode == "table") {
+    if ((mode == "accuracy" || mode == "all" || mode == "table") &&
+        have_anchor_data(kShared + "/data/piv_synthetic", "Accuracy and speed-accuracy table")) {
       auto cases = load_cases();
       if (mode != "table") {
         core::Json j = piv::to_json(openpiv_settings());

@@ -1,9 +1,7 @@
+# The synthetic accuracy set is rendered at test time by the synth module
+# (tests only: the piv library itself does not depend on synth).
 shearlab_add_test(piv_tests
-  SOURCES accuracy_test.cpp robustness_test.cpp options_test.cpp cli_test.cpp
-  LIBS shearlab::piv shearlab::core ${OpenCV_LIBS})
-if(TARGET shearlab_synth)
-  # Bead images and shear bands from the synth module (tests only: the piv
-  # library itself does not depend on synth).
-  target_sources(piv_tests PRIVATE synth_images_test.cpp)
-  target_link_libraries(piv_tests PRIVATE shearlab::synth)
-endif()
+  SOURCES accuracy_test.cpp robustness_test.cpp options_test.cpp cli_test.cpp real_pair_test.cpp
+          synthetic_set.cpp synth_images_test.cpp
+  LIBS shearlab::piv shearlab::synth shearlab::core ${OpenCV_LIBS})
+target_compile_definitions(piv_tests PRIVATE SHEARLAB_TEST_GENERATED_DIR="${CMAKE_BINARY_DIR}/tests/generated")

@@ -1,5 +1,6 @@
-// Accuracy against truth: the synthetic anchor set (../shared/data/piv_synthetic)
-// and the real DIC Challenge images (../shared/data/dice_challenge5, 14).
+// Accuracy against truth: the synthetic set (rendered at test time with the
+// anchor set's cases, synthetic_set.hpp) and the real DIC Challenge images
+// (tests/data/dice_challenge5, 14).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -97,7 +98,7 @@ TEST(PivAccuracy, ErfShearBandWithinGoal) {
 // DIC Challenge Sample 5 (Reu et al. 2018): rigid shifts (0, 0) and
 // (0.1, 0.1) px of a speckle image, with noise and reduced contrast.
 TEST(PivAccuracy, DicChallengeSample5RigidShiftsMeanErrorBelow0p01) {
-  const std::string d = test::shared_dir() + "/data/dice_challenge5/";
+  const std::string d = test::data_dir() + "/dice_challenge5/";
   const auto ref = load_image(d + "Sample5 Reference.tif");
   struct C {
     const char* file;
@@ -120,7 +121,7 @@ TEST(PivAccuracy, DicChallengeSample5RigidShiftsMeanErrorBelow0p01) {
 // least-squares gain of the column-averaged u against the truth, per 128 px
 // band of x.
 TEST(PivAccuracy, DicChallengeSample14AmplitudeWithin10PercentWherePeriodExceeds4Windows) {
-  const std::string d = test::shared_dir() + "/data/dice_challenge14/";
+  const std::string d = test::data_dir() + "/dice_challenge14/";
   const auto ref = load_image(d + "Sample14 Reference.tif");
   const double k1 = 3.3115e-6;
   PivOptions o;

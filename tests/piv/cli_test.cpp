@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 
 #include "piv_test_util.hpp"
 #include "shearlab/core/csv.hpp"
@@ -98,7 +99,7 @@ TEST(PivCli, BadInputsGiveOneLineErrorsAndWriteNothing) {
                "cannot read image");
   // A and B of different sizes.
   expect_error(run_cli("piv " + q(syn("uniform_s0.3_A.png")) + " " +
-                       q(test::shared_dir() + "/data/openpiv/exp1_001_b.bmp") + o),
+                       q(test::data_dir() + "/pivlab/PIVlab_Karman_02.bmp") + o),
                "same size");
   // Empty folder, folder of one image.
   fs::create_directories(t / "empty");
@@ -106,8 +107,12 @@ TEST(PivCli, BadInputsGiveOneLineErrorsAndWriteNothing) {
   make_frames(t / "one", 1);
   expect_error(run_cli("piv " + q(t / "one") + " -o " + q(t / "sub/o.h5") + kFast), "only one image");
   // Window larger than the image, overlap >= 1, a mask over everything.
-  expect_error(run_cli("piv " + q(test::shared_dir() + "/data/openpiv/exp1_001_a.bmp") + " " +
-                       q(test::shared_dir() + "/data/openpiv/exp1_001_b.bmp") + " -o " + q(out) +
+  {
+    // A 300 x 200 crop of a real recording: smaller than a 400 px window.
+    const std::string full = test::data_dir() + "/pivlab/PIVlab_Karman_01.bmp";
+    cv::imwrite(t / "small.png", cv::imread(full, cv::IMREAD_GRAYSCALE)(cv::Rect(0, 0, 300, 200)));
+  }
+  expect_error(run_cli("piv " + q(t / "small.png") + " " + q(t / "small.png") + " -o " + q(out) +
                        " --windows 400,200 -q"),
                "larger than the image");
   expect_error(run_cli("piv " + pair_args() + o + " --overlap 1"), "piv.overlap = 1");

@@ -1,4 +1,4 @@
-// Helpers of the PIV tests: the synthetic anchor set and error measures.
+// Helpers of the PIV tests: the synthetic set (synthetic_set.hpp) and error measures.
 #pragma once
 
 #include <cmath>
@@ -10,11 +10,10 @@
 #include "shearlab/core/json_options.hpp"
 #include "shearlab/piv/accuracy.hpp"
 #include "shearlab/piv/piv.hpp"
+#include "synthetic_set.hpp"
 #include "test_util.hpp"
 
 namespace shearlab::piv::testing {
-
-inline std::string synthetic_dir() { return test::shared_dir() + "/data/piv_synthetic/"; }
 
 using Errors = FieldErrors;
 

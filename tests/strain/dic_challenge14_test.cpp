@@ -1,4 +1,4 @@
-// DIC Challenge Sample 14 (Reu et al., Exp. Mech. 2018; ../shared/data/
+// DIC Challenge Sample 14 (Reu et al., Exp. Mech. 2018; tests/data/
 // dice_challenge14): u(x) = 0.1 sin(n k1 (x - 100)^2) px for x > 100, v = 0,
 // k1 = 3.3115e-6 px^-2, n = 1, 3, 5; command.csv holds x, then u and exx
 // (microstrain, Eulerian) for L1, L3, L5. Sampled on a grid, the strain must
@@ -26,7 +26,7 @@ struct Command {
 };
 Command read_command() {
   Command c;
-  std::ifstream in(test::shared_dir() + "/data/dice_challenge14/command.csv");
+  std::ifstream in(test::data_dir() + "/dice_challenge14/command.csv");
   std::string line;
   while (std::getline(in, line)) {
     double v[7];
@@ -44,7 +44,7 @@ Command read_command() {
 
 TEST(DicChallenge14, AnalyticDisplacementReproducesCommandedStrainWherePeriodExceedsFourWindows) {
   const Command cmd = read_command();
-  ASSERT_EQ(cmd.x.size(), 2048u) << "missing ../shared/data/dice_challenge14/command.csv";
+  ASSERT_EQ(cmd.x.size(), 2048u) << "missing tests/data/dice_challenge14/command.csv";
   const double h = 4.0;  // grid spacing, px (nodes at x = 0, 4, ..., 2044)
   const int r = 4;       // 9 x 9 plane fit: window W = 9 h = 36 px
   const double W = (2 * r + 1) * h;

@@ -2,7 +2,7 @@
 //  1. A synthetic bead sequence (`shearlab synth`, beads of 14 px = 1 b_d)
 //     with a known tanh shear band: the 30/50/70/90 % zone widths within one
 //     bead diameter of 2 w acosh(1/sqrt(p)).
-//  2. DIC Challenge Sample 14 (real images, ../shared/data/dice_challenge14):
+//  2. DIC Challenge Sample 14 (real images, tests/data/dice_challenge14):
 //     exx from real PIV against the commanded strain where the local period
 //     exceeds 4 fit windows. These bounds include the PIV engine's own noise.
 #include <gtest/gtest.h>
@@ -45,7 +45,7 @@ TEST(StrainEndToEnd, SyntheticBeadTanhBandZoneWidthsWithinOneBeadDiameter) {
 }
 
 TEST(StrainEndToEnd, DicChallenge14StrainFromRealPivFollowsTheCommandWherePeriodExceedsFourWindows) {
-  const std::string dir = test::shared_dir() + "/data/dice_challenge14/";
+  const std::string dir = test::data_dir() + "/dice_challenge14/";
   std::vector<std::vector<double>> cmd;
   {
     std::ifstream in(dir + "command.csv");

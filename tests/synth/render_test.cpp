@@ -312,11 +312,10 @@ TEST(SynthRender, SameSeedSameImagesOtherSeedOtherImages) {
 }
 
 TEST(SynthRender, ParticleImagesLookLikeTheAnchorSet) {
-  // The anchor set (../shared/data/piv_synthetic) uses the same model:
+  // The anchor set (one image in tests/data/piv_synthetic_anchor) uses the same model:
   // d_p = 3 px, 0.02 ppp, peaks U[180, 255]. Mean grey and the intensity
   // autocorrelation at 1 px lag (which depends on the spot size) must agree.
-  std::string path = test::shared_dir() + "/data/piv_synthetic/uniform_s0.0_A.png";
-  if (!test::exists(path)) GTEST_SKIP() << "anchor image missing: " << path;
+  std::string path = test::data_dir() + "/piv_synthetic_anchor/uniform_s0.0_A.png";
   cv::Mat ref = cv::imread(path, cv::IMREAD_GRAYSCALE);
   ASSERT_FALSE(ref.empty());
   SynthOptions o;

@@ -13,6 +13,7 @@
 #include <fstream>
 
 #include "../test_util.hpp"
+#include "golden.hpp"
 #include "shearlab/core/csv.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/hdf5.hpp"
@@ -81,6 +82,40 @@ double QuickShear::max_stress_error_ = 0, QuickShear::packing_ = 0;
 core::CsvTable* QuickShear::table_ = nullptr;
 
 }  // namespace
+
+// The golden of the whole protocol (growth, pour, taps, consolidation,
+// shearing) on one thread: the shear series of the quick scene, every column
+// of every row, bit for bit (tests/dem/golden/quick_direct_shear_series.json;
+// regenerate with SHEARLAB_GOLDEN_UPDATE=1, see golden.hpp).
+TEST_F(QuickShear, SeriesReproducesTheGoldenBitForBit) {
+  core::H5File f = core::H5File::open(file("quick.h5"));
+  std::vector<std::size_t> dims;
+  const auto table = f.read_double("/direct_shear/series", &dims);
+  const auto columns = dem::direct_shear_columns();
+  ASSERT_EQ(dims.size(), 2u);
+  ASSERT_EQ(dims[1], columns.size());
+  const std::string path = dem::golden::path("quick_direct_shear_series");
+  if (dem::golden::updating()) {
+    core::Json g = {{"description",
+                     "Shear series of data_samples/dem/quick.json on one thread (dem::run_direct_shear), one "
+                     "array per column"},
+                    {"rows", dims[0]}};
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      std::vector<double> col(dims[0]);
+      for (std::size_t r = 0; r < dims[0]; ++r) col[r] = table[r * dims[1] + c];
+      g["series"][columns[c]] = dem::golden::numbers(col);
+    }
+    core::write_text_atomic(path, g.dump(1) + "\n");
+    return;
+  }
+  const core::Json g = core::load_json_file(path);
+  ASSERT_EQ(g["rows"].get<std::size_t>(), dims[0]) << "row count differs from the golden";
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    std::vector<double> col(dims[0]);
+    for (std::size_t r = 0; r < dims[0]; ++r) col[r] = table[r * dims[1] + c];
+    dem::golden::expect_identical(g["series"][columns[c]], col, "series column " + columns[c]);
+  }
+}
 
 TEST_F(QuickShear, ServoHoldsTheNormalStressWithinTwoPercentWhileShearing) {
   const auto& sigma = col("normal_stress_Pa");

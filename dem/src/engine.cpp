@@ -12,6 +12,8 @@
 #include <numeric>
 #include <sstream>
 
+#include "chain_links.hpp"
+#include "laws/linear_spring.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/hdf5.hpp"
 
@@ -22,144 +24,9 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kWallSlots = 6;  // simultaneous wall contacts one bead can remember
 
-/// Per-contact history: tangential spring displacement s (m) and rolling
-/// spring torque m (N m), both kept in the current tangent plane.
-struct Hist {
-  double s[3] = {0, 0, 0};
-  double m[3] = {0, 0, 0};
-};
-
-/// Contact law with the constants derived once.
-struct LawRt {
-  double kn = 0, kt = 0;
-  double cn_coef = 0;  ///< c_n = cn_coef * sqrt(m_eff)
-  double ct_ratio = 0, mu = 0, mur = 0;
-  double kr_fixed = 0;  ///< > 0: given k_r
-  double kr_auto = 0;   ///< k_r = kr_auto * R*^2 (Ai et al. 2011: 2.25 k_n mu_r^2)
-  double eta_r = 0;
-  bool roll = false;
-};
-
-LawRt make_law(const ContactLaw& c) {
-  LawRt L;
-  L.kn = c.kn_N_m;
-  L.kt = c.kt_over_kn * c.kn_N_m;
-  // Linear spring-dashpot: e = exp(-zeta pi / sqrt(1 - zeta^2)) for
-  // c_n = 2 zeta sqrt(m_eff k_n) (e.g. Schaefer, Dippel & Wolf 1996).
-  const double le = std::log(c.restitution);
-  const double zeta = c.restitution >= 1.0 ? 0.0 : -le / std::sqrt(kPi * kPi + le * le);
-  L.cn_coef = 2.0 * zeta * std::sqrt(c.kn_N_m);
-  L.ct_ratio = c.tangential_damping_ratio;
-  L.mu = c.mu_s;
-  L.mur = c.mu_r;
-  L.kr_fixed = c.kr_Nm_rad;
-  L.kr_auto = 2.25 * c.kn_N_m * c.mu_r * c.mu_r;
-  L.eta_r = c.rolling_damping_ratio;
-  L.roll = c.mu_r > 0;
-  return L;
-}
-
-struct CF {
-  double fn;     ///< signed normal force on a along n (> 0 repulsive)
-  double ft[3];  ///< tangential force on a
-  double m[3];   ///< rolling torque on a (the reaction acts on b)
-};
-
-inline void project_keep_length(double* v, const double* n) {
-  const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-  if (vn == 0.0) return;
-  const double old2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-  v[0] -= vn * n[0];
-  v[1] -= vn * n[1];
-  v[2] -= vn * n[2];
-  // Restoring the length costs a division and a root; below a relative
-  // change of 5e-11 per step (rotation < 1e-5 rad) it is skipped.
-  if (vn * vn <= 1e-10 * old2) return;
-  const double new2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-  if (new2 > 0) {
-    const double s = std::sqrt(old2 / new2);
-    v[0] *= s;
-    v[1] *= s;
-    v[2] *= s;
-  }
-}
-
-/// The contact law on geometry computed once: normal spring-dashpot, then
-/// tangential spring with Coulomb limit (history rotated into the tangent
-/// plane, magnitude kept, as LAMMPS gran/hooke/history), then rolling
-/// resistance type C (Ai et al. 2011, Eqs. 18-22: incremental spring torque
-/// with plastic limit mu_r R* F_n, viscous part switched off at the limit).
-/// vr = v_a - v_b, sw = r_a w_a + r_b w_b, wr = w_a - w_b; sqrt_meff =
-/// sqrt(m_a m_b / (m_a + m_b)).
-template <bool kRoll>
-inline CF contact_law(const LawRt& L, const double* n, double delta, const double* vr, const double* sw,
-                      const double* wr, double sqrt_meff, double rstar, double ir, double dth, Hist& h) {
-  CF o;
-  const double vn = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
-  const double cn = L.cn_coef * sqrt_meff;
-  o.fn = L.kn * delta - cn * vn;
-  // relative velocity of the contact point: vr - (sw x n)
-  const double c0 = sw[1] * n[2] - sw[2] * n[1], c1 = sw[2] * n[0] - sw[0] * n[2],
-               c2 = sw[0] * n[1] - sw[1] * n[0];
-  const double vt0 = vr[0] - vn * n[0] - c0, vt1 = vr[1] - vn * n[1] - c1, vt2 = vr[2] - vn * n[2] - c2;
-  project_keep_length(h.s, n);
-  h.s[0] += vt0 * dth;
-  h.s[1] += vt1 * dth;
-  h.s[2] += vt2 * dth;
-  const double ct = L.ct_ratio * cn;
-  o.ft[0] = -L.kt * h.s[0] - ct * vt0;
-  o.ft[1] = -L.kt * h.s[1] - ct * vt1;
-  o.ft[2] = -L.kt * h.s[2] - ct * vt2;
-  const double fnp = o.fn > 0 ? o.fn : 0.0;
-  const double fmax = L.mu * fnp;
-  const double ft2 = o.ft[0] * o.ft[0] + o.ft[1] * o.ft[1] + o.ft[2] * o.ft[2];
-  if (ft2 > fmax * fmax) {
-    const double sc = fmax / std::sqrt(ft2);
-    o.ft[0] *= sc;
-    o.ft[1] *= sc;
-    o.ft[2] *= sc;
-    if (L.kt > 0) {
-      h.s[0] = -(o.ft[0] + ct * vt0) / L.kt;
-      h.s[1] = -(o.ft[1] + ct * vt1) / L.kt;
-      h.s[2] = -(o.ft[2] + ct * vt2) / L.kt;
-    } else {
-      h.s[0] = h.s[1] = h.s[2] = 0;
-    }
-  }
-  if constexpr (kRoll) {
-    const double wn = wr[0] * n[0] + wr[1] * n[1] + wr[2] * n[2];
-    const double w0 = wr[0] - wn * n[0], w1 = wr[1] - wn * n[1], w2 = wr[2] - wn * n[2];  // no twisting
-    const double kr = L.kr_fixed > 0 ? L.kr_fixed : L.kr_auto * rstar * rstar;
-    project_keep_length(h.m, n);
-    h.m[0] -= kr * w0 * dth;
-    h.m[1] -= kr * w1 * dth;
-    h.m[2] -= kr * w2 * dth;
-    const double mmax = L.mur * rstar * fnp;
-    const double m2 = h.m[0] * h.m[0] + h.m[1] * h.m[1] + h.m[2] * h.m[2];
-    if (m2 > mmax * mmax) {
-      const double sc = m2 > 0 ? mmax / std::sqrt(m2) : 0.0;
-      h.m[0] *= sc;
-      h.m[1] *= sc;
-      h.m[2] *= sc;
-      o.m[0] = h.m[0];
-      o.m[1] = h.m[1];
-      o.m[2] = h.m[2];
-    } else {
-      const double cr = L.eta_r * 2.0 * std::sqrt(ir * kr);
-      o.m[0] = h.m[0] - cr * w0;
-      o.m[1] = h.m[1] - cr * w1;
-      o.m[2] = h.m[2] - cr * w2;
-    }
-  } else {
-    (void)wr;
-    (void)rstar;
-    (void)ir;
-    o.m[0] = o.m[1] = o.m[2] = 0;
-  }
-  return o;
-}
-
-double kr_of(const LawRt& L, double rstar) { return L.kr_fixed > 0 ? L.kr_fixed : L.kr_auto * rstar * rstar; }
+using Hist = laws::ContactHistory;
+using LawRt = laws::LinearSpring;
+using CF = laws::ContactForce;
 
 struct WallRt {
   WallType type;
@@ -283,7 +150,7 @@ struct Engine::Impl {
 
   std::vector<std::int32_t> link_a, link_b;          // internal indices
   std::vector<std::int32_t> bend_a, bend_b, bend_c;  // internal indices
-  double k_link = 0, cl_coef = 0, gap = 0, theta_max = 0, cos_theta_max = 1, k_theta = 0;
+  ChainLinkLaw lk;                                   // links and bends
 
   // Per-thread force buffers (thread 0 writes into fx.. directly).
   std::vector<std::vector<double>> tbuf;
@@ -440,10 +307,10 @@ void Engine::Impl::setup_chains() {
         min_image(dx, dy);
         const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
         const double rs = rad[a] + rad[b];
-        if (dist > rs + gap + tol)
+        if (dist > rs + lk.gap + tol)
           throw InputError("dem.chains: beads " + std::to_string(a) + " and " + std::to_string(b) +
                            " are consecutive in chain " + std::to_string(c) + " but " + std::to_string(dist) +
-                           " m apart, more than r_a + r_b + gap_max = " + std::to_string(rs + gap) +
+                           " m apart, more than r_a + r_b + gap_max = " + std::to_string(rs + lk.gap) +
                            " m: links join only neighbouring beads");
         lprev[b] = static_cast<std::int32_t>(a);
         lnext[a] = static_cast<std::int32_t>(b);
@@ -567,22 +434,16 @@ void Engine::Impl::compute_dt() {
   // Highest angular frequency of any spring acting on the lightest bead: a
   // pair oscillates with m_eff = m/2; a tangential spring also turns the
   // beads (1/m + r^2/I = 3.5/m per bead).
-  struct Cand {
-    double w2;
-    const char* why;
-  };
-  std::vector<Cand> c{{2 * pp.kn / mmin, "dem.contact.kn_N_m"},
-                      {7 * pp.kt / mmin, "dem.contact.kt_over_kn"},
-                      {pw.kn / mmin, "dem.wall_contact.kn_N_m"},
-                      {3.5 * pw.kt / mmin, "dem.wall_contact.kt_over_kn"}};
-  if (pp.roll) c.push_back({2 * kr_of(pp, rmin / 2) / imin, "dem.contact.kr_Nm_rad"});
-  if (pw.roll) c.push_back({kr_of(pw, rmin) / imin, "dem.wall_contact.kr_Nm_rad"});
-  if (!link_a.empty()) c.push_back({2 * k_link / mmin, "dem.links.k_link_N_m"});
-  if (!bend_a.empty()) c.push_back({6 * k_theta / (mmin * 4 * rmin * rmin), "dem.links.k_theta_Nm_rad"});
-  const Cand* best = &c[0];
+  std::vector<laws::StiffnessLimit> c;
+  pp.add_stiffness_limits(mmin, false, "dem.contact", c);
+  pw.add_stiffness_limits(mmin, true, "dem.wall_contact", c);
+  pp.add_rolling_limit(imin, rmin, false, "dem.contact", c);
+  pw.add_rolling_limit(imin, rmin, true, "dem.wall_contact", c);
+  lk.add_stiffness_limits(mmin, rmin, !link_a.empty(), !bend_a.empty(), c);
+  const laws::StiffnessLimit* best = &c[0];
   for (const auto& k : c)
-    if (k.w2 > best->w2) best = &k;
-  info.dt_limit_s = 2.0 / std::sqrt(best->w2);
+    if (k.omega2 > best->omega2) best = &k;
+  info.dt_limit_s = 2.0 / std::sqrt(best->omega2);
   info.dt_limit_reason = best->why;
   if (sc.time.dt_s > 0) {
     if (sc.time.dt_s > info.dt_limit_s) {
@@ -635,15 +496,10 @@ void Engine::Impl::init() {
   T = sc.threads > 0 ? sc.threads : std::max(1, omp_get_max_threads());
   info.threads = T;
   info.density_scale = sc.particles.density_scale;
-  pp = make_law(sc.contact);
-  pw = make_law(sc.wall_contact);
+  pp = LawRt::from(sc.contact);
+  pw = LawRt::from(sc.wall_contact);
   roll = pp.roll || pw.roll;
-  k_link = sc.links.k_link_N_m;
-  gap = sc.links.gap_max_m;
-  theta_max = sc.links.theta_max_deg * kPi / 180.0;
-  cos_theta_max = std::cos(theta_max);
-  k_theta = sc.links.k_theta_Nm_rad;
-  cl_coef = 2.0 * sc.links.link_damping_ratio * std::sqrt(k_link);
+  lk = ChainLinkLaw::from(sc.links, pp);
   load_beads();
   setup_domain();
   setup_chains();
@@ -971,7 +827,7 @@ void Engine::Impl::forces_t(double dth) {
             const double ij = inert[j] + mj * rj * rj;
             ir = ii * ij / (ii + ij);
           }
-          const CF o = contact_law<kRoll>(pp, n, rs - r, vr, sw, wr, sqrt_meff, rstar, ir, dth, hh);
+          const CF o = pp.force<kRoll>(n, rs - r, vr, sw, wr, sqrt_meff, rstar, ir, dth, hh);
           const double Fx = o.fn * n[0] + o.ft[0], Fy = o.fn * n[1] + o.ft[1], Fz = o.fn * n[2] + o.ft[2];
           // torques: t_i = -r_i (n x F_t) + M, t_j = -r_j (n x F_t) - M
           const double q0 = n[1] * o.ft[2] - n[2] * o.ft[1], q1 = n[2] * o.ft[0] - n[0] * o.ft[2],
@@ -1020,9 +876,9 @@ void Engine::Impl::forces_t(double dth) {
             const double vr[3] = {vxi - g.vel[0], vyi - g.vel[1], vzi - g.vel[2]};
             const double sw[3] = {ri * wxi, ri * wyi, ri * wzi};
             const double wr[3] = {wxi, wyi, wzi};
-            const CF o = pw.roll ? contact_law<true>(pw, n, ri - d, vr, sw, wr, sqrt_mi, ri,
-                                                     inert[i] + mi * ri * ri, dth, *hp)
-                                 : contact_law<false>(pw, n, ri - d, vr, sw, wr, sqrt_mi, ri, 0, dth, *hp);
+            const CF o = pw.roll ? pw.force<true>(n, ri - d, vr, sw, wr, sqrt_mi, ri, inert[i] + mi * ri * ri,
+                                                  dth, *hp)
+                                 : pw.force<false>(n, ri - d, vr, sw, wr, sqrt_mi, ri, 0, dth, *hp);
             const double Fx = o.fn * n[0] + o.ft[0], Fy = o.fn * n[1] + o.ft[1], Fz = o.fn * n[2] + o.ft[2];
             const double q0 = n[1] * o.ft[2] - n[2] * o.ft[1], q1 = n[2] * o.ft[0] - n[0] * o.ft[2],
                          q2 = n[0] * o.ft[1] - n[1] * o.ft[0];
@@ -1057,16 +913,10 @@ void Engine::Impl::forces_t(double dth) {
       if constexpr (kPer) min_image(dx, dy);
       const double s = std::sqrt(dx * dx + dy * dy + dz * dz);
       const double rs = rad[a] + rad[b];
-      double fn = 0;
-      if (s < rs || s > rs + gap) {
-        const double inv = 1.0 / s;
-        const double n[3] = {dx * inv, dy * inv, dz * inv};
-        const double vn = (vx[a] - vx[b]) * n[0] + (vy[a] - vy[b]) * n[1] + (vz[a] - vz[b]) * n[2];
-        const double meff = mass[a] * mass[b] / (mass[a] + mass[b]);
-        if (s < rs)
-          fn = pp.kn * (rs - s) - pp.cn_coef * std::sqrt(meff) * vn;  // touching: compressive link force
-        else
-          fn = -k_link * (s - rs - gap) - cl_coef * std::sqrt(meff) * vn;  // taut: tensile spring
+      if (lk.loaded(s, rs)) {
+        const double d[3] = {dx, dy, dz}, dv[3] = {vx[a] - vx[b], vy[a] - vy[b], vz[a] - vz[b]};
+        double n[3];
+        const double fn = lk.force(d, s, rs, dv, mass[a] * mass[b] / (mass[a] + mass[b]), n);
         F[0][a] += fn * n[0];
         F[1][a] += fn * n[1];
         F[2][a] += fn * n[2];
@@ -1075,7 +925,7 @@ void Engine::Impl::forces_t(double dth) {
         F[2][b] -= fn * n[2];
       }
     }
-    const std::int64_t nbd = k_theta > 0 ? static_cast<std::int64_t>(bend_a.size()) : 0;
+    const std::int64_t nbd = lk.k_theta > 0 ? static_cast<std::int64_t>(bend_a.size()) : 0;
 #pragma omp for schedule(static) nowait
     for (std::int64_t q = 0; q < nbd; ++q) {
       const std::int32_t a = bend_a[q], b = bend_b[q], c = bend_c[q];
@@ -1085,21 +935,8 @@ void Engine::Impl::forces_t(double dth) {
         min_image(u1[0], u1[1]);
         min_image(u2[0], u2[1]);
       }
-      const double l1 = std::sqrt(u1[0] * u1[0] + u1[1] * u1[1] + u1[2] * u1[2]);
-      const double l2 = std::sqrt(u2[0] * u2[0] + u2[1] * u2[1] + u2[2] * u2[2]);
-      const double cs = std::clamp((u1[0] * u2[0] + u1[1] * u2[1] + u1[2] * u2[2]) / (l1 * l2), -1.0, 1.0);
-      if (cs >= cos_theta_max) continue;  // free bend: no acos needed
-      const double th = std::acos(cs);
-      if (th <= theta_max) continue;
-      // E = k_theta (theta - theta_max)^2 / 2; F = -dE/dx with
-      // dtheta/dcos = -1/sin(theta) (as LAMMPS angle_harmonic).
-      const double A = -k_theta * (th - theta_max) / std::max(std::sin(th), 1e-6);
-      const double il = 1.0 / (l1 * l2);
       double fa[3], fc[3];
-      for (int k = 0; k < 3; ++k) {
-        fa[k] = A * (u2[k] * il - cs * u1[k] / (l1 * l1));
-        fc[k] = -A * (u1[k] * il - cs * u2[k] / (l2 * l2));
-      }
+      if (!lk.bend_forces(u1, u2, fa, fc)) continue;
       for (int k = 0; k < 3; ++k) {
         F[k][a] += fa[k];
         F[k][c] += fc[k];
@@ -1364,12 +1201,6 @@ Energies Engine::energies() const {
                                           m.sc.gravity_m_s2[2] * m.z[i]);
   }
   double el = 0;
-  auto hist_energy = [&](const LawRt& L, const Hist& h, double rstar) {
-    double s = 0;
-    if (L.kt > 0) s += 0.5 * L.kt * (h.s[0] * h.s[0] + h.s[1] * h.s[1] + h.s[2] * h.s[2]);
-    if (L.roll) s += 0.5 * (h.m[0] * h.m[0] + h.m[1] * h.m[1] + h.m[2] * h.m[2]) / kr_of(L, rstar);
-    return s;
-  };
   for (std::int64_t i = 0; i < m.N; ++i) {
     for (std::int64_t k = m.nb_off[i]; k < m.nb_off[i + 1]; ++k) {
       const auto j = m.nb_j[k];
@@ -1378,30 +1209,25 @@ Energies Engine::energies() const {
       m.min_image(dx, dy);
       const double ov = m.rad[i] + m.rad[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
       if (ov <= 0) continue;
-      el += 0.5 * m.pp.kn * ov * ov;
-      if (m.active[k]) el += hist_energy(m.pp, m.hist[k], m.rad[i] * m.rad[j] / (m.rad[i] + m.rad[j]));
+      el += m.pp.normal_energy(ov);
+      if (m.active[k]) el += m.pp.history_energy(m.hist[k], m.rad[i] * m.rad[j] / (m.rad[i] + m.rad[j]));
     }
     for (int q = 0; q < kWallSlots; ++q) {
       const auto w = m.wslot[static_cast<std::size_t>(i) * kWallSlots + q];
       if (w < 0) continue;
       double n[3];
       const double ov = m.rad[i] - m.wall_geometry(m.walls[w], i, n);
-      if (ov > 0) el += 0.5 * m.pw.kn * ov * ov;
-      el += hist_energy(m.pw, m.whist[static_cast<std::size_t>(i) * kWallSlots + q], m.rad[i]);
+      if (ov > 0) el += m.pw.normal_energy(ov);
+      el += m.pw.history_energy(m.whist[static_cast<std::size_t>(i) * kWallSlots + q], m.rad[i]);
     }
   }
   for (const auto& l : links()) {
-    const double rs = m.rad[m.where[l.a]] + m.rad[m.where[l.b]];
-    if (l.distance_m < rs) el += 0.5 * m.pp.kn * (rs - l.distance_m) * (rs - l.distance_m);
-    if (l.distance_m > rs + m.gap)
-      el += 0.5 * m.k_link * (l.distance_m - rs - m.gap) * (l.distance_m - rs - m.gap);
+    el += m.lk.energy(l.distance_m, m.rad[m.where[l.a]] + m.rad[m.where[l.b]]);
   }
-  if (m.k_theta > 0) {
+  if (m.lk.k_theta > 0) {
+    // From the snapshot's angles, the ones a user reads.
     const auto s = snapshot();
-    for (double th : s.bend_angle_deg) {
-      const double t = th * kPi / 180.0;
-      if (t > m.theta_max) el += 0.5 * m.k_theta * (t - m.theta_max) * (t - m.theta_max);
-    }
+    for (double th : s.bend_angle_deg) el += m.lk.bend_energy(th * kPi / 180.0);
   }
   e.elastic_J = el;
   return e;
@@ -1421,12 +1247,10 @@ std::vector<LinkRecord> Engine::links() const {
     r.a = m.id[a];
     r.b = m.id[b];
     r.distance_m = s;
-    if (s < rs || s > rs + m.gap) {
-      const double n[3] = {dx / s, dy / s, dz / s};
-      const double vn = (m.vx[a] - m.vx[b]) * n[0] + (m.vy[a] - m.vy[b]) * n[1] + (m.vz[a] - m.vz[b]) * n[2];
-      const double meff = m.mass[a] * m.mass[b] / (m.mass[a] + m.mass[b]);
-      r.force_N = s < rs ? m.pp.kn * (rs - s) - m.pp.cn_coef * std::sqrt(meff) * vn
-                         : -m.k_link * (s - rs - m.gap) - m.cl_coef * std::sqrt(meff) * vn;
+    if (m.lk.loaded(s, rs)) {
+      const double d[3] = {dx, dy, dz}, dv[3] = {m.vx[a] - m.vx[b], m.vy[a] - m.vy[b], m.vz[a] - m.vz[b]};
+      double n[3];
+      r.force_N = m.lk.force(d, s, rs, dv, m.mass[a] * m.mass[b] / (m.mass[a] + m.mass[b]), n);
     }
     out.push_back(r);
   }
@@ -1440,7 +1264,7 @@ std::vector<ContactRecord> Engine::contacts() const {
   auto law_record = [&](const LawRt& L, const double* n, double ov, const double* vr, const double* sw,
                         double meff, Hist h, ContactRecord& r) {
     const double wr[3] = {0, 0, 0};
-    const CF o = contact_law<false>(L, n, ov, vr, sw, wr, std::sqrt(meff), 0, 0, 0.0, h);
+    const CF o = L.force<false>(n, ov, vr, sw, wr, std::sqrt(meff), 0, 0, 0.0, h);
     for (int a = 0; a < 3; ++a) {
       r.normal_force_N[a] = o.fn * n[a];
       r.tangential_force_N[a] = o.ft[a];
@@ -1559,10 +1383,9 @@ Snapshot Engine::snapshot() const {
     double u2[3] = {m.x[c] - m.x[b], m.y[c] - m.y[b], m.z[c] - m.z[b]};
     m.min_image(u1[0], u1[1]);
     m.min_image(u2[0], u2[1]);
-    const double l1 = std::sqrt(u1[0] * u1[0] + u1[1] * u1[1] + u1[2] * u1[2]);
-    const double l2 = std::sqrt(u2[0] * u2[0] + u2[1] * u2[1] + u2[2] * u2[2]);
-    const double cs = std::clamp((u1[0] * u2[0] + u1[1] * u2[1] + u1[2] * u2[2]) / (l1 * l2), -1.0, 1.0);
-    s.bend_angle_deg[m.id[b]] = std::acos(cs) * 180.0 / kPi;
+    s.bend_angle_deg[m.id[b]] =
+        std::acos(ChainLinkLaw::bend_cosine(u1, u2, ChainLinkLaw::length(u1), ChainLinkLaw::length(u2))) *
+        180.0 / kPi;
   }
   return s;
 }

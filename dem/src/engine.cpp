@@ -133,6 +133,10 @@ struct Engine::Impl {
   std::vector<double> rad, mass, imass, iinert, inert, rotx, roty, rotz, bx, by, bz;
   std::vector<std::int32_t> id, chain, cidx, lprev, lnext;
   std::vector<std::int32_t> where;  // id -> internal index
+  /// Every per-bead field by name, for re-sorting and checkpoints: a field
+  /// added here is permuted and saved with the others.
+  static const std::vector<std::pair<const char*, std::vector<double> Impl::*>>& bead_doubles();
+  static const std::vector<std::pair<const char*, std::vector<std::int32_t> Impl::*>>& bead_ints();
 
   // Half Verlet list (j > i) in CSR form with history per entry.
   std::vector<std::int64_t> nb_off;
@@ -537,14 +541,8 @@ void Engine::Impl::sort_beads(std::vector<std::int32_t>& inv) {
   const std::vector<std::int32_t> perm = cell_items;
   inv.assign(N, 0);
   for (std::int64_t k = 0; k < N; ++k) inv[perm[k]] = static_cast<std::int32_t>(k);
-  for (auto* v : {&x,  &y,  &z,   &vx,   &vy,    &vz,     &wx,    &wy,   &wz,   &fx,   &fy, &fz, &tx,
-                  &ty, &tz, &rad, &mass, &imass, &iinert, &inert, &rotx, &roty, &rotz, &bx, &by, &bz})
-    permute(*v, perm);
-  permute(id, perm);
-  permute(chain, perm);
-  permute(cidx, perm);
-  permute(lprev, perm);
-  permute(lnext, perm);
+  for (const auto& [name, field] : bead_doubles()) permute(this->*field, perm);
+  for (const auto& [name, field] : bead_ints()) permute(this->*field, perm);
   permute(wslot, perm, kWallSlots);
   permute(whist, perm, kWallSlots);
   auto remap = [&](std::vector<std::int32_t>& v) {
@@ -1392,124 +1390,243 @@ Snapshot Engine::snapshot() const {
 
 // ---- checkpoint state ------------------------------------------------------
 
+namespace {
+
+constexpr std::int64_t kCheckpointLayout = 2;  // 1: positional /d0../d25, /i0../i11, 26-double group records
+
+/// One field of a wall group's state in a checkpoint: its name and width,
+/// and how it is read from and written into the group.
+struct GroupField {
+  const char* name;
+  int width;
+  void (*get)(const GroupRt&, double*);
+  void (*set)(GroupRt&, const double*);
+};
+
+template <std::size_t N>
+void copy_to(const double (&a)[N], double* o) {
+  for (std::size_t k = 0; k < N; ++k) o[k] = a[k];
+}
+void copy3(const Vec3& a, double* o) {
+  for (int k = 0; k < 3; ++k) o[k] = a[k];
+}
+void set3(Vec3& a, const double* i) {
+  for (int k = 0; k < 3; ++k) a[k] = i[k];
+}
+
+const std::vector<GroupField>& group_fields() {
+  static const std::vector<GroupField> f = {
+      {"displacement_m", 3, [](const GroupRt& g, double* o) { copy_to(g.disp, o); },
+       [](GroupRt& g, const double* i) { std::copy(i, i + 3, g.disp); }},
+      {"velocity_m_s", 3, [](const GroupRt& g, double* o) { copy_to(g.vel, o); },
+       [](GroupRt& g, const double* i) { std::copy(i, i + 3, g.vel); }},
+      {"force_N", 3, [](const GroupRt& g, double* o) { copy_to(g.force, o); },
+       [](GroupRt& g, const double* i) { std::copy(i, i + 3, g.force); }},
+      {"mode", 1,
+       [](const GroupRt& g, double* o) { o[0] = static_cast<double>(static_cast<int>(g.cfg.mode)); },
+       [](GroupRt& g, const double* i) { g.cfg.mode = static_cast<GroupMode>(static_cast<int>(i[0])); }},
+      {"prescribed_velocity_m_s", 3, [](const GroupRt& g, double* o) { copy3(g.cfg.velocity_m_s, o); },
+       [](GroupRt& g, const double* i) { set3(g.cfg.velocity_m_s, i); }},
+      {"servo_target_force_N", 1, [](const GroupRt& g, double* o) { o[0] = g.cfg.servo_target_force_N; },
+       [](GroupRt& g, const double* i) { g.cfg.servo_target_force_N = i[0]; }},
+      {"oscillation_amplitude_m", 3,
+       [](const GroupRt& g, double* o) { copy3(g.cfg.oscillation_amplitude_m, o); },
+       [](GroupRt& g, const double* i) { set3(g.cfg.oscillation_amplitude_m, i); }},
+      {"oscillation_frequency_hz", 1,
+       [](const GroupRt& g, double* o) { o[0] = g.cfg.oscillation_frequency_hz; },
+       [](GroupRt& g, const double* i) { g.cfg.oscillation_frequency_hz = i[0]; }},
+      {"oscillation_start_s", 1, [](const GroupRt& g, double* o) { o[0] = g.osc_t0; },
+       [](GroupRt& g, const double* i) { g.osc_t0 = i[0]; }},
+      {"servo_axis", 3, [](const GroupRt& g, double* o) { copy3(g.cfg.servo_axis, o); },
+       [](GroupRt& g, const double* i) { set3(g.cfg.servo_axis, i); }},
+      {"servo_gain_m_s_N", 1, [](const GroupRt& g, double* o) { o[0] = g.cfg.servo_gain_m_s_N; },
+       [](GroupRt& g, const double* i) { g.cfg.servo_gain_m_s_N = i[0]; }},
+      {"servo_max_speed_m_s", 1, [](const GroupRt& g, double* o) { o[0] = g.cfg.servo_max_speed_m_s; },
+       [](GroupRt& g, const double* i) { g.cfg.servo_max_speed_m_s = i[0]; }},
+      {"servo_integral_time_s", 1, [](const GroupRt& g, double* o) { o[0] = g.cfg.servo_integral_time_s; },
+       [](GroupRt& g, const double* i) { g.cfg.servo_integral_time_s = i[0]; }},
+      {"servo_error_integral_N_s", 1, [](const GroupRt& g, double* o) { o[0] = g.integral; },
+       [](GroupRt& g, const double* i) { g.integral = i[0]; }},
+  };
+  return f;
+}
+
+std::vector<double> flatten(const std::vector<Hist>& h) {
+  std::vector<double> v(h.size() * LawRt::kHistory);
+  for (std::size_t k = 0; k < h.size(); ++k)
+    for (int c = 0; c < 3; ++c) {
+      v[6 * k + c] = h[k].s[c];
+      v[6 * k + 3 + c] = h[k].m[c];
+    }
+  return v;
+}
+std::vector<Hist> unflatten(const std::vector<double>& v) {
+  std::vector<Hist> h(v.size() / LawRt::kHistory);
+  for (std::size_t k = 0; k < h.size(); ++k)
+    for (int c = 0; c < 3; ++c) {
+      h[k].s[c] = v[6 * k + c];
+      h[k].m[c] = v[6 * k + 3 + c];
+    }
+  return h;
+}
+
+/// Reads checkpoint datasets by name, each checked for presence and length,
+/// so a checkpoint of another layout is a one-line error naming the field,
+/// never a wrong restart.
+class CheckpointReader {
+ public:
+  CheckpointReader(const core::H5File& f, const std::string& g) : f_(f), g_(g) {}
+  template <class T>
+  std::vector<T> read(const std::string& field, std::int64_t expected_size) const {
+    const std::string path = g_ + "/" + field;
+    if (!f_.exists(path)) fail(field, "is missing");
+    std::vector<T> v;
+    if constexpr (std::is_same_v<T, double>) v = f_.read_double(path);
+    if constexpr (std::is_same_v<T, std::int32_t>) v = f_.read_int32(path);
+    if constexpr (std::is_same_v<T, std::int64_t>) v = f_.read_int64(path);
+    if constexpr (std::is_same_v<T, std::uint8_t>) v = f_.read_uint8(path);
+    if (expected_size >= 0 && static_cast<std::int64_t>(v.size()) != expected_size)
+      fail(field, "holds " + std::to_string(v.size()) + " values where this scene needs " +
+                      std::to_string(expected_size));
+    return v;
+  }
+  [[noreturn]] void fail(const std::string& field, const std::string& what) const {
+    throw InputError("checkpoint '" + f_.path() + "': field '" + g_ + "/" + field + "' " + what +
+                     ": it was written for another scene or by another version of shearlab; start the run "
+                     "again without --resume");
+  }
+
+ private:
+  const core::H5File& f_;
+  std::string g_;
+};
+
+}  // namespace
+
+const std::vector<std::pair<const char*, std::vector<double> Engine::Impl::*>>& Engine::Impl::bead_doubles() {
+  static const std::vector<std::pair<const char*, std::vector<double> Impl::*>> t = {
+      {"x_m", &Impl::x},
+      {"y_m", &Impl::y},
+      {"z_m", &Impl::z},
+      {"vx_m_s", &Impl::vx},
+      {"vy_m_s", &Impl::vy},
+      {"vz_m_s", &Impl::vz},
+      {"wx_rad_s", &Impl::wx},
+      {"wy_rad_s", &Impl::wy},
+      {"wz_rad_s", &Impl::wz},
+      {"fx_N", &Impl::fx},
+      {"fy_N", &Impl::fy},
+      {"fz_N", &Impl::fz},
+      {"tx_Nm", &Impl::tx},
+      {"ty_Nm", &Impl::ty},
+      {"tz_Nm", &Impl::tz},
+      {"radius_m", &Impl::rad},
+      {"mass_kg", &Impl::mass},
+      {"inverse_mass_1_kg", &Impl::imass},
+      {"inverse_inertia_1_kg_m2", &Impl::iinert},
+      {"inertia_kg_m2", &Impl::inert},
+      {"rotation_x_rad", &Impl::rotx},
+      {"rotation_y_rad", &Impl::roty},
+      {"rotation_z_rad", &Impl::rotz},
+      {"x_at_build_m", &Impl::bx},
+      {"y_at_build_m", &Impl::by},
+      {"z_at_build_m", &Impl::bz},
+  };
+  return t;
+}
+
+const std::vector<std::pair<const char*, std::vector<std::int32_t> Engine::Impl::*>>&
+Engine::Impl::bead_ints() {
+  static const std::vector<std::pair<const char*, std::vector<std::int32_t> Impl::*>> t = {
+      {"id", &Impl::id},
+      {"chain_id", &Impl::chain},
+      {"chain_index", &Impl::cidx},
+      {"link_previous", &Impl::lprev},
+      {"link_next", &Impl::lnext},
+  };
+  return t;
+}
+
 void Engine::save_state(core::H5File& f, const std::string& g) const {
   const auto& m = *impl_;
   f.create_group(g);
-  const std::vector<const std::vector<double>*> dv{
-      &m.x,      &m.y,     &m.z,    &m.vx,   &m.vy,   &m.vz, &m.wx,  &m.wy,   &m.wz,
-      &m.fx,     &m.fy,    &m.fz,   &m.tx,   &m.ty,   &m.tz, &m.rad, &m.mass, &m.imass,
-      &m.iinert, &m.inert, &m.rotx, &m.roty, &m.rotz, &m.bx, &m.by,  &m.bz};
-  for (std::size_t k = 0; k < dv.size(); ++k) f.write(g + "/d" + std::to_string(k), *dv[k]);
-  const std::vector<const std::vector<std::int32_t>*> iv{&m.id,     &m.chain,  &m.cidx,   &m.lprev,
-                                                         &m.lnext,  &m.nb_j,   &m.wslot,  &m.link_a,
-                                                         &m.link_b, &m.bend_a, &m.bend_b, &m.bend_c};
-  for (std::size_t k = 0; k < iv.size(); ++k) f.write(g + "/i" + std::to_string(k), *iv[k]);
-  f.write(g + "/nb_off", m.nb_off);
-  f.write(g + "/active", m.active);
-  f.write(g + "/near_wall", m.near_wall);
-  f.write(g + "/wall_disp_build", m.wall_disp_build);
-  auto hist_flat = [](const std::vector<Hist>& h) {
-    std::vector<double> v(h.size() * 6);
-    for (std::size_t k = 0; k < h.size(); ++k)
-      for (int c = 0; c < 3; ++c) {
-        v[6 * k + c] = h[k].s[c];
-        v[6 * k + 3 + c] = h[k].m[c];
-      }
-    return v;
-  };
-  f.write(g + "/hist", hist_flat(m.hist));
-  f.write(g + "/whist", hist_flat(m.whist));
-  std::vector<double> gs;
-  for (const auto& gr : m.groups) {
-    for (int a = 0; a < 3; ++a) gs.push_back(gr.disp[a]);
-    for (int a = 0; a < 3; ++a) gs.push_back(gr.vel[a]);
-    for (int a = 0; a < 3; ++a) gs.push_back(gr.force[a]);
-    gs.push_back(static_cast<double>(static_cast<int>(gr.cfg.mode)));
-    for (int a = 0; a < 3; ++a) gs.push_back(gr.cfg.velocity_m_s[a]);
-    gs.push_back(gr.cfg.servo_target_force_N);
-    for (int a = 0; a < 3; ++a) gs.push_back(gr.cfg.oscillation_amplitude_m[a]);
-    gs.push_back(gr.cfg.oscillation_frequency_hz);
-    gs.push_back(gr.osc_t0);
-    for (int a = 0; a < 3; ++a) gs.push_back(gr.cfg.servo_axis[a]);
-    gs.push_back(gr.cfg.servo_gain_m_s_N);
-    gs.push_back(gr.cfg.servo_max_speed_m_s);
-    gs.push_back(gr.cfg.servo_integral_time_s);
-    gs.push_back(gr.integral);
+  f.set_attr(g, "layout", "shearlab.dem.checkpoint");
+  f.set_attr(g, "layout_version", kCheckpointLayout);
+  for (const auto& [name, field] : Impl::bead_doubles()) f.write(g + "/beads/" + name, m.*field);
+  for (const auto& [name, field] : Impl::bead_ints()) f.write(g + "/beads/" + name, m.*field);
+  f.write(g + "/beads/wall_slots", m.wslot);
+  f.write(g + "/beads/wall_history", flatten(m.whist));
+  f.write(g + "/beads/near_wall", m.near_wall);
+  f.write(g + "/neighbors/offsets", m.nb_off);
+  f.write(g + "/neighbors/j", m.nb_j);
+  f.write(g + "/neighbors/active", m.active);
+  f.write(g + "/neighbors/history", flatten(m.hist));
+  f.write(g + "/links/a", m.link_a);
+  f.write(g + "/links/b", m.link_b);
+  f.write(g + "/bends/a", m.bend_a);
+  f.write(g + "/bends/b", m.bend_b);
+  f.write(g + "/bends/c", m.bend_c);
+  f.write(g + "/groups/displacement_at_build_m", m.wall_disp_build);
+  for (const auto& field : group_fields()) {
+    std::vector<double> v(m.groups.size() * field.width);
+    for (std::size_t q = 0; q < m.groups.size(); ++q) field.get(m.groups[q], &v[q * field.width]);
+    f.write(g + "/groups/" + field.name, v);
   }
-  f.write(g + "/groups", gs);
-  f.write(g + "/counters",
-          std::vector<std::int64_t>{m.step, m.rebuilds, m.N, static_cast<std::int64_t>(m.T)});
-  f.write(g + "/scalars", std::vector<double>{m.time, m.dt, m.sc.local_damping});
+  f.write(g + "/state/step", std::vector<std::int64_t>{m.step});
+  f.write(g + "/state/rebuilds", std::vector<std::int64_t>{m.rebuilds});
+  f.write(g + "/state/beads", std::vector<std::int64_t>{m.N});
+  f.write(g + "/state/threads", std::vector<std::int64_t>{static_cast<std::int64_t>(m.T)});
+  f.write(g + "/state/time_s", std::vector<double>{m.time});
+  f.write(g + "/state/dt_s", std::vector<double>{m.dt});
+  f.write(g + "/state/local_damping", std::vector<double>{m.sc.local_damping});
 }
 
 void Engine::load_state(const core::H5File& f, const std::string& g) {
   auto& m = *impl_;
-  const auto counters = f.read_int64(g + "/counters");
-  if (counters.size() != 4 || counters[2] != m.N)
-    throw InputError("checkpoint '" + f.path() + "' holds " +
-                     std::to_string(counters.size() == 4 ? counters[2] : -1) + " beads, the scene " +
+  const CheckpointReader r(f, g);
+  const std::int64_t layout = f.has_attr(g, "layout_version") ? f.attr_int(g, "layout_version") : 1;
+  if (layout != kCheckpointLayout)
+    throw InputError("checkpoint '" + f.path() + "' has layout version " + std::to_string(layout) +
+                     ", this build reads version " + std::to_string(kCheckpointLayout) +
+                     ": it was written by another version of shearlab; start the run again without --resume");
+  const std::int64_t beads = r.read<std::int64_t>("state/beads", 1)[0];
+  if (beads != m.N)
+    throw InputError("checkpoint '" + f.path() + "' holds " + std::to_string(beads) + " beads, the scene " +
                      std::to_string(m.N) + ": it belongs to another scene");
-  if (counters[3] != m.T)
-    throw InputError("checkpoint '" + f.path() + "' was written with " + std::to_string(counters[3]) +
+  const std::int64_t threads = r.read<std::int64_t>("state/threads", 1)[0];
+  if (threads != m.T)
+    throw InputError("checkpoint '" + f.path() + "' was written with " + std::to_string(threads) +
                      " threads, this run uses " + std::to_string(m.T) +
                      ": use the same thread count (--threads) to continue bit for bit");
-  const std::vector<std::vector<double>*> dv{
-      &m.x,      &m.y,     &m.z,    &m.vx,   &m.vy,   &m.vz, &m.wx,  &m.wy,   &m.wz,
-      &m.fx,     &m.fy,    &m.fz,   &m.tx,   &m.ty,   &m.tz, &m.rad, &m.mass, &m.imass,
-      &m.iinert, &m.inert, &m.rotx, &m.roty, &m.rotz, &m.bx, &m.by,  &m.bz};
-  for (std::size_t k = 0; k < dv.size(); ++k) *dv[k] = f.read_double(g + "/d" + std::to_string(k));
-  const std::vector<std::vector<std::int32_t>*> iv{&m.id,     &m.chain,  &m.cidx,   &m.lprev,
-                                                   &m.lnext,  &m.nb_j,   &m.wslot,  &m.link_a,
-                                                   &m.link_b, &m.bend_a, &m.bend_b, &m.bend_c};
-  for (std::size_t k = 0; k < iv.size(); ++k) *iv[k] = f.read_int32(g + "/i" + std::to_string(k));
-  m.nb_off = f.read_int64(g + "/nb_off");
-  m.active = f.read_uint8(g + "/active");
-  m.near_wall = f.read_uint8(g + "/near_wall");
-  m.wall_disp_build = f.read_double(g + "/wall_disp_build");
-  auto unflat = [](const std::vector<double>& v) {
-    std::vector<Hist> h(v.size() / 6);
-    for (std::size_t k = 0; k < h.size(); ++k)
-      for (int c = 0; c < 3; ++c) {
-        h[k].s[c] = v[6 * k + c];
-        h[k].m[c] = v[6 * k + 3 + c];
-      }
-    return h;
-  };
-  m.hist = unflat(f.read_double(g + "/hist"));
-  m.whist = unflat(f.read_double(g + "/whist"));
-  const auto gs = f.read_double(g + "/groups");
-  constexpr std::size_t kRec = 26;  // doubles per group record
-  if (gs.size() != m.groups.size() * kRec)
-    throw InputError("checkpoint '" + f.path() +
-                     "' has a different number of wall groups than the scene (or an older layout)");
-  for (std::size_t q = 0; q < m.groups.size(); ++q) {
-    const double* p = &gs[q * kRec];
-    auto& gr = m.groups[q];
-    for (int a = 0; a < 3; ++a) {
-      gr.disp[a] = p[a];
-      gr.vel[a] = p[3 + a];
-      gr.force[a] = p[6 + a];
-      gr.cfg.velocity_m_s[a] = p[10 + a];
-    }
-    gr.cfg.mode = static_cast<GroupMode>(static_cast<int>(p[9]));
-    gr.cfg.servo_target_force_N = p[13];
-    for (int a = 0; a < 3; ++a) {
-      gr.cfg.oscillation_amplitude_m[a] = p[14 + a];
-      gr.cfg.servo_axis[a] = p[19 + a];
-    }
-    gr.cfg.oscillation_frequency_hz = p[17];
-    gr.osc_t0 = p[18];
-    gr.cfg.servo_gain_m_s_N = p[22];
-    gr.cfg.servo_max_speed_m_s = p[23];
-    gr.cfg.servo_integral_time_s = p[24];
-    gr.integral = p[25];
+  const std::int64_t slots = m.N * kWallSlots, ng = static_cast<std::int64_t>(m.groups.size());
+  for (const auto& [name, field] : Impl::bead_doubles())
+    m.*field = r.read<double>(std::string("beads/") + name, m.N);
+  for (const auto& [name, field] : Impl::bead_ints())
+    m.*field = r.read<std::int32_t>(std::string("beads/") + name, m.N);
+  m.wslot = r.read<std::int32_t>("beads/wall_slots", slots);
+  m.whist = unflatten(r.read<double>("beads/wall_history", slots * LawRt::kHistory));
+  m.near_wall = r.read<std::uint8_t>("beads/near_wall", m.N);
+  m.nb_off = r.read<std::int64_t>("neighbors/offsets", m.N + 1);
+  const std::int64_t pairs = m.nb_off.back();
+  m.nb_j = r.read<std::int32_t>("neighbors/j", pairs);
+  m.active = r.read<std::uint8_t>("neighbors/active", pairs);
+  m.hist = unflatten(r.read<double>("neighbors/history", pairs * LawRt::kHistory));
+  const auto nl = static_cast<std::int64_t>(m.link_a.size()), nb = static_cast<std::int64_t>(m.bend_a.size());
+  m.link_a = r.read<std::int32_t>("links/a", nl);
+  m.link_b = r.read<std::int32_t>("links/b", nl);
+  m.bend_a = r.read<std::int32_t>("bends/a", nb);
+  m.bend_b = r.read<std::int32_t>("bends/b", nb);
+  m.bend_c = r.read<std::int32_t>("bends/c", nb);
+  m.wall_disp_build = r.read<double>("groups/displacement_at_build_m", 3 * ng);
+  for (const auto& field : group_fields()) {
+    const auto v = r.read<double>(std::string("groups/") + field.name, ng * field.width);
+    for (std::size_t q = 0; q < m.groups.size(); ++q) field.set(m.groups[q], &v[q * field.width]);
   }
-  m.step = counters[0];
-  m.rebuilds = counters[1];
-  const auto sc = f.read_double(g + "/scalars");
-  m.time = sc.at(0);
-  m.dt = sc.at(1);
-  if (sc.size() > 2) m.sc.local_damping = sc[2];
+  m.step = r.read<std::int64_t>("state/step", 1)[0];
+  m.rebuilds = r.read<std::int64_t>("state/rebuilds", 1)[0];
+  m.time = r.read<double>("state/time_s", 1)[0];
+  m.dt = r.read<double>("state/dt_s", 1)[0];
+  m.sc.local_damping = r.read<double>("state/local_damping", 1)[0];
   m.info.dt_s = m.dt;
   for (std::int64_t i = 0; i < m.N; ++i) m.where[m.id[i]] = static_cast<std::int32_t>(i);
 }

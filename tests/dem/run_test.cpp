@@ -5,10 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 
+#include "shearlab/core/error.hpp"
 #include "shearlab/core/hdf5.hpp"
 #include "shearlab/dem/engine.hpp"
 #include "test_util.hpp"
@@ -211,6 +213,110 @@ TEST(DemEngine, ProportionalServoLagsByRateOverGainAndIntegralActionRemovesIt) {
   const double u = 1e-3, gain = 0.01;
   EXPECT_NEAR(servo_lag_N(0.0), u / gain, 0.01 * u / gain);  // 0.1 N
   EXPECT_LT(std::abs(servo_lag_N(0.002)), 1e-3 * u / gain);
+}
+
+// Checkpoints are stored under names with a layout version: a checkpoint of
+// an older layout, or with a field missing or of the wrong length, is a
+// one-line error naming the field; the order the datasets were written in
+// does not matter.
+class DemCheckpoint : public ::testing::Test {
+ protected:
+  static Scene chained() {
+    Scene s = box_scene(64, 1);
+    s.chains.chain_length = 4;  // consecutive lattice beads, 2.4 mm apart
+    return s;
+  }
+  void SetUp() override {
+    Engine e(chained());
+    e.step(300);
+    auto f = core::H5File::create(tmp_ / "c.h5");
+    e.save_state(f, "/checkpoint");
+  }
+  std::string error_loading(const std::string& path) {
+    Engine e(chained());
+    auto f = core::H5File::open(path);
+    try {
+      e.load_state(f, "/checkpoint");
+    } catch (const InputError& err) {
+      return err.what();
+    }
+    return "";
+  }
+  test::TempDir tmp_;
+};
+
+TEST_F(DemCheckpoint, OlderLayoutIsAOneLineErrorNamingTheVersion) {
+  {
+    auto f = core::H5File::open(tmp_ / "c.h5", true);
+    f.set_attr("/checkpoint", "layout_version", std::int64_t{1});
+  }
+  const std::string msg = error_loading(tmp_ / "c.h5");
+  EXPECT_NE(msg.find("layout version 1"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("without --resume"), std::string::npos) << msg;
+  EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+}
+
+TEST_F(DemCheckpoint, MissingOrResizedFieldIsAnErrorNamingTheField) {
+  {
+    auto f = core::H5File::open(tmp_ / "c.h5", true);
+    f.remove("/checkpoint/beads/vz_m_s");
+  }
+  std::string msg = error_loading(tmp_ / "c.h5");
+  EXPECT_NE(msg.find("'/checkpoint/beads/vz_m_s' is missing"), std::string::npos) << msg;
+  {
+    auto f = core::H5File::open(tmp_ / "c.h5", true);
+    f.write("/checkpoint/beads/vz_m_s", std::vector<double>(63, 0.0));
+    f.remove("/checkpoint/groups/servo_axis");
+    f.write("/checkpoint/groups/servo_axis", std::vector<double>(2, 0.0));
+  }
+  msg = error_loading(tmp_ / "c.h5");
+  EXPECT_NE(msg.find("'/checkpoint/beads/vz_m_s' holds 63 values where this scene needs 64"),
+            std::string::npos)
+      << msg;
+}
+
+TEST_F(DemCheckpoint, FieldsWrittenInAnotherOrderRestartBitForBit) {
+  // Copy every dataset into a new checkpoint in reverse order of names.
+  const std::string src = tmp_ / "c.h5", dst = tmp_ / "reversed.h5";
+  {
+    auto in = core::H5File::open(src);
+    auto out = core::H5File::create(dst);
+    out.create_group("/checkpoint");
+    out.set_attr("/checkpoint", "layout_version", in.attr_int("/checkpoint", "layout_version"));
+    std::vector<std::string> groups = in.list("/checkpoint");
+    std::reverse(groups.begin(), groups.end());
+    for (const auto& g : groups) {
+      auto names = in.list("/checkpoint/" + g);
+      std::reverse(names.begin(), names.end());
+      for (const auto& n : names) {
+        const std::string p = "/checkpoint/" + g + "/" + n;
+        // Integer fields keep their type: try each reader the layout uses.
+        if (n == "offsets" ||
+            (g == "state" && (n == "step" || n == "rebuilds" || n == "beads" || n == "threads")))
+          out.write(p, in.read_int64(p));
+        else if (n == "active" || n == "near_wall")
+          out.write(p, in.read_uint8(p));
+        else if (g == "links" || g == "bends" || n == "j" || n == "wall_slots" || n == "id" ||
+                 n == "chain_id" || n == "chain_index" || n == "link_previous" || n == "link_next")
+          out.write(p, in.read_int32(p));
+        else
+          out.write(p, in.read_double(p));
+      }
+    }
+  }
+  Engine straight(chained()), resumed(chained());
+  straight.step(300);
+  {
+    auto f = core::H5File::open(dst);
+    resumed.load_state(f, "/checkpoint");
+  }
+  straight.step(200);
+  resumed.step(200);
+  for (std::size_t i = 0; i < straight.size(); ++i) {
+    EXPECT_EQ(straight.position(i), resumed.position(i)) << i;
+    EXPECT_EQ(straight.angular_velocity(i), resumed.angular_velocity(i)) << i;
+  }
+  EXPECT_EQ(straight.links().size(), 48u);
 }
 
 Scene small_run_scene() {

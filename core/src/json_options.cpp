@@ -1,5 +1,7 @@
 #include "shearlab/core/json_options.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -24,30 +26,148 @@ Json load_json_file(const std::string& path) {
         ++col;
       }
     }
-    throw ConfigError("invalid JSON in '" + path + "' at line " + std::to_string(line) +
-                      ", column " + std::to_string(col) + ": fix the syntax (" + e.what() + ")");
+    throw ConfigError("invalid JSON in '" + path + "' at line " + std::to_string(line) + ", column " +
+                      std::to_string(col) + ": fix the syntax (" + e.what() + ")");
   }
 }
 
-void apply_override(Json& j, const std::string& assignment) {
-  auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw ConfigError("--set '" + assignment + "' must have the form key.path=value");
-  const std::string path = assignment.substr(0, eq);
-  const std::string text = assignment.substr(eq + 1);
-  Json* node = &j;
-  std::string walked;
+namespace {
+
+std::string dotted(const std::string& parent, const std::string& key) {
+  return parent.empty() ? key : parent + "." + key;
+}
+
+/// "a.b.0" or "a.b[0]" (the spelling of list entries in messages) -> a, b, 0.
+std::vector<std::string> split_path(std::string path) {
+  for (auto open = path.find('['); open != std::string::npos; open = path.find('[', open)) {
+    const auto close = path.find(']', open);
+    if (close == std::string::npos || (close + 1 < path.size() && path[close + 1] != '.')) break;
+    path = path.substr(0, open) + "." + path.substr(open + 1, close - open - 1) + path.substr(close + 1);
+  }
+  std::vector<std::string> parts;
   std::size_t start = 0;
   while (true) {
-    auto dot = path.find('.', start);
-    std::string key = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    walked += (walked.empty() ? "" : ".") + key;
-    if (!node->is_object() || !node->contains(key))
-      throw ConfigError("--set " + path + ": key '" + walked +
-                        "' does not exist in the configuration (see 'shearlab config --defaults')");
-    node = &(*node)[key];
-    if (dot == std::string::npos) break;
+    const auto dot = path.find('.', start);
+    parts.push_back(path.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
+    if (dot == std::string::npos) return parts;
     start = dot + 1;
+  }
+}
+
+std::string key_list(const Json& object) {
+  std::string keys;
+  for (auto it = object.begin(); it != object.end(); ++it) keys += (keys.empty() ? "" : ", ") + it.key();
+  return keys;
+}
+
+/// The key of "key.path=value" without the module prefix, and the value text.
+std::pair<std::string, std::string> split_assignment(const std::string& assignment, const std::string& root) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError("--set '" + assignment + "' must have the form key=value, e.g. --set " +
+                      dotted(root, "key.path") + "=3");
+  std::string key = assignment.substr(0, eq);
+  if (!root.empty() && key.rfind(root + ".", 0) == 0) key.erase(0, root.size() + 1);
+  return {key, assignment.substr(eq + 1)};
+}
+
+/// The node at parts, or nullptr if there is none (objects only).
+const Json* find_path(const Json& j, std::vector<std::string>::const_iterator first,
+                      std::vector<std::string>::const_iterator last) {
+  const Json* node = &j;
+  for (; first != last; ++first) {
+    if (!node->is_object() || !node->contains(*first)) return nullptr;
+    node = &(*node)[*first];
+  }
+  return node;
+}
+
+/// "what --set <key> names does not exist": the keys that do, and, if the
+/// path is another module's spelling of a key of this one, that spelling.
+[[noreturn]] void throw_unknown_key(const std::string& assignment, const Json& j, const Json& parent,
+                                    const std::string& parent_name, const std::string& key,
+                                    const std::vector<std::string>& parts, const std::string& root) {
+  std::string message =
+      "--set " + assignment + ": " + dotted(parent_name, key) + " is not a configuration key";
+  if (&parent == &j && !root.empty() && parts.size() > 1 && find_path(j, parts.begin() + 1, parts.end())) {
+    std::string rest;
+    for (auto it = parts.begin() + 1; it != parts.end(); ++it) rest = dotted(rest, *it);
+    throw ConfigError("--set " + assignment + ": this command reads " + root + " keys, not " + key +
+                      " keys: write --set " + root + "." + rest + "=...");
+  }
+  message += "; the keys " + (parent_name.empty() ? std::string("are ") : "of " + parent_name + " are ") +
+             key_list(parent);
+  if (!root.empty()) message += " (every key: 'shearlab config --defaults " + root + "')";
+  throw ConfigError(message);
+}
+
+/// Refuses a value whose JSON type cannot replace prior's: a group of keys,
+/// a list, true/false or a number. Strings (and a string for a number: some
+/// keys take "centre") are left to the module's reader.
+void check_replacement(const Json& prior, const Json& value, const std::string& name,
+                       const std::string& text) {
+  bool ok = true;
+  std::string fix;
+  if (prior.is_object()) {
+    ok = value.is_object();
+    if (!prior.empty())
+      fix = "one key at a time, e.g. --set " + name + "." + prior.begin().key() + "=" + prior.begin()->dump();
+  } else if (prior.is_array()) {
+    ok = value.is_array();
+    try {
+      const Json list = Json::parse("[" + text + "]");
+      fix = "--set " + name + "=" + list.dump();
+    } catch (const std::exception&) {
+      // no obvious fix
+    }
+  } else if (prior.is_boolean()) {
+    ok = value.is_boolean();
+  } else if (prior.is_number()) {
+    ok = value.is_number() || value.is_string();
+  }
+  if (!ok) throw ConfigError(wrong_type_message(name, value, expected_form(prior), fix));
+}
+
+/// "integers", "numbers", ... for the elements of a non-empty list.
+std::string element_kinds(const Json& list) {
+  auto all = [&](auto pred) { return std::all_of(list.begin(), list.end(), pred); };
+  if (all([](const Json& e) { return e.is_number_integer(); })) return "integers";
+  if (all([](const Json& e) { return e.is_number(); })) return "numbers";
+  if (all([](const Json& e) { return e.is_string(); })) return "strings";
+  if (all([](const Json& e) { return e.is_boolean(); })) return "true/false values";
+  if (all([](const Json& e) { return e.is_array(); })) return "lists";
+  if (all([](const Json& e) { return e.is_object(); })) return "groups of keys";
+  return "values";
+}
+
+}  // namespace
+
+std::string override_key(const std::string& assignment, const std::string& root) {
+  return dotted(root, split_assignment(assignment, root).first);
+}
+
+void apply_override(Json& j, const std::string& assignment, const std::string& root) {
+  const auto [key, text] = split_assignment(assignment, root);
+  const std::vector<std::string> parts = split_path(key);
+  Json* node = &j;
+  std::string walked = root;
+  for (const std::string& part : parts) {
+    if (node->is_object()) {
+      if (!node->contains(part)) throw_unknown_key(assignment, j, *node, walked, part, parts, root);
+      node = &(*node)[part];
+    } else if (node->is_array()) {
+      const bool digits = !part.empty() && part.find_first_not_of("0123456789") == std::string::npos;
+      if (!digits || std::stoull(part) >= node->size())
+        throw ConfigError("--set " + assignment + ": " + walked + " is a list of " +
+                          std::to_string(node->size()) + " entries" +
+                          (node->empty() ? ": set it whole, e.g. --set " + walked + "=[...]"
+                                         : ", index it 0 to " + std::to_string(node->size() - 1)));
+      node = &(*node)[std::stoull(part)];
+    } else {
+      throw ConfigError("--set " + assignment + ": " + walked +
+                        " is a single value, not a group of keys: write --set " + walked + "=...");
+    }
+    walked = dotted(walked, part);
   }
   Json value;
   try {
@@ -55,7 +175,47 @@ void apply_override(Json& j, const std::string& assignment) {
   } catch (const std::exception&) {
     value = text;
   }
+  check_replacement(*node, value, walked, text);
   *node = value;
+}
+
+bool is_whole_number(const Json& value) {
+  if (value.is_number_integer()) return true;
+  if (!value.is_number_float()) return false;
+  const double v = value.get<double>();
+  return std::isfinite(v) && std::trunc(v) == v && std::abs(v) < 9.0e18;
+}
+
+std::string expected_form(const Json& example, const std::string& kind) {
+  std::string form = kind;
+  if (form.empty()) {
+    if (example.is_boolean())
+      form = "true or false";
+    else if (example.is_number_integer())
+      form = "an integer";
+    else if (example.is_number())
+      form = "a number";
+    else if (example.is_string())
+      form = "a string";
+    else if (example.is_array())
+      form = example.empty() ? "a list" : "a list of " + element_kinds(example);
+    else if (example.is_object())
+      form = "a group of keys (" + key_list(example) + ")";
+    else
+      form = "a value of the form 'shearlab config --defaults' shows";
+  }
+  // An example helps where the form leaves the value open; short ones only.
+  const bool shows = example.is_number() || (example.is_string() && !example.get<std::string>().empty()) ||
+                     (example.is_array() && !example.empty());
+  const std::string text = example.dump();
+  if (shows && text.size() <= 60) form += " such as " + text;
+  return form;
+}
+
+std::string wrong_type_message(const std::string& name, const Json& value, const std::string& expected,
+                               const std::string& fix) {
+  return name + " = " + to_message(value) + " has the wrong type: expected " + expected +
+         (fix.empty() ? "" : " (write " + fix + ")");
 }
 
 std::string to_message(const Json& value) { return value.dump(); }

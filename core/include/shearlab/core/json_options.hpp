@@ -13,10 +13,12 @@
 //   "piv.overlap = 1.2 is out of range: must be in [0, 1)".
 #pragma once
 
+#include <array>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "shearlab/core/error.hpp"
@@ -29,10 +31,44 @@ using Json = nlohmann::ordered_json;
 /// (syntax, with line and column) naming the file.
 Json load_json_file(const std::string& path);
 
-/// Applies "a.b.c=value" to j (value parsed as JSON, else taken as a string).
-/// Throws ConfigError if the path does not exist in j (a typo would otherwise
-/// be silently added).
-void apply_override(Json& j, const std::string& assignment);
+/// Applies a --set assignment "key.path=value" to j, the configuration of
+/// the module named root ("piv", "strain", "dem", "direct_shear", "synth").
+///
+/// The key is spelled as messages, stored configurations and the docs print
+/// it: "piv.validation.median_threshold". The module prefix may be left out
+/// ("validation.median_threshold", the spelling of 'shearlab config
+/// --defaults piv'); both mean the same key. A number in the path indexes a
+/// list ("dem.walls.0.normal"). The value is parsed as JSON, else taken as a
+/// string.
+///
+/// Throws ConfigError (one line) if the key does not exist (naming the keys
+/// that do), or if the value cannot have the type of the value it replaces
+/// (a list, a group of keys, true/false, a number): the message shows the
+/// expected form, an example and, where one is obvious, the fix
+///   piv.windows_px = "32,16" has the wrong type: expected a list of integers
+///   such as [64,32,16] (write --set piv.windows_px=[32,16])
+/// Strings are not checked here (some keys take a number or a word such as
+/// "centre"); the module's reader checks them.
+void apply_override(Json& j, const std::string& assignment, const std::string& root = "");
+
+/// The key of a --set assignment as messages print it, with the module
+/// prefix: override_key("validation.median_threshold=3", "piv") and
+/// override_key("piv.validation.median_threshold=3", "piv") both give
+/// "piv.validation.median_threshold". Throws ConfigError without '='.
+std::string override_key(const std::string& assignment, const std::string& root);
+
+/// The expected form of a value, for messages, from an example of it (the
+/// default): "a list of integers such as [64,32,16]", "a number such as
+/// 0.5", "true or false", "a group of keys (a, b)". kind, if not empty,
+/// replaces the kind read off the example ("a list of numbers").
+std::string expected_form(const Json& example, const std::string& kind = "");
+
+/// An integer, or a number with no fractional part (1e5).
+bool is_whole_number(const Json& value);
+
+/// "<name> = <value> has the wrong type: expected <expected>[ (write <fix>)]".
+std::string wrong_type_message(const std::string& name, const Json& value, const std::string& expected,
+                               const std::string& fix);
 
 /// Formats a value for messages ("1.2", "\"bicubic\"", "[64,32]").
 std::string to_message(const Json& value);
@@ -45,27 +81,36 @@ class JsonReader {
   bool has(const std::string& key) const;
 
   /// Reads key into value if present; leaves the default otherwise. Throws
-  /// ConfigError on a type mismatch, naming the key and the expected type.
+  /// ConfigError on a type mismatch (a fraction for an integer and true/false
+  /// for a number included), naming the key, the expected form with the
+  /// default as example and, for a string that holds the right value ("32,16"
+  /// for a list), the fix.
   template <class T>
   void get(const std::string& key, T& value) {
     used_.insert(key);
     auto it = object_.find(key);
     if (it == object_.end()) return;
-    try {
-      value = it->template get<T>();
-    } catch (const std::exception&) {
-      throw ConfigError(qualified(key) + " = " + to_message(*it) + " has the wrong type: expected " +
-                        type_name<T>());
+    if (kind_matches<T>(*it)) {
+      try {
+        value = it->template get<T>();
+        return;
+      } catch (const std::exception&) {
+        // reported below
+      }
     }
+    throw ConfigError(wrong_type_message(qualified(key), *it,
+                                         expected_form(example_of(value), type_name<T>()), fix_for<T>(*it)));
   }
 
-  /// Reads an enum through a parse(string, where) function.
+  /// Reads an enum through a parse(string, where) function. A value that is
+  /// not a string goes to parse as its JSON text, so the message lists the
+  /// names.
   template <class E, class Parse>
   void get_enum(const std::string& key, E& value, Parse parse) {
-    std::string text;
-    bool present = has(key);
-    get(key, text);
-    if (present) value = parse(text, qualified(key));
+    used_.insert(key);
+    auto it = object_.find(key);
+    if (it == object_.end()) return;
+    value = parse(it->is_string() ? it->template get<std::string>() : it->dump(), qualified(key));
   }
 
   /// A nested object; absent gives an empty reader. The parent marks key used.
@@ -81,12 +126,84 @@ class JsonReader {
 
  private:
   template <class T>
-  static const char* type_name() {
-    if constexpr (std::is_same_v<T, bool>) return "true or false";
-    else if constexpr (std::is_integral_v<T>) return "an integer";
-    else if constexpr (std::is_floating_point_v<T>) return "a number";
-    else if constexpr (std::is_same_v<T, std::string>) return "a string";
-    else return "a JSON value of the documented form";
+  struct List {
+    static constexpr bool is = false;
+  };
+  template <class U, class A>
+  struct List<std::vector<U, A>> {
+    static constexpr bool is = true;
+    static constexpr std::size_t size = 0;  // any length
+    using element = U;
+  };
+  template <class U, std::size_t N>
+  struct List<std::array<U, N>> {
+    static constexpr bool is = true;
+    static constexpr std::size_t size = N;
+    using element = U;
+  };
+
+  /// "an integer", "a list of 3 numbers"; plural: "integers", "lists of ...".
+  template <class T>
+  static std::string type_name(bool plural = false) {
+    if constexpr (std::is_same_v<T, bool>) {
+      return plural ? "true/false values" : "true or false";
+    } else if constexpr (std::is_integral_v<T>) {
+      return plural ? "integers" : "an integer";
+    } else if constexpr (std::is_floating_point_v<T>) {
+      return plural ? "numbers" : "a number";
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      return plural ? "strings" : "a string";
+    } else if constexpr (List<T>::is) {
+      const std::string count = List<T>::size ? std::to_string(List<T>::size) + " " : "";
+      return (plural ? "lists of " : "a list of ") + count + type_name<typename List<T>::element>(true);
+    } else {
+      return "";  // expected_form() reads the kind off the default
+    }
+  }
+
+  /// nlohmann converts true to 1 and 2.5 to 2 silently; a config never means that.
+  template <class T>
+  static bool kind_matches(const Json& v) {
+    if constexpr (std::is_same_v<T, bool>) {
+      return v.is_boolean();
+    } else if constexpr (std::is_integral_v<T>) {
+      return is_whole_number(v) && (std::is_signed_v<T> || v.get<double>() >= 0);
+    } else if constexpr (std::is_floating_point_v<T>) {
+      return v.is_number();
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      return v.is_string();
+    } else {
+      return true;
+    }
+  }
+
+  template <class T>
+  static Json example_of(const T& value) {
+    if constexpr (std::is_constructible_v<Json, const T&>) {
+      return Json(value);
+    } else {
+      return Json();
+    }
+  }
+
+  /// For a string holding a valid value ("0.5", "32,16" for a list of
+  /// integers), that value as JSON; else "".
+  template <class T>
+  static std::string fix_for(const Json& v) {
+    if (!v.is_string()) return "";
+    const std::string text = v.get<std::string>();
+    for (const std::string& candidate : {text, "[" + text + "]"}) {
+      try {
+        const Json c = Json::parse(candidate);
+        if (!c.is_string() && kind_matches<T>(c)) {
+          (void)c.get<T>();
+          return c.dump();
+        }
+      } catch (const std::exception&) {
+        // not this form
+      }
+    }
+    return "";
   }
 
   Json object_;
@@ -102,8 +219,8 @@ void check_range(const std::string& name, T value, T lo, T hi, bool lo_inclusive
   bool ok = (lo_inclusive ? value >= lo : value > lo) && (hi_inclusive ? value <= hi : value < hi);
   if (ok) return;
   std::ostringstream os;
-  os << name << " = " << value << " is out of range: must be in " << (lo_inclusive ? "[" : "(")
-     << lo << ", " << hi << (hi_inclusive ? "]" : ")");
+  os << name << " = " << value << " is out of range: must be in " << (lo_inclusive ? "[" : "(") << lo << ", "
+     << hi << (hi_inclusive ? "]" : ")");
   if (!hint.empty()) os << "; " << hint;
   throw ConfigError(os.str());
 }

@@ -113,10 +113,11 @@ void from_json(const core::Json& j, SynthOptions& o, const std::string& where) {
 }
 
 void SynthConfig::validate() const {
-  image.validate("image");
-  field.validate("field");
-  core::check_range("n_frames", n_frames, 1, 100000);
-  core::check_range("truth_step_px", truth_step_px, 1, 1024);
+  // Keys are named as --set accepts them and the reader prints them: synth.<key>.
+  image.validate("synth.image");
+  field.validate("synth.field");
+  core::check_range("synth.n_frames", n_frames, 1, 100000);
+  core::check_range("synth.truth_step_px", truth_step_px, 1, 1024);
   // truth.h5 holds the cumulative field for every frame: keep it in memory.
   const double nodes =
       std::ceil(double(image.width_px) / truth_step_px) * std::ceil(double(image.height_px) / truth_step_px);
@@ -124,11 +125,11 @@ void SynthConfig::validate() const {
   if (nodes * n_frames > limit) {
     int step =
         static_cast<int>(std::ceil(std::sqrt(double(image.width_px) * image.height_px * n_frames / limit)));
-    throw ConfigError("truth_step_px = " + std::to_string(truth_step_px) +
-                      " with n_frames = " + std::to_string(n_frames) + " gives " +
-                      std::to_string(static_cast<long long>(nodes * n_frames)) +
-                      " cumulative truth values per component, more than 33554432: set truth_step_px to " +
-                      std::to_string(step + 1) + " or more");
+    throw ConfigError(
+        "synth.truth_step_px = " + std::to_string(truth_step_px) + " with n_frames = " +
+        std::to_string(n_frames) + " gives " + std::to_string(static_cast<long long>(nodes * n_frames)) +
+        " cumulative truth values per component, more than 33554432: set synth.truth_step_px to " +
+        std::to_string(step + 1) + " or more");
   }
 }
 
@@ -147,12 +148,12 @@ SynthConfig synth_config_from_json(const core::Json& j) {
   SynthConfig c;
   core::JsonReader r(j, "synth");
   // Image first: "centre" in the field refers to the image size.
-  if (r.has("image")) from_json(j.at("image"), c.image, "image");
+  if (r.has("image")) from_json(j.at("image"), c.image, "synth.image");
   core::Json dummy;
   r.get("image", dummy);
   c.field.x0_px = 0.5 * (c.image.width_px - 1);
   c.field.y0_px = 0.5 * (c.image.height_px - 1);
-  if (r.has("field")) from_json(j.at("field"), c.field, "field", c.image.width_px, c.image.height_px);
+  if (r.has("field")) from_json(j.at("field"), c.field, "synth.field", c.image.width_px, c.image.height_px);
   r.get("field", dummy);
   r.get("n_frames", c.n_frames);
   r.get_enum("format", c.format,

@@ -73,7 +73,7 @@ SynthSummary write_sequence(const SynthConfig& config, const std::string& dir, b
   // /objects holds every object in every frame: keep that in memory too.
   if (static_cast<double>(scene.size()) * n > 32.0 * 1024 * 1024)
     throw ConfigError(
-        "n_frames = " + std::to_string(n) + " with " + std::to_string(scene.size()) +
+        "synth.n_frames = " + std::to_string(n) + " with " + std::to_string(scene.size()) +
         " objects is more than 33554432 object positions for truth.h5: write fewer frames "
         "per run (e.g. " +
         std::to_string(std::max<std::size_t>(1, (32u << 20) / std::max<std::size_t>(1, scene.size()))) + ")");

@@ -131,7 +131,7 @@ TEST(SynthCli, BadOptionsGiveOneLineErrorsAndWriteNothing) {
       {"--set image.packing_fraction=0.95", "image.packing_fraction = 0.95"},
       {"--set image.densty_ppp=0.1", "densty_ppp"},
       {"--set image.seed=-3", "image.seed"},
-      {"-n 100 --width 2048 --height 2048", "set truth_step_px to"},
+      {"-n 100 --width 2048 --height 2048", "set synth.truth_step_px to"},
   };
   for (const auto& c : cases) {
     TempDir t;

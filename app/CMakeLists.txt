@@ -1,5 +1,6 @@
 add_executable(shearlab
   main.cpp
+  usage.cpp
   cmd_config.cpp
   cmd_synth.cpp
   cmd_piv.cpp

@@ -1,4 +1,5 @@
 // shearlab config: print default configurations.
+#include <algorithm>
 #include <iostream>
 
 #include "commands.hpp"
@@ -11,14 +12,27 @@
 
 namespace shearlab::app {
 
-// Each module adds its branch here (module name -> its defaults as JSON).
+std::vector<std::string> config_modules() { return {"synth", "piv", "strain", "dem", "direct_shear"}; }
+
+namespace {
+
+std::string module_list() {
+  std::string names;
+  for (const auto& m : config_modules()) names += (names.empty() ? "" : ", ") + m;
+  return names;
+}
+
+}  // namespace
+
+// Each module adds its branch here (module name -> its defaults as JSON) and
+// its name to config_modules().
 core::Json default_config(const std::string& module) {
   if (module == "synth") return synth::default_synth_config_json();
   if (module == "piv") return piv::to_json(piv::PivOptions{});
   if (module == "strain") return strain::to_json(strain::StrainOptions{});
   if (module == "dem") return dem::to_json(dem::Scene{});
   if (module == "direct_shear") return dem::to_json(dem::DirectShearOptions{});
-  throw ConfigError("unknown module '" + module + "' for --defaults");
+  throw ConfigError("unknown module '" + module + "': use one of " + module_list());
 }
 
 core::Json load_config(const std::string& config_path, const std::vector<std::string>& overrides,
@@ -31,18 +45,30 @@ core::Json load_config(const std::string& config_path, const std::vector<std::st
     // merge_patch keeps unknown keys, so the module's reader still rejects them.
     j.merge_patch(user);
   }
-  for (const auto& o : overrides) core::apply_override(j, o);
+  for (const auto& o : overrides) core::apply_override(j, o, module);
   return j;
 }
 
 void register_config(CLI::App& root) {
   auto* cmd = root.add_subcommand(
-      "config", "Print a module's default configuration as JSON (edit it, pass it back with --config)");
+      "config", "Print a module's default configuration as JSON, to edit and pass back with --config");
+  cmd->footer("Modules: " + module_list() +
+              ".\nExample: shearlab config --defaults piv > piv.json; shearlab piv frames/ -o f.h5 --config "
+              "piv.json\nEvery key is also a --set key, spelled as errors print it: --set piv.overlap=0.75.");
   auto module = std::make_shared<std::string>();
-  cmd->add_option("--defaults", *module,
-                  "Module whose defaults to print: piv, synth, strain, dem, direct_shear")
-      ->required();
-  cmd->callback([module] { std::cout << default_config(*module).dump(2) << "\n"; });
+  cmd->add_option("--defaults", *module, "Module whose defaults to print: " + module_list())
+      ->type_name("MODULE");
+  cmd->callback([module] {
+    // Usage errors (CLI11's), so they end with "see 'shearlab config --help'".
+    if (module->empty())
+      throw CLI::RequiredError("--defaults MODULE is required, MODULE one of " + module_list() +
+                                   " (e.g. shearlab config --defaults piv)",
+                               CLI::ExitCodes::RequiredError);
+    const auto names = config_modules();
+    if (std::find(names.begin(), names.end(), *module) == names.end())
+      throw CLI::ValidationError("--defaults " + *module, "unknown module, use one of " + module_list());
+    std::cout << default_config(*module).dump(2) << "\n";
+  });
 }
 
 }  // namespace shearlab::app

@@ -91,23 +91,30 @@ dem::Scene load_scene(const DemArgs& a, core::Json& config) {
 }  // namespace
 
 void register_dem(CLI::App& root) {
-  auto* dem_cmd =
-      root.add_subcommand("dem", "Discrete-element simulation of beads and bead chains (docs/dem.md)");
+  auto* dem_cmd = root.add_subcommand(
+      "dem", "Simulate beads and bead chains (DEM): run or check a scene, sweep direct shear tests");
+  dem_cmd->footer(
+      "Details: docs/dem.md. Example: shearlab dem run data_samples/dem/quick.json -o quick.h5 --csv "
+      "quick.csv");
   dem_cmd->require_subcommand(1);
   auto a = std::make_shared<DemArgs>();
 
-  auto* run = dem_cmd->add_subcommand(
-      "run",
-      "Run a scene and write time series, snapshots and contacts to HDF5; a scene with "
-      "\"scene\": \"direct_shear\" runs the paper's direct shear test "
-      "(e.g. data_samples/dem/quick.json)");
+  auto* run =
+      dem_cmd->add_subcommand("run", "Run a scene and write time series, snapshots and contacts to HDF5");
+  run->footer(
+      "A scene with \"scene\": \"direct_shear\" runs the paper's direct shear test (e.g.\n"
+      "data_samples/dem/quick.json): keys in 'shearlab config --defaults direct_shear', set as\n"
+      "--set direct_shear.shear.normal_stress_Pa=60000. A plain engine scene: keys in\n"
+      "'shearlab config --defaults dem', set as --set dem.time.steps=40000.");
   run->add_option(
          "scene", a->scene,
          "Scene JSON (see 'shearlab config --defaults dem' or 'shearlab config --defaults direct_shear')")
       ->required();
   run->add_option("-o,--output", a->output, "Output HDF5 file (an XDMF sidecar .xmf is written beside it)")
       ->required();
-  run->add_option("--set", a->sets, "Override a scene key: key.path=value (repeatable)");
+  run->add_option("--set", a->sets,
+                  "Override a scene key, spelled as errors print it: --set dem.time.steps=40000, or "
+                  "direct_shear.<key> for a direct shear scene; the prefix may be left out (repeatable)");
   run->add_option("--csv", a->csv,
                   "Direct shear scenes: also write the shear series (one row per output interval) as CSV");
   run->add_flag("--force", a->force, "Overwrite an existing output");
@@ -151,7 +158,7 @@ void register_dem(CLI::App& root) {
 
   auto* check = dem_cmd->add_subcommand("check", "Validate a scene and print its set-up (no step runs)");
   check->add_option("scene", a->scene, "Scene JSON")->required();
-  check->add_option("--set", a->sets, "Override a scene key: key.path=value (repeatable)");
+  check->add_option("--set", a->sets, "Override a scene key, as for 'dem run' (repeatable)");
   check->add_option("--threads", a->threads, "OpenMP threads");
   check->callback([a] {
     core::Json config;

@@ -37,9 +37,11 @@ void print_outputs(const dem::SweepOutputs& o) {
 void register_dem_sweep(CLI::App* dem_cmd) {
   auto a = std::make_shared<SweepArgs>();
   auto* cmd = dem_cmd->add_subcommand(
-      "sweep",
-      "Direct shear tests for every chain length N and normal stress, then the paper's stress-ratio figures "
-      "(resumable: finished runs are skipped)");
+      "sweep", "Run direct shear tests for every chain length N and normal stress, then draw the figures");
+  cmd->footer(
+      "Draws the paper's stress-ratio figures and summary.csv; resumable: finished runs are skipped,\n"
+      "interrupted ones continue. Example: shearlab dem sweep data_samples/dem/quick.json -o sweep/ --N 1,4\n"
+      "--sigma-kpa 30");
   cmd->add_option("base", a->base,
                   "Direct-shear config JSON (\"scene\": \"direct_shear\"; see 'shearlab config --defaults "
                   "direct_shear'); not needed with --plot-only");
@@ -51,7 +53,9 @@ void register_dem_sweep(CLI::App* dem_cmd) {
   cmd->add_option("--sigma-kpa", a->normal_stress_kPa, "Normal stresses in kPa, comma-separated")
       ->delimiter(',')
       ->capture_default_str();
-  cmd->add_option("--set", a->sets, "Override a key of BASE for every run: key.path=value (repeatable)");
+  cmd->add_option("--set", a->sets,
+                  "Override a key of BASE for every run, e.g. --set direct_shear.shear.speed_m_s=0.005 (the "
+                  "'direct_shear.' prefix may be left out; repeatable)");
   cmd->add_option("--threads", a->threads,
                   "OpenMP threads per run (overrides BASE's 'threads'; 0 = default)");
   cmd->add_option("--hardening-from", a->hardening_from_strain,
@@ -79,10 +83,11 @@ void register_dem_sweep(CLI::App* dem_cmd) {
     o.progress = !a->quiet;
     o.hardening_from_strain = a->hardening_from_strain;
     o.validate();  // before reading BASE: a bad matrix is the quicker message
-    for (const auto& set : a->sets)
-      for (const char* key : {"sample.beads_per_chain=", "shear.normal_stress_Pa="})
-        if (set.rfind(key, 0) == 0)
-          throw ConfigError("--set " + set + " conflicts with the sweep matrix: use --N and --sigma-kpa");
+    for (const auto& set : a->sets) {
+      const std::string key = core::override_key(set, "direct_shear");
+      if (key == "direct_shear.sample.beads_per_chain" || key == "direct_shear.shear.normal_stress_Pa")
+        throw ConfigError("--set " + set + " conflicts with the sweep matrix: use --N and --sigma-kpa");
+    }
     core::ensure_dir(o.output_dir);
     core::Json config = load_config(a->base, a->sets, "direct_shear");
     if (a->threads >= 0) config["threads"] = a->threads;

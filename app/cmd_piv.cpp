@@ -128,14 +128,15 @@ void run(const PivArgs& a) {
 
 void register_piv(CLI::App& root) {
   auto* cmd = root.add_subcommand(
-      "piv",
-      "Cross-correlate an image pair (A B) or a folder of frames into displacement fields.\n"
+      "piv", "Measure displacement fields (PIV) from an image pair A B or a folder of frames");
+  cmd->footer(
+      "Cross-correlates each pair into a displacement field (CSV or HDF5, PNG pictures with --png).\n"
       "Positions are window centres in frame A (px, x = column to the right, y = row downward,\n"
       "origin at the centre of the top-left pixel); u, v are displacements A -> B in px.\n"
       "Examples:\n"
       "  shearlab piv A.tif B.tif -o field.csv\n"
       "  shearlab piv frames/ -o fields.h5 --stride 1 --png pictures/\n"
-      "  shearlab piv frames/ -o fields.h5 --preset beads --set validation.median_threshold=3\n"
+      "  shearlab piv frames/ -o fields.h5 --preset beads --set piv.validation.median_threshold=3\n"
       "All algorithm settings: 'shearlab config --defaults piv' (edit, pass back with --config).");
   auto a = std::make_shared<PivArgs>();
   cmd->add_option("inputs", a->inputs, "Two images A B (one pair), or one folder of frames (natural order)")
@@ -151,7 +152,8 @@ void register_piv(CLI::App& root) {
   cmd->add_option("--config", a->config,
                   "JSON file with PIV settings (keys of 'shearlab config --defaults piv')");
   cmd->add_option("--set", a->sets,
-                  "Override one setting: key=value, e.g. --set validation.median_threshold=3")
+                  "Override one setting, spelled as errors print it: --set piv.validation.median_threshold=3 "
+                  "(the 'piv.' prefix may be left out; repeatable)")
       ->allow_extra_args(false)
       ->take_all();
   cmd->add_option("--preset", a->preset,

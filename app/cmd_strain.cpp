@@ -179,13 +179,14 @@ void run_strain(const StrainArgs& a) {
 
 void register_strain(CLI::App& root) {
   auto* cmd = root.add_subcommand(
-      "strain",
+      "strain", "Compute strain, zero-extension lines and shear zones from PIV displacement fields");
+  cmd->footer(
       "Incremental Green-Lagrange strain, principal strains, zero-extension lines (ZELs) and time-averaged\n"
       "shear zones (|dVx/dy| >= 30/50/70/90 % of its maximum) of a PIV sequence or of one field.\n"
       "Image axes (x right, y down); angles in degrees from +x towards +y, modulo 180.\n"
       "Examples:\n"
       "  shearlab strain piv.h5 -o strain.h5 --png maps/ --window time_s:780:1560\n"
-      "  shearlab strain field.csv -o out.csv --set gradient.method=central_difference\n"
+      "  shearlab strain field.csv -o out.csv --set strain.gradient.method=central_difference\n"
       "All settings: 'shearlab config --defaults strain'; docs/strain.md.");
   auto a = std::make_shared<StrainArgs>();
   cmd->add_option("input", a->input,
@@ -197,7 +198,10 @@ void register_strain(CLI::App& root) {
   cmd->add_option("--png", a->png_dir,
                   "Folder for PNG maps (shear zones with dominant ZELs, e1, e2, volumetric)");
   cmd->add_option("--config", a->config, "JSON configuration (see 'shearlab config --defaults strain')");
-  cmd->add_option("--set", a->sets, "Override one key, e.g. --set gradient.fit_radius_nodes=3 (repeatable)");
+  cmd->add_option(
+      "--set", a->sets,
+      "Override one key, spelled as errors print it: --set strain.gradient.fit_radius_nodes=3 (the "
+      "'strain.' prefix may be left out; repeatable)");
   cmd->add_option("--window", a->window,
                   "Steady-state window MODE:LO:HI (frames:100:400, time_s:780:1560, shear_strain:0.05:0.1)");
   cmd->add_flag("--force", a->force, "Overwrite an existing output");

@@ -50,13 +50,14 @@ void run_synth(const SynthArgs& a) {
 void register_synth(CLI::App& root) {
   auto a = std::make_shared<SynthArgs>();
   auto* cmd = root.add_subcommand(
-      "synth",
-      "Write synthetic images (PIV particles or shaded beads in a dense packing) moving by an exactly known\n"
-      "displacement field, plus truth.json (formula, parameters, seed) and truth.h5 (the field on the pixel\n"
-      "grid per frame increment and cumulative from frame 0). Motion is incremental: an object at x in frame "
-      "k\n"
-      "is at x + d(x) in frame k+1. All settings: 'shearlab config --defaults synth'; docs/synth.md.\n"
-      "Example: shearlab synth --field tanh_band --kind beads -n 8 -o out/");
+      "synth", "Write synthetic particle or bead images that move by a known displacement (to test PIV)");
+  cmd->footer(
+      "Images of PIV particles or shaded beads in a dense packing moving by an exactly known displacement\n"
+      "field, plus truth.json (formula, parameters, seed) and truth.h5 (the field on the pixel grid per "
+      "frame\n"
+      "increment and cumulative from frame 0). Motion is incremental: an object at x in frame k is at\n"
+      "x + d(x) in frame k+1. All settings: 'shearlab config --defaults synth'; docs/synth.md.\n"
+      "Example: shearlab synth --field tanh_band --kind beads -n 8 -o out/ --set synth.field.U_px=3");
   cmd->add_option("-o,--output", a->output, "Output folder (frame_000.png ..., truth.json, truth.h5)")
       ->required();
   cmd->add_option("--field", a->field,
@@ -70,7 +71,10 @@ void register_synth(CLI::App& root) {
   a->o_seed =
       cmd->add_option("--seed", a->seed, "Random seed >= 0 (default 1); the same seed gives the same images");
   cmd->add_option("--config", a->config, "JSON configuration (see 'shearlab config --defaults synth')");
-  cmd->add_option("--set", a->sets, "Override one key, e.g. --set field.U_px=3 --set image.noise_sigma=2")
+  cmd->add_option(
+         "--set", a->sets,
+         "Override one key, spelled as errors print it: --set synth.field.U_px=3 (the 'synth.' prefix may "
+         "be left out; repeatable)")
       ->take_all();
   cmd->add_flag("--force", a->force, "Overwrite existing frames and truth files");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress or summary output");

@@ -1,0 +1,3 @@
+shearlab_add_test(app_tests
+  SOURCES cli_test.cpp
+  LIBS shearlab::core)

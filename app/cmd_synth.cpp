@@ -52,11 +52,11 @@ void register_synth(CLI::App& root) {
   auto* cmd = root.add_subcommand(
       "synth", "Write synthetic particle or bead images that move by a known displacement (to test PIV)");
   cmd->footer(
-      "Images of PIV particles or shaded beads in a dense packing moving by an exactly known displacement\n"
-      "field, plus truth.json (formula, parameters, seed) and truth.h5 (the field on the pixel grid per "
-      "frame\n"
-      "increment and cumulative from frame 0). Motion is incremental: an object at x in frame k is at\n"
-      "x + d(x) in frame k+1. All settings: 'shearlab config --defaults synth'; docs/synth.md.\n"
+      "Images of PIV particles or shaded beads in a dense packing moving by an exactly known\n"
+      "displacement field, plus truth.json (formula, parameters, seed) and truth.h5 (the field on the\n"
+      "pixel grid per frame increment and cumulative from frame 0). Motion is incremental: an object\n"
+      "at x in frame k is at x + d(x) in frame k+1. All settings: 'shearlab config --defaults synth';\n"
+      "docs/synth.md.\n"
       "Example: shearlab synth --field tanh_band --kind beads -n 8 -o out/ --set synth.field.U_px=3");
   cmd->add_option("-o,--output", a->output, "Output folder (frame_000.png ..., truth.json, truth.h5)")
       ->required();

@@ -9,9 +9,11 @@ add_library(shearlab_core
   src/field.cpp
   src/piv_file.cpp)
 add_library(shearlab::core ALIAS shearlab_core)
+# Figures (src/plot.cpp): PLplot's C++ binding; its cairo drivers write PNG and SVG.
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++ plplot)
 target_include_directories(shearlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(shearlab_core PRIVATE
   SHEARLAB_VERSION_STRING="${PROJECT_VERSION}+${SHEARLAB_GIT_VERSION}")
 target_link_libraries(shearlab_core
   PUBLIC nlohmann_json::nlohmann_json Eigen3::Eigen
-  PRIVATE ${OpenCV_LIBS} HDF5::HDF5)
+  PRIVATE ${OpenCV_LIBS} HDF5::HDF5 PkgConfig::PLPLOT)

@@ -1,7 +1,5 @@
 #include "shearlab/dem/sweep.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -158,29 +156,6 @@ void write_case_summary(const SweepCase& c, const DirectShearSummary& s) {
   core::write_text_atomic(c.summary_path, j.dump(2) + "\n");
 }
 
-// Temporary panel images beside the figures, removed however the drawing
-// ends.
-class PanelFiles {
- public:
-  PanelFiles(std::string dir, std::string tag) : dir_(std::move(dir)), tag_(std::move(tag)) {}
-  ~PanelFiles() {
-    std::error_code ec;
-    for (const auto& p : paths_) fs::remove(p, ec);
-  }
-  PanelFiles(const PanelFiles&) = delete;
-  PanelFiles& operator=(const PanelFiles&) = delete;
-  std::string next() {
-    paths_.push_back(dir_ + "/.tmp-" + std::to_string(getpid()) + "-" + tag_ + "-panel" +
-                     std::to_string(paths_.size()) + ".png");
-    return paths_.back();
-  }
-  const std::vector<std::string>& paths() const { return paths_; }
-
- private:
-  std::string dir_, tag_;
-  std::vector<std::string> paths_;
-};
-
 // Range of the finite values of all series, padded by pad (fraction of the
 // span) on each side.
 std::pair<double, double> padded_range(const std::vector<const std::vector<double>*>& series, double pad) {
@@ -203,31 +178,33 @@ int grid_columns(std::size_t panels) {
   return panels == 4 ? 2 : 3;
 }
 
-// One figure: a panel per N, x from x_of, y = eta, a coloured line per
-// sigma. The axis ranges are shared by all panels.
+// One figure: a panel per N (PLplot subpages), x from x_of, y = eta, a
+// coloured line per sigma. The axis ranges are shared by all panels.
 void draw_figure(const std::vector<SweepCase>& cases, const std::vector<Series>& series,
                  const std::vector<Panel>& panels, const std::vector<double>& stresses,
                  std::vector<double> Series::*x_of, std::pair<double, double> x_range,
-                 std::pair<double, double> y_range, const std::string& xlabel, const std::string& dir,
-                 const std::string& output, const std::string& tag) {
-  PanelFiles files(dir, tag);
+                 std::pair<double, double> y_range, const std::string& xlabel, const std::string& output) {
+  std::vector<core::Figure> figures;
   for (const Panel& p : panels) {
     core::Figure fig(x_range.first, x_range.second, y_range.first, y_range.second, kPanelPlotWidthPx, true,
                      kPanelPlotHeightPx);
     fig.title("N = " + std::to_string(p.beads_per_chain));
-    fig.axes(xlabel, "stress ratio eta");
-    std::vector<std::pair<core::Rgb, std::string>> legend;
+    fig.axes(xlabel, "stress ratio η = τ/σ#dn#u", 1.0, true);
+    std::vector<core::Figure::LegendEntry> legend = {{{0, 0, 0}, "σ#dn#u", core::Figure::LegendKind::Text}};
     for (std::size_t k : p.cases) {
       const auto rank = static_cast<std::size_t>(
           std::find(stresses.begin(), stresses.end(), cases[k].normal_stress_kPa) - stresses.begin());
       const core::Rgb colour = kPalette[rank % (sizeof kPalette / sizeof kPalette[0])];
-      fig.line(series[k].*x_of, series[k].eta, colour, 2);
-      legend.push_back({colour, format_kpa(cases[k].normal_stress_kPa) + " kPa"});
+      fig.line(series[k].*x_of, series[k].eta, colour, 2.0);
+      legend.push_back(
+          {colour, format_kpa(cases[k].normal_stress_kPa) + " kPa", core::Figure::LegendKind::Line});
     }
     fig.legend(legend);
-    fig.save_png(files.next());
+    figures.push_back(std::move(fig));
   }
-  core::tile_pngs(files.paths(), grid_columns(panels.size()), output);
+  std::vector<const core::Figure*> pointers;
+  for (const auto& f : figures) pointers.push_back(&f);
+  core::save_panels(pointers, grid_columns(panels.size()), output);
 }
 
 // The runner's one-line error with the case it belongs to and, for a
@@ -406,23 +383,24 @@ SweepOutputs write_sweep_outputs(const std::vector<SweepCase>& cases, const std:
     strains.push_back(&s.strain);
     dilatancies.push_back(&s.dilatancy);
   }
-  // eta from 0 (or below, if negative) with headroom for the legend box in
-  // the top right corner.
+  // eta from 0 (or below, if negative); the legends sit outside the panels.
   auto eta_range = padded_range(etas, 0.0);
   const double eta_span = eta_range.second - std::min(0.0, eta_range.first);
   eta_range.first = eta_range.first < 0 ? eta_range.first - 0.05 * eta_span : 0.0;
-  eta_range.second += 0.3 * eta_span;
+  eta_range.second += 0.05 * eta_span;
   auto strain_range = padded_range(strains, 0.0);
   strain_range.first = std::min(0.0, strain_range.first);
+  // A little room past the last point, so a round final strain gets its tick.
+  strain_range.second += 0.02 * (strain_range.second - strain_range.first);
   const auto dilatancy_range = padded_range(dilatancies, 0.05);
 
   out.strain_png = (fs::path(dir) / "stress_ratio_strain.png").string();
   out.dilatancy_png = (fs::path(dir) / "stress_ratio_dilatancy.png").string();
   out.summary_csv = (fs::path(dir) / "summary.csv").string();
-  draw_figure(cases, series, panels, stresses, &Series::strain, strain_range, eta_range, "shear strain gamma",
-              dir, out.strain_png, "strain");
+  draw_figure(cases, series, panels, stresses, &Series::strain, strain_range, eta_range,
+              "shear strain γ = δ/L", out.strain_png);
   draw_figure(cases, series, panels, stresses, &Series::dilatancy, dilatancy_range, eta_range,
-              "dilatancy dh/d(delta)", dir, out.dilatancy_png, "dilatancy");
+              "dilatancy dh/dδ", out.dilatancy_png);
 
   core::CsvTable t;
   t.header = sweep_summary_columns();

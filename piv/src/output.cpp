@@ -36,6 +36,9 @@ void write_piv_csv(const std::string& path, const core::VectorField& f) {
 }
 
 namespace {
+// Arrows over the grey picture: bright where valid, red where not.
+constexpr core::Rgb kValidArrow{255, 220, 0}, kInvalidArrow{230, 20, 20};
+
 std::string fmt(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.3g", v);
@@ -84,34 +87,36 @@ void write_piv_pngs(const std::string& dir, const std::string& stem, const core:
       " (" + std::to_string(f.count_valid()) + "/" + std::to_string(f.size()) + " valid)";
   {
     core::Figure fig(x0, x1, y0, y1, width_px);
-    fig.title(stem + ": u, v A->B" + subtitle + ", red: not valid");
-    fig.axes("x (px)", "y (px)");
+    fig.title(stem + ": displacement A → B" + subtitle);
+    fig.axes("x (px)", "y (px, down)");
     fig.background(image_a);
-    fig.arrows(q, scale, {255, 255, 0}, {255, 0, 0});
+    fig.arrows(q, scale, kValidArrow, kInvalidArrow);
     fig.scale_arrow(ref, scale, fmt(ref) + " px");
-    fig.save_png(base + "_quiver.png");
+    fig.legend({{kValidArrow, "valid", core::Figure::LegendKind::Line},
+                {kInvalidArrow, "not valid", core::Figure::LegendKind::Line}});
+    fig.save(base + "_quiver.png");
   }
+  // |V| >= 0 gets a sequential map from 0, the signed components a
+  // diverging one about 0.
   struct Map {
     const char* name;
     const char* label;
     const std::vector<double>* values;
-    bool symmetric;
+    core::Sign sign;
   };
-  const Map maps[3] = {{"magnitude", "|V| (px)", &mag, false},
-                       {"u", "u (px, +x right)", &f.u, true},
-                       {"v", "v (px, +y down)", &f.v, true}};
+  const Map maps[3] = {{"magnitude", "|V| (px)", &mag, core::Sign::NonNegative},
+                       {"u", "u (px, +x right)", &f.u, core::Sign::Signed},
+                       {"v", "v (px, +y down)", &f.v, core::Sign::Signed}};
   for (const auto& m : maps) {
-    auto range = core::auto_range(*m.values, m.symmetric);
-    if (!m.symmetric) range.first = 0.0;
-    const auto cmap = m.symmetric ? core::Colormap::Diverging : core::Colormap::Viridis;
+    const core::ColourScale cs = core::colour_scale(*m.values, m.sign);
     core::Figure fig(x0, x1, y0, y1, width_px);
     fig.title(stem + ": " + m.label + subtitle);
-    fig.axes("x (px)", "y (px)");
-    fig.scalar(f.x, f.y, *m.values, cmap, range.first, range.second);
-    fig.arrows(q, scale, {0, 0, 0}, {255, 0, 0});
-    fig.colorbar(cmap, range.first, range.second, m.label);
+    fig.axes("x (px)", "y (px, down)");
+    fig.scalar(f.x, f.y, *m.values, cs);
+    fig.arrows(q, scale, {0, 0, 0}, kInvalidArrow);
+    fig.colorbar(cs, m.label);
     fig.scale_arrow(ref, scale, fmt(ref) + " px");
-    fig.save_png(base + "_" + m.name + ".png");
+    fig.save(base + "_" + m.name + ".png");
   }
 }
 

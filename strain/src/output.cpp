@@ -276,30 +276,38 @@ std::vector<std::string> write_maps(const std::string& dir, const StrainField& s
   const double x0 = xs.front() - 0.5 * hx, x1 = xs.back() + 0.5 * hx;
   const double y0 = ys.front() - 0.5 * hy, y1 = ys.back() + 0.5 * hy;
   const double divisor = cal ? o.calibration.bead_diameter_mm : 1.0;
-  const std::string xl = cal ? "L/b_d" : "x [" + s.length_unit + "]";
-  const std::string yl = cal ? "y/b_d (down)" : "y [" + s.length_unit + "] (down)";
+  const std::string xl = cal ? "L / b#dd#u" : "x (" + s.length_unit + ")";
+  const std::string yl = cal ? "y / b#dd#u (down)" : "y (" + s.length_unit + ", down)";
   const int width_px = 900;
+  auto save = [&](const core::Figure& fig, const std::string& name) {
+    const std::string path = dir + "/" + name + ".png";
+    fig.save(path);
+    written.push_back(path);
+    written.push_back(dir + "/" + name + ".svg");
+  };
 
-  // Shear zones with the dominant ZELs.
+  // Shear zones with the dominant ZELs, over |dVx/dy| in light greys so the
+  // zone colours stay readable; nodes without a gradient in the map's
+  // invalid colour (named under the colour bar).
   {
     core::Figure fig(x0, x1, y0, y1, width_px);
-    fig.title("|dVx/dy| shear zones (% of max), dominant ZELs" + title_suffix);
-    const double vmax = zones.max_gradient > 0 ? zones.max_gradient : 1.0;
-    fig.scalar(xs, ys, zones.abs_gradient, core::Colormap::Gray, 0.0, vmax);
+    fig.title("Shear zones |∂V#dx#u/∂y| ≥ p·max and dominant ZELs" + title_suffix);
+    const core::ColourScale grey{core::Colormap::Greys, 0.0,
+                                 zones.max_gradient > 0 ? zones.max_gradient : 1.0};
+    fig.scalar(xs, ys, zones.abs_gradient, grey);
     const std::vector<core::Rgb> palette = {{230, 30, 30}, {40, 170, 50}, {120, 200, 255}, {25, 60, 220}};
     std::vector<int> labels(s.size(), -1);
     std::vector<double> best(s.size(), -1.0);
     std::vector<core::Rgb> colours;
-    std::vector<std::pair<core::Rgb, std::string>> legend;
+    std::vector<core::Figure::LegendEntry> legend;
     for (std::size_t l = 0; l < zones.levels.size(); ++l) {
       const auto& L = zones.levels[l];
       const core::Rgb c = l < palette.size() ? palette[l] : core::Rgb{160, 160, 160};
       colours.push_back(c);
       char txt[64];
       std::snprintf(txt, sizeof txt, "%s %g %%",
-                    o.shear_zone.threshold == ZoneThreshold::FractionOfMax ? ">=" : "within",
-                    L.level * 100.0);
-      legend.push_back({c, txt});
+                    o.shear_zone.threshold == ZoneThreshold::FractionOfMax ? "≥" : "within", L.level * 100.0);
+      legend.push_back({c, txt, core::Figure::LegendKind::Swatch});
       // The narrowest region holding a node decides its colour.
       for (std::size_t k = 0; k < s.size(); ++k)
         if (L.mask[k] && L.threshold > best[k]) {
@@ -331,29 +339,30 @@ std::vector<std::string> write_maps(const std::string& dir, const StrainField& s
       dx[q] = 0.5 * len * std::cos(pd[q] * kPi / 180.0);
       dy[q] = 0.5 * len * std::sin(pd[q] * kPi / 180.0);
     }
-    fig.segments(px, py, dx, dy, {0, 0, 0}, 2);
+    fig.segments(px, py, dx, dy, {0, 0, 0}, 2.0);
     fig.axes(xl, yl, divisor);
-    fig.colorbar(core::Colormap::Gray, 0.0, vmax, dvxdy_unit);
+    fig.colorbar(grey, "|∂V#dx#u/∂y| (" + dvxdy_unit + ")");
+    legend.push_back({{0, 0, 0}, "dominant ZEL", core::Figure::LegendKind::Line});
     fig.legend(legend);
-    const std::string path = dir + "/shear_zone.png";
-    fig.save_png(path);
-    written.push_back(path);
+    save(fig, "shear_zone");
   }
-  auto signed_map = [&](const std::vector<double>& values, const std::string& name, const std::string& what) {
+  // Signed strains on a diverging map about 0; the maximum shear strain
+  // (>= 0) on a sequential one from 0.
+  auto map = [&](const std::vector<double>& values, const std::string& name, const std::string& what,
+                 const std::string& label, core::Sign sign) {
     core::Figure fig(x0, x1, y0, y1, width_px);
     fig.title(what + title_suffix);
-    auto [lo, hi] = core::auto_range(values, true);
-    fig.scalar(xs, ys, values, core::Colormap::Diverging, lo, hi);
+    const core::ColourScale cs = core::colour_scale(values, sign);
+    fig.scalar(xs, ys, values, cs);
     fig.axes(xl, yl, divisor);
-    fig.colorbar(core::Colormap::Diverging, lo, hi, name);
-    const std::string path = dir + "/" + name + ".png";
-    fig.save_png(path);
-    written.push_back(path);
+    fig.colorbar(cs, label);
+    save(fig, name);
   };
-  signed_map(s.e1, "e1", "major principal Green-Lagrange strain e1");
-  signed_map(s.e2, "e2", "minor principal Green-Lagrange strain e2");
-  signed_map(s.volumetric, "volumetric", "volumetric strain det F - 1 (> 0 dilation)");
-  signed_map(s.max_shear, "max_shear", "maximum shear strain e1 - e2");
+  map(s.e1, "e1", "Major principal Green–Lagrange strain", "e#d1#u (1)", core::Sign::Signed);
+  map(s.e2, "e2", "Minor principal Green–Lagrange strain", "e#d2#u (1)", core::Sign::Signed);
+  map(s.volumetric, "volumetric", "Volumetric strain det F − 1 (> 0: dilation)", "det F − 1 (1)",
+      core::Sign::Signed);
+  map(s.max_shear, "max_shear", "Maximum shear strain", "e#d1#u − e#d2#u (1)", core::Sign::NonNegative);
   return written;
 }
 

@@ -190,9 +190,16 @@ TEST(DemSweep, FiguresHaveOnePanelPerChainLengthInAGrid) {
   const SweepOutputs o6 = plot_sweep(six.path());  // 3 x 2
   EXPECT_EQ(png_size(o6.strain_png), std::make_pair(3 * w, 2 * h));
   EXPECT_EQ(png_size(o6.dilatancy_png), std::make_pair(3 * w, 2 * h));
-  // The panels are temporary files.
+  // Drawn directly as subpages: no temporary panel files; an SVG of each.
   EXPECT_EQ(files_starting_with(six.path(), ".tmp"), 0u);
   EXPECT_GT(test::slurp(o6.strain_png).size(), 10000u);
+  for (const std::string& png : {o6.strain_png, o6.dilatancy_png}) {
+    const std::string svg = test::slurp(png.substr(0, png.size() - 4) + ".svg");
+    EXPECT_NE(
+        svg.find("width=\"" + std::to_string(3 * w) + "pt\" height=\"" + std::to_string(2 * h) + "pt\""),
+        std::string::npos)
+        << png;
+  }
 }
 
 // Pixels within 12 grey levels of colour c.
@@ -208,7 +215,8 @@ int count_colour(const cv::Mat& img, core::Rgb c) {
 
 TEST(DemSweep, FiguresDrawOneColouredLinePerNormalStressInEveryPanel) {
   // Colours by stress rank: 30 kPa blue, 60 kPa orange (tab10), in both
-  // panels; a legend swatch is 14 x 14 = 196 px, a curve adds hundreds.
+  // panels. The legends sit right of the plots, in the last 150 px of a
+  // panel at least: counted left of them, only curves are seen.
   const core::Rgb blue{31, 119, 180}, orange{255, 127, 14};
   test::TempDir tmp;
   for (int n : {1, 4}) {
@@ -221,16 +229,16 @@ TEST(DemSweep, FiguresDrawOneColouredLinePerNormalStressInEveryPanel) {
     ASSERT_FALSE(img.empty()) << png;
     ASSERT_EQ(img.cols % 2, 0);
     for (int panel = 0; panel < 2; ++panel) {
-      const cv::Mat half = img(cv::Rect(panel * img.cols / 2, 0, img.cols / 2, img.rows));
-      EXPECT_GT(count_colour(half, blue), 196 + 300) << png << " panel " << panel;
-      EXPECT_GT(count_colour(half, orange), 196 + 300) << png << " panel " << panel;
+      const cv::Mat plot = img(cv::Rect(panel * img.cols / 2, 0, img.cols / 2 - 160, img.rows));
+      EXPECT_GT(count_colour(plot, blue), 150) << png << " panel " << panel;
+      EXPECT_GT(count_colour(plot, orange), 150) << png << " panel " << panel;
     }
   }
   // Only 30 kPa present: no orange anywhere.
   test::TempDir single;
   write_series(sweep_case(single.path(), 1, 30).csv_path, softening);
   const cv::Mat img = cv::imread(plot_sweep(single.path()).strain_png);
-  EXPECT_GT(count_colour(img, blue), 196 + 300);
+  EXPECT_GT(count_colour(img(cv::Rect(0, 0, img.cols - 160, img.rows)), blue), 150);
   EXPECT_EQ(count_colour(img, orange), 0);
 }
 

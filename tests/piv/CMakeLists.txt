@@ -1,5 +1,5 @@
 shearlab_add_test(piv_tests
-  SOURCES accuracy_test.cpp robustness_test.cpp options_test.cpp cli_test.cpp
+  SOURCES accuracy_test.cpp robustness_test.cpp options_test.cpp cli_test.cpp output_test.cpp
   LIBS shearlab::piv shearlab::core ${OpenCV_LIBS})
 if(TARGET shearlab_synth)
   # Bead images and shear bands from the synth module (tests only: the piv

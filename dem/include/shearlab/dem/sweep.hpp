@@ -22,6 +22,7 @@
 //   stress_ratio_strain.png     Fig. 2: eta vs shear strain gamma, one
 //                               panel per N, one line per sigma_n
 //   stress_ratio_dilatancy.png  Fig. 3: eta vs dilatancy dh/d(delta)
+//   (each figure also as .svg beside the .png)
 //   summary.csv                 one row per case (SweepRow)
 #pragma once
 

@@ -132,7 +132,8 @@ void write_piv_csv(const std::string& path, const core::VectorField& field);
 
 /// Pictures of one pair into dir: <stem>_quiver.png (arrows over image A),
 /// <stem>_magnitude.png, <stem>_u.png, <stem>_v.png (colour maps with
-/// colour bar and reference arrow). Rejected-and-replaced vectors are red.
+/// colour bar and reference arrow), each also as .svg. Rejected-and-replaced
+/// vectors are red.
 void write_piv_pngs(const std::string& dir, const std::string& stem, const core::ImageF& image_a,
                     const core::VectorField& field);
 

@@ -65,9 +65,11 @@ struct WidthReport {
 };
 std::vector<WidthReport> width_report(const ShearZones& z, double mm_per_unit, double bead_diameter_mm);
 
-/// PNG maps into dir: shear_zone.png (|dVx/dy| with the threshold regions and
-/// the dominant ZELs), e1.png, e2.png, volumetric.png, max_shear.png. Axes in
-/// L/b_d when calibrated, else in the grid unit. Returns the paths written.
+/// Maps into dir, each as .png and .svg: shear_zone (|dVx/dy| with the
+/// threshold regions and the dominant ZELs), e1, e2, volumetric (diverging
+/// colours about 0) and max_shear (sequential from 0). Axes in bead
+/// diameters when calibrated, else in the grid unit. Returns the paths
+/// written.
 std::vector<std::string> write_maps(const std::string& dir, const StrainField& s,
                                     const std::string& dvxdy_unit, const ShearZones& zones,
                                     const StrainOptions& options, double mm_per_unit, int zel_rx, int zel_ry,

@@ -163,15 +163,20 @@ std::pair<double, double> auto_range(const std::vector<double>& values, bool sym
 }
 
 ColourScale colour_scale(const std::vector<double>& values, Sign sign) {
+  // An all-zero field (a rigid shift's v) gets a unit range, not +-1e-12.
+  double m = 0.0;
+  for (double v : values)
+    if (std::isfinite(v)) m = std::max(m, std::abs(v));
+  if (!(m > 0.0)) m = 1.0;
   ColourScale s;
   if (sign == Sign::Signed) {
     s.map = Colormap::Diverging;
-    std::tie(s.vmin, s.vmax) = auto_range(values, true);
+    s.vmin = -m;
+    s.vmax = m;
   } else {
     s.map = Colormap::Viridis;
     s.vmin = 0.0;
-    s.vmax = auto_range(values).second;
-    if (!(s.vmax > 0.0)) s.vmax = 1.0;
+    s.vmax = m;
   }
   return s;
 }

@@ -146,9 +146,13 @@ TEST(ColourScale, IsSequentialFromZeroForNonNegativeAndDivergingSymmetricForSign
   EXPECT_GT(std::min({mid.r, mid.g, mid.b}), 230);
   EXPECT_GT(lo.b, lo.r);
   EXPECT_GT(hi.r, hi.b);
-  // Nothing finite: a usable range.
+  // Nothing finite, or all zero: a unit range, not one of 1e-12.
   const ColourScale none = colour_scale({NAN}, Sign::NonNegative);
-  EXPECT_LT(none.vmin, none.vmax);
+  EXPECT_DOUBLE_EQ(none.vmin, 0.0);
+  EXPECT_DOUBLE_EQ(none.vmax, 1.0);
+  const ColourScale zeros = colour_scale({0.0, 0.0}, Sign::Signed);
+  EXPECT_DOUBLE_EQ(zeros.vmin, -1.0);
+  EXPECT_DOUBLE_EQ(zeros.vmax, 1.0);
 }
 
 TEST(NiceTicks, AreRoundWithTheDecimalsTheStepNeeds) {

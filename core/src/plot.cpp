@@ -77,9 +77,13 @@ double text_width_px(const std::string& s, double h) {
 
 std::string superscript_factor(int exponent) { return "×10#u" + std::to_string(exponent) + "#d"; }
 
-// An axis label with the ticks' common factor appended.
+// An axis label with the ticks' common factor appended; a dimensionless
+// unit "(1)" becomes the factor itself.
 std::string with_factor(const std::string& label, int exponent) {
   if (exponent == 0) return label;
+  const std::string one = " (1)";
+  if (label.size() > one.size() && label.compare(label.size() - one.size(), one.size(), one) == 0)
+    return label.substr(0, label.size() - one.size()) + " (" + superscript_factor(exponent) + ")";
   return label.empty() ? superscript_factor(exponent) : label + "  " + superscript_factor(exponent);
 }
 

@@ -314,11 +314,11 @@ struct Figure::Impl {
   double arrow_px = 0;
   std::string arrow_label;
 
-  // About one tick per 100 px along x, 70 px along y.
-  Ticks xticks() const { return nice_ticks(x0 / divisor, x1 / divisor, std::clamp(int(pw / 100), 4, 8)); }
-  Ticks yticks() const { return nice_ticks(y0 / divisor, y1 / divisor, std::clamp(int(ph / 70), 4, 8)); }
+  // About one tick per 80 px along x, 60 px along y (4 to 8).
+  Ticks xticks() const { return nice_ticks(x0 / divisor, x1 / divisor, std::clamp(int(pw / 80), 4, 8)); }
+  Ticks yticks() const { return nice_ticks(y0 / divisor, y1 / divisor, std::clamp(int(ph / 60), 4, 8)); }
   Ticks bar_ticks() const {
-    return nice_ticks(bar.scale.vmin, bar.scale.vmax, std::clamp(int(ph / 70), 4, 8));
+    return nice_ticks(bar.scale.vmin, bar.scale.vmax, std::clamp(int(ph / 60), 4, 8));
   }
   bool bar_shows_invalid() const {
     return has_bar && std::find(maps_with_invalid.begin(), maps_with_invalid.end(), bar.scale.map) !=

@@ -27,6 +27,8 @@ find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+# PIVlab-compatible .mat export (piv) and its test reader.
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 # Code version recorded in every output file.
 execute_process(

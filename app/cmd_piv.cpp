@@ -136,14 +136,19 @@ void register_piv(CLI::App& root) {
       "  shearlab piv A.tif B.tif -o field.csv\n"
       "  shearlab piv frames/ -o fields.h5 --stride 1 --png pictures/\n"
       "  shearlab piv frames/ -o fields.h5 --preset beads --set validation.median_threshold=3\n"
+      "  shearlab piv frames/ -o csv/                  (one CSV per pair, OpenPIV style)\n"
+      "  shearlab piv frames/ -o fields.mat --mm-per-px 0.05 --frame-interval-s 0.04   (PIVlab)\n"
+      "fields.h5 gets fields.xdmf beside it: 'paraview fields.xdmf'.\n"
       "All algorithm settings: 'shearlab config --defaults piv' (edit, pass back with --config).");
   auto a = std::make_shared<PivArgs>();
   cmd->add_option("inputs", a->inputs, "Two images A B (one pair), or one folder of frames (natural order)")
       ->required()
       ->expected(1, 2);
   cmd->add_option("-o,--output", a->output,
-                  "Output: .csv or .h5 for a pair; .h5 for a folder (resumed if it exists with the same "
-                  "configuration)")
+                  "Output. A pair: .csv, .h5 (+ .xdmf sidecar for ParaView) or .mat (PIVlab variables). "
+                  "A folder: .h5 (+ .xdmf), .mat, or a folder ending in '/' for one CSV per pair "
+                  "(<frameA>__<frameB>.csv + shearlab_piv.json); .h5, .mat and CSV folders resume when run "
+                  "again with the same configuration")
       ->required();
   cmd->add_option("--windows", a->windows,
                   "Window sizes of the passes in px, e.g. 64,32,16 (piv.windows_px)");

@@ -14,6 +14,7 @@
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/fs.hpp"
 #include "shearlab/core/piv_file.hpp"
+#include "shearlab/core/xdmf.hpp"
 #include "shearlab/strain/output.hpp"
 #include "shearlab/strain/shear_zone.hpp"
 #include "shearlab/strain/strain.hpp"
@@ -99,6 +100,7 @@ void run_strain(const StrainArgs& a) {
   if (in_csv && !out_h5 && !out_csv)
     throw ConfigError("-o '" + a.output + "': name the output .csv (per-node table) or .h5 (strain file)");
   core::guard_output(a.output, a.force);
+  if (out_h5) core::guard_output(core::xdmf_sidecar_path(a.output), a.force);  // its ParaView sidecar
 
   strain::StrainFileInfo info;
   info.source_file = core::file_name(a.input);

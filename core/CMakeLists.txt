@@ -7,7 +7,8 @@ add_library(shearlab_core
   src/csv.cpp
   src/plot.cpp
   src/field.cpp
-  src/piv_file.cpp)
+  src/piv_file.cpp
+  src/xdmf.cpp)
 add_library(shearlab::core ALIAS shearlab_core)
 target_include_directories(shearlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(shearlab_core PRIVATE

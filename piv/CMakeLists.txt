@@ -7,9 +7,10 @@ add_library(shearlab_piv
   src/warp.cpp
   src/engine.cpp
   src/output.cpp
-  src/batch.cpp)
+  src/batch.cpp
+  src/pivlab_mat.cpp)
 add_library(shearlab::piv ALIAS shearlab_piv)
 target_include_directories(shearlab_piv PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(shearlab_piv
   PUBLIC shearlab::core
-  PRIVATE ${OpenCV_LIBS} PkgConfig::FFTW3F OpenMP::OpenMP_CXX)
+  PRIVATE ${OpenCV_LIBS} PkgConfig::FFTW3F PkgConfig::MATIO OpenMP::OpenMP_CXX)

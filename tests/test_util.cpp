@@ -30,10 +30,26 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
-RunResult run_cli(const std::string& args) {
+RunResult run_cli(const std::string& args) { return run_shell(cli() + " " + args); }
+
+std::string h5py_unavailable() {
+  if (!exists(system_python())) return system_python() + " is absent (Debian package python3)";
+  const RunResult r = run_shell(system_python() + " -c 'import h5py'");
+  if (r.exit_code != 0)
+    return "h5py is not installed for " + system_python() + " (Debian package python3-h5py)";
+  return "";
+}
+
+RunResult check_xdmf(const std::vector<std::string>& files) {
+  std::string cmd = system_python() + " '" + source_dir() + "/tests/xdmf_check.py'";
+  for (const auto& f : files) cmd += " '" + f + "'";
+  return run_shell(cmd);
+}
+
+RunResult run_shell(const std::string& command) {
   TempDir tmp;
   std::string out = tmp / "out.txt", err = tmp / "err.txt";
-  std::string cmd = cli() + " " + args + " >" + out + " 2>" + err + " </dev/null";
+  std::string cmd = command + " >" + out + " 2>" + err + " </dev/null";
   int status = std::system(cmd.c_str());
   RunResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace shearlab::test {
 
@@ -32,6 +33,18 @@ struct RunResult {
 
 /// Runs `shearlab <args>` through the shell; args are passed verbatim.
 RunResult run_cli(const std::string& args);
+
+/// Runs a shell command line, capturing stdout and stderr.
+RunResult run_shell(const std::string& command);
+
+/// The Python that has h5py on Debian (python3-h5py): always /usr/bin/python3,
+/// never a python3 earlier on PATH.
+inline std::string system_python() { return "/usr/bin/python3"; }
+/// "" when system_python() exists and imports h5py, else why not (the reason
+/// a test gives GTEST_SKIP).
+std::string h5py_unavailable();
+/// Runs tests/xdmf_check.py on the given .xdmf/.xmf files (quoted here).
+RunResult check_xdmf(const std::vector<std::string>& files);
 
 /// True if the file exists.
 bool exists(const std::string& path);

@@ -283,6 +283,105 @@ std::vector<std::size_t> H5File::dims(const std::string& path) const {
   return std::vector<std::size_t>(hd.begin(), hd.end());
 }
 
+bool H5File::is_dataset(const std::string& object_path) const {
+  if (!exists(object_path)) return false;
+  H5O_info_t info;
+#if H5_VERSION_GE(1, 12, 0)
+  if (H5Oget_info_by_name3(id_, object_path.c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) return false;
+#else
+  if (H5Oget_info_by_name(id_, object_path.c_str(), &info, H5P_DEFAULT) < 0) return false;
+#endif
+  return info.type == H5O_TYPE_DATASET;
+}
+
+H5File::ElementType H5File::element_type(const std::string& path) const {
+  Handle ds(H5Dopen2(id_, path.c_str(), H5P_DEFAULT));
+  if (!ds.ok()) throw InputError("'" + path_ + "' has no dataset " + path);
+  Handle type(H5Dget_type(ds.get()));
+  ElementType t;
+  t.bytes = H5Tget_size(type.get());
+  switch (H5Tget_class(type.get())) {
+    case H5T_FLOAT:
+      t.kind = "Float";
+      break;
+    case H5T_INTEGER: {
+      const bool is_signed = H5Tget_sign(type.get()) == H5T_SGN_2;
+      if (t.bytes == 1)
+        t.kind = is_signed ? "Char" : "UChar";
+      else
+        t.kind = is_signed ? "Int" : "UInt";
+      break;
+    }
+    case H5T_STRING:
+      t.kind = "String";
+      break;
+    default:
+      t.kind = "Other";
+      break;
+  }
+  return t;
+}
+
+void H5File::write_table(const std::string& path, const std::vector<std::string>& names,
+                         const std::vector<std::vector<double>>& columns,
+                         const std::vector<std::string>& units) {
+  if (names.size() != columns.size() || units.size() != columns.size() || names.empty())
+    throw OutputError("internal: table " + path + " has mismatched names, columns and units");
+  const std::size_t rows = columns[0].size();
+  for (const auto& c : columns)
+    if (c.size() != rows) throw OutputError("internal: table " + path + " has columns of different lengths");
+  const std::size_t nc = columns.size();
+  Handle type(H5Tcreate(H5T_COMPOUND, nc * sizeof(double)));
+  for (std::size_t c = 0; c < nc; ++c)
+    H5Tinsert(type.get(), names[c].c_str(), c * sizeof(double), H5T_NATIVE_DOUBLE);
+  std::vector<double> packed(rows * nc);
+  for (std::size_t r = 0; r < rows; ++r)
+    for (std::size_t c = 0; c < nc; ++c) packed[r * nc + c] = columns[c][r];
+  remove(path);
+  hsize_t n = rows;
+  Handle space(H5Screate_simple(1, &n, nullptr));
+  Handle lcpl(H5Pcreate(H5P_LINK_CREATE));
+  H5Pset_create_intermediate_group(lcpl.get(), 1);
+  Handle ds(H5Dcreate2(id_, path.c_str(), type.get(), space.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT));
+  if (!ds.ok() ||
+      (rows > 0 && H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, packed.data()) < 0))
+    throw OutputError("cannot write table " + path + " to '" + path_ + "'");
+  set_attr(path, "columns", names);
+  set_attr(path, "units", units);
+}
+
+std::vector<std::string> H5File::table_columns(const std::string& path) const {
+  Handle ds(H5Dopen2(id_, path.c_str(), H5P_DEFAULT));
+  if (!ds.ok()) throw InputError("'" + path_ + "' has no dataset " + path);
+  Handle type(H5Dget_type(ds.get()));
+  if (H5Tget_class(type.get()) != H5T_COMPOUND)
+    throw InputError("dataset " + path + " in '" + path_ + "' is not a table (compound dataset)");
+  std::vector<std::string> out;
+  const int n = H5Tget_nmembers(type.get());
+  for (int k = 0; k < n; ++k) {
+    char* name = H5Tget_member_name(type.get(), static_cast<unsigned>(k));
+    out.emplace_back(name ? name : "");
+    H5free_memory(name);
+  }
+  return out;
+}
+
+std::vector<double> H5File::read_table_column(const std::string& path, const std::string& name) const {
+  const auto names = table_columns(path);
+  if (std::find(names.begin(), names.end(), name) == names.end())
+    throw InputError("table " + path + " in '" + path_ + "' has no column '" + name + "'");
+  Handle ds(H5Dopen2(id_, path.c_str(), H5P_DEFAULT));
+  Handle space(H5Dget_space(ds.get()));
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  std::vector<double> out(static_cast<std::size_t>(std::max<hssize_t>(n, 0)));
+  // A memory type with the one member: HDF5 picks the field by name.
+  Handle mem(H5Tcreate(H5T_COMPOUND, sizeof(double)));
+  H5Tinsert(mem.get(), name.c_str(), 0, H5T_NATIVE_DOUBLE);
+  if (!out.empty() && H5Dread(ds.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+    throw InputError("cannot read column '" + name + "' of " + path + " from '" + path_ + "'");
+  return out;
+}
+
 void H5File::append_rows(const std::string& path, const std::vector<double>& rows, std::size_t ncols) {
   if (ncols == 0 || rows.size() % ncols != 0)
     throw OutputError("internal: append_rows to " + path + " with a partial row");
@@ -359,6 +458,18 @@ void H5File::set_attr(const std::string& obj, const std::string& name, const std
   hsize_t n = value.size();
   Handle space(H5Screate_simple(1, &n, nullptr));
   write_attr(id_, path_, obj, name, H5T_NATIVE_DOUBLE, space.get(), value.data());
+}
+
+void H5File::set_attr(const std::string& obj, const std::string& name,
+                      const std::vector<std::string>& value) {
+  Handle type(H5Tcopy(H5T_C_S1));
+  H5Tset_size(type.get(), H5T_VARIABLE);
+  H5Tset_cset(type.get(), H5T_CSET_UTF8);
+  hsize_t n = value.size();
+  Handle space(H5Screate_simple(1, &n, nullptr));
+  std::vector<const char*> ptrs;
+  for (const auto& v : value) ptrs.push_back(v.c_str());
+  write_attr(id_, path_, obj, name, type.get(), space.get(), ptrs.data());
 }
 
 bool H5File::has_attr(const std::string& obj, const std::string& name) const {

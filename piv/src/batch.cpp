@@ -1,20 +1,25 @@
 // Pairs and sequences of files through the engine.
 #include "shearlab/piv/batch.hpp"
 
-#include <filesystem>
 #include <omp.h>
 
 #include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/fs.hpp"
+#include "shearlab/core/json_options.hpp"
 #include "shearlab/core/progress.hpp"
+#include "shearlab/core/xdmf.hpp"
+#include "shearlab/piv/pivlab_mat.hpp"
 
 namespace shearlab::piv {
 
@@ -109,36 +114,39 @@ BatchSummary run_pair(const std::string& path_a, const std::string& path_b, cons
                       const BatchOptions& batch) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string ext = core::extension_lower(batch.output);
-  if (ext != ".csv" && !is_h5(ext))
-    throw ConfigError("output '" + batch.output + "' must end in .csv or .h5 (HDF5)");
+  if (ext != ".csv" && ext != ".mat" && !is_h5(ext))
+    throw ConfigError("output '" + batch.output + "' must end in .csv, .h5 (HDF5) or .mat (PIVlab)");
   options.validate();
   const core::ImageF a = load_image(path_a);
   const core::ImageF b = load_image(path_b);
   check_same_size(a, path_a, b, path_b);
   Analyzer an(options, a.width, a.height);
   core::guard_output(batch.output, batch.force);
+  if (is_h5(ext)) core::guard_output(core::xdmf_sidecar_path(batch.output), batch.force);
   const std::string stem = file_stem(path_a);
   guard_pngs(batch.png_dir, {stem}, batch.force);
 
   const PivResult r = an.analyze(a, b);
+  core::PivPair p;
+  p.frame_a = 0;
+  p.frame_b = 1;
+  p.file_a = core::file_name(path_a);
+  p.file_b = core::file_name(path_b);
+  p.field = r.field;
   if (ext == ".csv") {
     write_piv_csv(batch.output, r.field);
+  } else if (ext == ".mat") {
+    write_pivlab_mat(batch.output, {p}, batch.calibration);
   } else {
     core::AtomicPath out(batch.output);
     {
-      auto w = core::PivFileWriter::create(
-          out.temp(),
-          make_header(an, {core::file_name(path_a), core::file_name(path_b)}, a.width, a.height, batch));
-      core::PivPair p;
-      p.frame_a = 0;
-      p.frame_b = 1;
-      p.file_a = core::file_name(path_a);
-      p.file_b = core::file_name(path_b);
-      p.field = r.field;
+      auto w = core::PivFileWriter::create(out.temp(),
+                                           make_header(an, {p.file_a, p.file_b}, a.width, a.height, batch));
       w.write_pair(0, p);
       w.close();
     }
     out.commit();
+    core::write_piv_xdmf(batch.output);
   }
   if (!batch.png_dir.empty()) write_piv_pngs(batch.png_dir, stem, a, r.field);
   BatchSummary s;
@@ -148,12 +156,166 @@ BatchSummary run_pair(const std::string& path_a, const std::string& path_b, cons
   return s;
 }
 
+namespace {
+
+/// Where the pairs of a sequence go: one HDF5 file, one PIVlab .mat file
+/// (built through a partial HDF5 file) or one CSV per pair in a folder.
+class SequenceStore {
+ public:
+  virtual ~SequenceStore() = default;
+  virtual bool done(int k) const = 0;
+  virtual void write(int k, const core::PivPair& p) = 0;
+  /// After the last pair: the output appears complete.
+  virtual void finish() = 0;
+  /// The run failed before any pair was stored.
+  virtual void abandon() {}
+  bool resumed = false;
+};
+
+/// One HDF5 file written pair by pair into "<output>.partial" and renamed
+/// (or, for a .mat output, converted) when complete.
+class H5Store : public SequenceStore {
+ public:
+  H5Store(const BatchOptions& batch, const core::PivHeader& header, bool to_mat)
+      : output_(batch.output),
+        partial_(partial_path(batch.output)),
+        to_mat_(to_mat),
+        calibration_(header.calibration) {
+    auto check_frames = [&](const std::string& path) {
+      const auto old = core::read_piv_header(path);
+      if (old.frame_files != header.frame_files || old.x_px != header.x_px || old.y_px != header.y_px)
+        throw InputError(
+            "'" + path +
+            "' was written for other frames of this folder (files added, removed or renamed): pass "
+            "--force to start it over, or choose another output");
+    };
+    if (to_mat) core::guard_output(output_, batch.force);  // a finished .mat cannot be resumed
+    if (!batch.force && core::file_exists(partial_)) {
+      writer_.emplace(core::PivFileWriter::resume(partial_, batch.config_json));
+      check_frames(partial_);
+      writing_ = partial_;
+      resumed = true;
+    } else if (!to_mat && !batch.force && core::file_exists(output_)) {
+      // A finished file of this configuration (or one completed in place by an
+      // older version): add what is missing in place.
+      writer_.emplace(core::PivFileWriter::resume(output_, batch.config_json));
+      check_frames(output_);
+      writing_ = output_;
+      resumed = true;
+    } else {
+      // A sidecar without its .h5 is someone else's file.
+      if (!to_mat && !core::file_exists(output_))
+        core::guard_output(core::xdmf_sidecar_path(output_), batch.force);
+      core::guard_output(partial_, true);
+      std::remove(partial_.c_str());
+      writer_.emplace(core::PivFileWriter::create(partial_, header));
+      writing_ = partial_;
+      created_ = true;
+    }
+  }
+  bool done(int k) const override { return writer_->done().count(k) > 0; }
+  void write(int k, const core::PivPair& p) override { writer_->write_pair(k, p); }
+  void abandon() override {
+    // A fresh partial file that holds no finished pair is removed: a failure
+    // on the first frames leaves nothing behind (later failures leave a
+    // resumable partial file, and the previous output untouched).
+    if (!created_) return;
+    writer_->close();
+    std::remove(partial_.c_str());
+  }
+  void finish() override {
+    writer_->close();
+    if (to_mat_) {
+      write_pivlab_mat(output_, core::read_piv_pairs(partial_), calibration_);
+      std::remove(partial_.c_str());
+      return;
+    }
+    if (writing_ == partial_) {
+      std::error_code ec;
+      std::filesystem::rename(partial_, output_, ec);
+      if (ec) throw OutputError("cannot move '" + partial_ + "' to '" + output_ + "': " + ec.message());
+    }
+    core::write_piv_xdmf(output_);  // also after a resume that had nothing to do
+  }
+
+ private:
+  std::string output_, partial_;
+  bool to_mat_;
+  core::Calibration calibration_;
+  std::optional<core::PivFileWriter> writer_;
+  std::string writing_;   // the file the pairs go to
+  bool created_ = false;  // a fresh partial file
+};
+
+/// One CSV per pair in a folder, with the manifest kCsvManifest that records
+/// the configuration and the frames: a run with the same manifest skips the
+/// pairs whose CSV exists; any other run needs --force.
+class CsvDirStore : public SequenceStore {
+ public:
+  CsvDirStore(const SequencePlan& plan, const BatchOptions& batch, const std::vector<std::string>& names)
+      : dir_(batch.output) {
+    core::Json m;
+    m["schema"] = "shearlab.piv.csv_folder";
+    m["config"] = core::Json::parse(batch.config_json);
+    m["frames"] = names;
+    const std::string manifest = dir_ + "/" + kCsvManifest;
+    for (const auto& pr : plan.pairs) paths_.push_back(dir_ + "/" + pair_csv_name(plan, pr));
+    if (!batch.force && core::file_exists(manifest)) {
+      core::Json old;
+      try {
+        old = core::Json::parse(read_text(manifest));
+      } catch (const std::exception&) {
+      }
+      if (old != m)
+        throw InputError("'" + manifest +
+                         "' records another configuration or other frames: pass --force to rewrite the "
+                         "folder's CSVs, or choose another output folder");
+      resumed = true;
+      for (std::size_t k = 0; k < paths_.size(); ++k)
+        if (core::file_exists(paths_[k])) done_.insert(static_cast<int>(k));
+    } else {
+      for (const auto& path : paths_) core::guard_output(path, batch.force);
+      core::ensure_dir(dir_);
+      core::write_text_atomic(manifest, m.dump(2) + "\n");
+    }
+  }
+  bool done(int k) const override { return done_.count(k) > 0; }
+  void write(int k, const core::PivPair& p) override {
+    write_piv_csv(paths_[static_cast<std::size_t>(k)], p.field);
+  }
+  void finish() override {}
+
+ private:
+  static std::string read_text(const std::string& path) {
+    std::ifstream in(path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }
+  std::string dir_;
+  std::vector<std::string> paths_;
+  std::set<int> done_;
+};
+
+}  // namespace
+
+bool is_folder_output(const std::string& output) {
+  return !output.empty() && (output.back() == '/' || core::is_directory(output));
+}
+
+std::string pair_csv_name(const SequencePlan& plan, const std::pair<int, int>& pair) {
+  return file_stem(plan.frame_paths[static_cast<std::size_t>(pair.first)]) + "__" +
+         file_stem(plan.frame_paths[static_cast<std::size_t>(pair.second)]) + ".csv";
+}
+
 BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, const BatchOptions& batch) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string ext = core::extension_lower(batch.output);
-  if (!is_h5(ext))
+  const bool folder = is_folder_output(batch.output);
+  if (!folder && !is_h5(ext) && ext != ".mat")
     throw ConfigError("output '" + batch.output +
-                      "' must end in .h5: a sequence is written as one HDF5 file");
+                      "' must end in .h5 (one HDF5 file) or .mat (PIVlab), or be a folder ending in '/' (one "
+                      "CSV per pair)");
   options.validate();
   const std::string& first_path = plan.frame_paths[plan.pairs.front().first];
   const core::ImageF first = load_image(first_path);
@@ -164,44 +326,16 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
 
   BatchSummary s;
   s.pairs_total = static_cast<int>(plan.pairs.size());
-  // A sequence is built under "<output>.partial" and renamed to the output
-  // when its last pair is done, so the output path only ever holds a complete
-  // file. A killed run leaves the partial file, and the next run resumes it.
-  const std::string partial = partial_path(batch.output);
-  auto check_frames = [&](const std::string& path) {
-    const auto old = core::read_piv_header(path);
-    if (old.frame_files != names || old.x_px != header.x_px || old.y_px != header.y_px)
-      throw InputError(
-          "'" + path +
-          "' was written for other frames of this folder (files added, removed or renamed): pass "
-          "--force to start it over, or choose another output");
-  };
-  std::optional<core::PivFileWriter> writer;
-  std::string writing;      // the file the pairs go to
-  bool created = false;     // a fresh partial file
-  if (!batch.force && core::file_exists(partial)) {
-    writer.emplace(core::PivFileWriter::resume(partial, batch.config_json));
-    check_frames(partial);
-    writing = partial;
-    s.resumed = true;
-  } else if (!batch.force && core::file_exists(batch.output)) {
-    // A finished file of this configuration (or one completed in place by an
-    // older version): add what is missing in place.
-    writer.emplace(core::PivFileWriter::resume(batch.output, batch.config_json));
-    check_frames(batch.output);
-    writing = batch.output;
-    s.resumed = true;
-  } else {
-    core::guard_output(partial, true);
-    std::remove(partial.c_str());
-    writer.emplace(core::PivFileWriter::create(partial, header));
-    writing = partial;
-    created = true;
-  }
+  std::unique_ptr<SequenceStore> store_to;
+  if (folder)
+    store_to = std::make_unique<CsvDirStore>(plan, batch, names);
+  else
+    store_to = std::make_unique<H5Store>(batch, header, ext == ".mat");
+  s.resumed = store_to->resumed;
   std::vector<int> todo;
   std::vector<std::string> stems;
   for (int k = 0; k < s.pairs_total; ++k) {
-    if (writer->done().count(k)) {
+    if (store_to->done(k)) {
       ++s.pairs_skipped;
       continue;
     }
@@ -227,7 +361,7 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
     p.file_a = names[p.frame_a];
     p.file_b = names[p.frame_b];
     p.field = r.field;
-    writer->write_pair(k, p);
+    store_to->write(k, p);
     if (!batch.png_dir.empty())
       write_piv_pngs(batch.png_dir, file_stem(plan.frame_paths[p.frame_a]), a, r.field);
     count(s, r);
@@ -279,22 +413,10 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
       }
     }
   } catch (...) {
-    // A fresh partial file that holds no finished pair is removed: a failure
-    // on the first frames leaves nothing behind (later failures leave a
-    // resumable partial file, and the previous output untouched).
-    if (created && s.pairs_computed == 0) {
-      writer->close();
-      std::remove(partial.c_str());
-    }
+    if (s.pairs_computed == 0) store_to->abandon();
     throw;
   }
-  writer->close();
-  if (writing == partial) {
-    std::error_code ec;
-    std::filesystem::rename(partial, batch.output, ec);
-    if (ec)
-      throw OutputError("cannot move '" + partial + "' to '" + batch.output + "': " + ec.message());
-  }
+  store_to->finish();
   progress.finish();
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return s;

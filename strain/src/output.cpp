@@ -258,6 +258,7 @@ void StrainFileWriter::commit(const StrainSummary& s) {
   f.set_attr("/", "zel_radius_y_nodes", std::int64_t(s.zel_radius_y));
   f.close();
   impl_->atomic.commit();
+  write_strain_xdmf(impl_->atomic.final_path());
 }
 
 std::vector<std::string> write_maps(const std::string& dir, const StrainField& s,

@@ -160,3 +160,25 @@ TEST(StrainCli, ConfigDefaultsPrintTheStrainOptions) {
   EXPECT_EQ(j["zel"]["window_bd"], 5.0);
   EXPECT_EQ(j["shear_zone"]["levels"].size(), 4u);
 }
+
+TEST(StrainCli, StrainFileGetsAnXdmfSidecarWhoseDatasetsExistWithTheirShapes) {
+  test::TempDir tmp;
+  const std::string piv = write_piv(tmp, 0.05, 2.0);
+  auto r = run_cli("strain " + piv + " -o " + (tmp / "strain.h5") + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string xdmf = test::slurp(tmp / "strain.xdmf");
+  ASSERT_FALSE(xdmf.empty()) << "no strain.xdmf beside strain.h5";
+  EXPECT_NE(xdmf.find("<Time Value=\"5\"/>"), std::string::npos);  // pair 2: midpoint 2.5 frames x 2 s
+  EXPECT_NE(xdmf.find("strain.h5:/pairs/000005/exy"), std::string::npos);
+  EXPECT_NE(xdmf.find("Name=\"p30_mask\""), std::string::npos);
+  EXPECT_NE(xdmf.find("strain.h5:/mean/dvxdy"), std::string::npos);
+  // A stray sidecar without its .h5 is not overwritten.
+  { std::ofstream(tmp / "other.xdmf") << "mine"; }
+  auto stray = run_cli("strain " + piv + " -o " + (tmp / "other.h5") + " --quiet");
+  expect_one_line_error(stray, "other.xdmf' exists");
+  const std::string why = test::h5py_unavailable();
+  if (!why.empty()) GTEST_SKIP() << why;
+  const auto c = test::check_xdmf({tmp / "strain.xdmf"});
+  EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
+  EXPECT_NE(c.out.find("7 grids"), std::string::npos) << c.out;  // 6 pairs + mean
+}

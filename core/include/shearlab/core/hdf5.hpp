@@ -63,6 +63,30 @@ class H5File {
   std::vector<std::size_t> dims(const std::string& path) const;
 
   /// Appends rows to an extendible 2-D double table [n, ncols] (created on
+  /// True if object_path exists and is a dataset (not a group).
+  bool is_dataset(const std::string& object_path) const;
+
+  /// Element type of a dataset, as XDMF names it: kind "Float", "Int",
+  /// "UInt", "UChar" (1-byte unsigned), "Char" (1-byte signed), "String" or
+  /// "Other", and the size in bytes.
+  struct ElementType {
+    std::string kind;
+    std::size_t bytes = 0;
+  };
+  ElementType element_type(const std::string& path) const;
+
+  /// A table readable by name (h5py: f[path]["stress_ratio"], pandas:
+  /// pd.DataFrame(f[path][()])): a 1-D compound dataset of float64 fields,
+  /// one per column, in order, and the string-array attributes `columns` and
+  /// `units` (the unit of each column, same order). columns[c] holds the
+  /// values of column c; all must have the same length.
+  void write_table(const std::string& path, const std::vector<std::string>& names,
+                   const std::vector<std::vector<double>>& columns, const std::vector<std::string>& units);
+  /// Field names of a compound table, in order.
+  std::vector<std::string> table_columns(const std::string& path) const;
+  /// One field of a compound table; throws InputError if absent.
+  std::vector<double> read_table_column(const std::string& path, const std::string& name) const;
+
   /// first use, unlimited first dimension). row.size() must be a multiple of
   /// ncols.
   void append_rows(const std::string& path, const std::vector<double>& rows, std::size_t ncols);
@@ -75,6 +99,8 @@ class H5File {
   void set_attr(const std::string& object_path, const std::string& name, int value);
   void set_attr(const std::string& object_path, const std::string& name, const std::vector<double>& value);
   bool has_attr(const std::string& object_path, const std::string& name) const;
+  void set_attr(const std::string& object_path, const std::string& name,
+                const std::vector<std::string>& value);
   std::string attr_string(const std::string& object_path, const std::string& name) const;
   double attr_double(const std::string& object_path, const std::string& name) const;
   std::int64_t attr_int(const std::string& object_path, const std::string& name) const;

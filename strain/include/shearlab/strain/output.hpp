@@ -50,13 +50,22 @@ class StrainFileWriter {
   /// /series, /mean and /shear_zone (for one CSV field: series empty).
   void write_result(const StrainField& mean, const std::vector<double>& dvxdy, const std::string& dvxdy_unit,
                     const ShearZones& zones, const SequenceResult* sequence);
-  /// Updates the root summary attributes, closes and renames into place.
+  /// Updates the root summary attributes, closes and renames into place,
+  /// then writes the XDMF sidecar (write_strain_xdmf).
   void commit(const StrainSummary& summary);
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The XDMF sidecar of a strain file, core::xdmf_sidecar_path(h5_path)
+/// ("name.xdmf" beside "name.h5"), written atomically: a temporal collection
+/// "pairs" (one 2-D grid per /pairs/NNNNNN, time = the pair's midpoint in s,
+/// or its frame_a index without a frame interval) with every map and `valid`
+/// as node attributes, and a grid "mean" with /mean, /shear_zone/abs_dvxdy
+/// and the level masks (attributes `pPP_mask`).
+void write_strain_xdmf(const std::string& h5_path);
 
 /// Zone width of one level in every unit known: grid unit, mm, b_d.
 struct WidthReport {

@@ -131,6 +131,35 @@ const std::vector<std::string>& prep_columns() {
   return c;
 }
 
+/// Unit of a series column, from the unit suffix of its name ("1": a
+/// dimensionless ratio or count per bead).
+std::string column_unit(const std::string& name) {
+  static const std::pair<const char*, const char*> suffixes[] = {{"_m2", "m^2"}, {"_Pa", "Pa"}, {"_N", "N"},
+                                                                 {"_J", "J"},    {"_m", "m"},   {"_s", "s"}};
+  for (const auto& [suffix, unit] : suffixes) {
+    const std::string sfx = suffix;
+    if (name.size() > sfx.size() && name.compare(name.size() - sfx.size(), sfx.size(), sfx) == 0) return unit;
+  }
+  if (name == "step") return "steps";
+  if (name == "escaped") return "beads";
+  if (name == "stage") return "0 pour, 1 tap, 2 consolidate";
+  return "1";
+}
+
+/// Stores a row-major [rows, columns.size()] matrix as a table readable by
+/// column name (core::H5File::write_table).
+void write_named_table(core::H5File& f, const std::string& path, const std::vector<std::string>& columns,
+                       const std::vector<double>& row_major) {
+  const std::size_t nc = columns.size(), rows = row_major.size() / nc;
+  std::vector<std::vector<double>> cols(nc, std::vector<double>(rows));
+  std::vector<std::string> units;
+  for (std::size_t c = 0; c < nc; ++c) {
+    for (std::size_t i = 0; i < rows; ++i) cols[c][i] = row_major[i * nc + c];
+    units.push_back(column_unit(columns[c]));
+  }
+  f.write_table(path, columns, cols, units);
+}
+
 Json box_json(const DirectShearBox& b) {
   return Json{{"length_m", b.length_m},
               {"width_m", b.width_m},
@@ -1118,8 +1147,17 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
   const auto dil = windowed_slope(delta, h, 0.5 * o.shear.dilatancy_window_strain * P.geo().L);
   std::vector<double> table = raw;
   for (std::size_t i = 0; i < rows; ++i) table[i * nc + cDil] = dil[i];
-  f.write("/direct_shear/series", table, {rows, nc});
+  // The tables by column name: h5py f["direct_shear/series"]["stress_ratio"],
+  // pandas pd.DataFrame(f["direct_shear/series"][()]).
+  write_named_table(f, "/direct_shear/series", direct_shear_columns(), table);
   f.remove("/direct_shear/raw");
+  f.remove("/direct_shear/columns");
+  if (f.exists("/direct_shear/preparation")) {
+    const auto prep = f.read_double("/direct_shear/preparation");
+    f.remove("/direct_shear/preparation");
+    write_named_table(f, "/direct_shear/preparation", prep_columns(), prep);
+  }
+  f.remove("/direct_shear/preparation_columns");
   if (f.exists("/checkpoint")) f.remove("/checkpoint");
   double peak = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < rows; ++i) peak = std::max(peak, table[i * nc + cEta]);

@@ -122,6 +122,34 @@ TEST_F(QuickShear, SeriesHasTheDocumentedColumnsAndReachesTheTargetStrain) {
   EXPECT_LT(col("inertial_number").back(), 1e-3);
 }
 
+TEST_F(QuickShear, SeriesAndPreparationAreTablesReadableByColumnNameWithUnits) {
+  auto f = core::H5File::open(file("quick.h5"));
+  EXPECT_EQ(f.table_columns("/direct_shear/series"), dem::direct_shear_columns());
+  EXPECT_FALSE(f.exists("/direct_shear/columns"));
+  const auto eta = f.read_table_column("/direct_shear/series", "stress_ratio");
+  ASSERT_EQ(eta.size(), col("stress_ratio").size());
+  for (std::size_t i = 0; i < eta.size(); ++i)
+    EXPECT_NEAR(eta[i], col("stress_ratio")[i], 1e-8 * std::abs(eta[i]));
+  const auto stage = f.read_table_column("/direct_shear/preparation", "stage");
+  ASSERT_FALSE(stage.empty());
+  EXPECT_EQ(stage.front(), 0.0);  // pour first
+  EXPECT_EQ(stage.back(), 2.0);   // consolidation last
+  const std::string why = test::h5py_unavailable();
+  if (!why.empty()) GTEST_SKIP() << why;
+  // What a Python user types (h5py; pandas takes the same structured array).
+  const auto r = test::run_shell(
+      test::system_python() + " -c \"import h5py, numpy as np; f = h5py.File('" + file("quick.h5") +
+      "', 'r'); s = f['direct_shear/series']; "
+      "u = dict(zip(s.attrs['columns'], s.attrs['units'])); "
+      "assert u['shear_stress_Pa'] == 'Pa' and u['shear_displacement_m'] == 'm' and u['stress_ratio'] == "
+      "'1', u; "
+      "assert np.allclose(s['stress_ratio'], s['shear_stress_Pa'] / s['normal_stress_Pa']); "
+      "p = f['direct_shear/preparation']; assert 'unbalanced_ratio' in p.dtype.names; "
+      "print(len(s['stress_ratio']))\"");
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_EQ(r.out, std::to_string(eta.size()) + "\n") << r.err;
+}
+
 TEST_F(QuickShear, StressRatioAndPackingHaveThePhysicalMagnitudes) {
   // Loose frictional chains under 30 kPa: the shear stress builds up from
   // about 0 to the order of the normal stress; the packing is that of a
@@ -186,8 +214,11 @@ TEST(DirectShear, RestartMidShearReproducesTheUninterruptedCurve) {
 
   auto fa = core::H5File::open(tmp / "a.h5");
   auto fb = core::H5File::open(tmp / "b.h5");
-  EXPECT_EQ(fa.read_double("/direct_shear/series"), fb.read_double("/direct_shear/series"));
-  EXPECT_EQ(fa.read_double("/direct_shear/preparation"), fb.read_double("/direct_shear/preparation"));
+  for (const char* table : {"/direct_shear/series", "/direct_shear/preparation"}) {
+    ASSERT_EQ(fa.table_columns(table), fb.table_columns(table));
+    for (const auto& c : fa.table_columns(table))
+      EXPECT_EQ(fa.read_table_column(table, c), fb.read_table_column(table, c)) << table << " " << c;
+  }
   const auto sa = fa.list("/snapshots"), sb = fb.list("/snapshots");
   ASSERT_EQ(sa, sb);
   EXPECT_EQ(fa.read_double("/snapshots/" + sa.back() + "/position"),

@@ -273,7 +273,7 @@ TEST(DemRun, OutputHoldsSeriesSnapshotsContactsAndAnXdmfSidecar) {
   o.output_path = tmp / "run.h5";
   run_scene(s, to_json(s), o);
   auto f = core::H5File::open(o.output_path);
-  f.require_schema("shearlab.dem", 1);
+  f.require_schema("shearlab.dem", 2);
   const auto cols = f.read_strings("/series/columns");
   std::vector<std::size_t> dims;
   const auto table = f.read_double("/series/table", &dims);

@@ -47,7 +47,9 @@ struct RunSummary {
 
 /// Schema name and version of the files written here.
 inline constexpr const char* kDemSchema = "shearlab.dem";
-inline constexpr int kDemSchemaVersion = 1;
+/// 2: the direct shear series and preparation rows are compound tables
+/// (columns by name), no longer [nrow, ncol] matrices with a column list.
+inline constexpr int kDemSchemaVersion = 2;
 
 /// Runs scene.time.steps steps writing the output described above. config is
 /// the complete configuration recorded in the file (and compared on resume).

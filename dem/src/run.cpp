@@ -3,7 +3,9 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -13,6 +15,7 @@
 #include "shearlab/core/fs.hpp"
 #include "shearlab/core/hdf5.hpp"
 #include "shearlab/core/progress.hpp"
+#include "shearlab/core/xdmf.hpp"
 
 namespace shearlab::dem {
 
@@ -106,6 +109,92 @@ std::string snap_name(std::int64_t step) {
   return buf;
 }
 
+namespace {
+
+Vec3 add(const Vec3& a, const Vec3& b, double sb = 1.0) {
+  return {a[0] + sb * b[0], a[1] + sb * b[1], a[2] + sb * b[2]};
+}
+double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+Vec3 unit(const Vec3& a) {
+  const double n = std::sqrt(dot(a, a));
+  return {a[0] / n, a[1] / n, a[2] / n};
+}
+
+/// The walls at the snapshot's time as quadrilaterals for ParaView: a
+/// rectangle as it is, translated by its group's displacement; an (infinite)
+/// plane as a square through the projection of the beads' centroid, as wide
+/// as the bounding box of the beads and rectangles (+10 %).
+void write_walls(core::H5File& f, const std::string& g, const Engine& e, const Snapshot& s) {
+  const auto& walls = e.scene().walls;
+  if (walls.empty()) return;
+  std::vector<Vec3> centre(walls.size());
+  Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300}, centroid{0, 0, 0};
+  auto extend = [&](const Vec3& p) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], p[a]);
+      hi[a] = std::max(hi[a], p[a]);
+    }
+  };
+  const std::size_t n = s.radius_m.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 p{s.position_m[3 * i], s.position_m[3 * i + 1], s.position_m[3 * i + 2]};
+    extend(p);
+    centroid = add(centroid, p, 1.0 / static_cast<double>(n));
+  }
+  std::vector<std::int32_t> group(walls.size()), index(walls.size());
+  std::vector<std::uint8_t> kind(walls.size());
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    const int gi = e.group_index(walls[w].group.empty() ? "fixed" : walls[w].group);
+    group[w] = gi;
+    index[w] = static_cast<std::int32_t>(w);
+    kind[w] = walls[w].type == WallType::Plane ? 0 : 1;
+    centre[w] = add(walls[w].point_m, e.group_state(gi).displacement_m);
+    if (kind[w] == 1)
+      for (double su : {-1.0, 1.0})
+        for (double sv : {-1.0, 1.0})
+          extend(add(add(centre[w], walls[w].half_u_m, su), walls[w].half_v_m, sv));
+  }
+  const Vec3 diag = add(hi, lo, -1.0);
+  const double half = std::max(1e-3, 0.55 * std::sqrt(std::max(0.0, dot(diag, diag))));
+  std::vector<double> points;
+  std::vector<std::int64_t> quads;
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    Vec3 c = centre[w], u = walls[w].half_u_m, v = walls[w].half_v_m;
+    if (kind[w] == 0) {
+      const Vec3 nrm = unit(walls[w].normal);
+      c = add(centroid, nrm, dot(add(c, centroid, -1.0), nrm));  // centroid projected onto the plane
+      const Vec3 a = std::abs(nrm[0]) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+      u = unit(cross(nrm, a));
+      v = cross(nrm, u);
+      for (int k = 0; k < 3; ++k) {
+        u[k] *= half;
+        v[k] *= half;
+      }
+    }
+    // Corners in order around the quadrilateral.
+    const double su[4] = {-1, 1, 1, -1}, sv[4] = {-1, -1, 1, 1};
+    for (int k = 0; k < 4; ++k) {
+      const Vec3 p = add(add(c, u, su[k]), v, sv[k]);
+      points.insert(points.end(), p.begin(), p.end());
+      quads.push_back(static_cast<std::int64_t>(4 * w + static_cast<std::size_t>(k)));
+    }
+  }
+  const std::string wg = g + "/walls";
+  f.create_group(wg);
+  f.write(wg + "/points", points, {4 * walls.size(), 3});
+  f.set_attr(wg + "/points", "units", "m");
+  f.write(wg + "/quads", quads, {walls.size(), 4});
+  f.write(wg + "/group", group);
+  f.write(wg + "/index", index);
+  f.write(wg + "/kind", kind);
+  f.set_attr(wg + "/kind", "kind_names", "0 plane (drawn as a square), 1 rectangle");
+}
+
+}  // namespace
+
 std::string write_snapshot(core::H5File& f, const Engine& e, bool contacts) {
   const auto s = e.snapshot();
   const std::string g = "/snapshots/" + snap_name(s.step);
@@ -128,6 +217,7 @@ std::string write_snapshot(core::H5File& f, const Engine& e, bool contacts) {
   f.write(g + "/chain_index", s.chain_index);
   f.write(g + "/bend_angle", s.bend_angle_deg);
   f.set_attr(g + "/bend_angle", "units", "deg");
+  write_walls(f, g, e, s);
   if (!contacts) return g;
   const auto c = e.contacts();
   const std::size_t m = c.size();
@@ -183,37 +273,44 @@ std::string write_snapshot(core::H5File& f, const Engine& e, bool contacts) {
 void write_xdmf(const std::string& h5_path, const std::string& xmf_path) {
   auto f = core::H5File::open(h5_path);
   const std::string h5 = fs::path(h5_path).filename().string();
+  const std::vector<std::string> snaps =
+      f.exists("/snapshots") ? f.list("/snapshots") : std::vector<std::string>{};
+  auto item = [&](const std::string& dataset) { return core::xdmf_data_item(f, h5, dataset) + "\n"; };
+  auto attribute = [&](const std::string& g, const char* name, const char* type, const char* centre) {
+    return std::string("<Attribute Name=\"") + name + "\" AttributeType=\"" + type + "\" Center=\"" + centre +
+           "\">\n" + item(g + "/" + name) + "</Attribute>\n";
+  };
   std::ostringstream x;
-  x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n<Domain>\n"
-    << "<Grid Name=\"beads\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  if (f.exists("/snapshots")) {
-    for (const auto& s : f.list("/snapshots")) {
-      const std::string g = "/snapshots/" + s;
-      const auto n = f.dims(g + "/radius").at(0);
-      x << "<Grid Name=\"" << s << "\" GridType=\"Uniform\">\n<Time Value=\"" << f.attr_double(g, "time_s")
-        << "\"/>\n<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\"/>\n"
-        << "<Geometry GeometryType=\"XYZ\"><DataItem Dimensions=\"" << n
-        << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5 << ":" << g
-        << "/position</DataItem></Geometry>\n";
-      for (const char* v : {"velocity", "angular_velocity", "rotation"})
-        x << "<Attribute Name=\"" << v
-          << "\" AttributeType=\"Vector\" Center=\"Node\"><DataItem Dimensions=\"" << n
-          << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5 << ":" << g << "/" << v
-          << "</DataItem></Attribute>\n";
-      for (const char* v : {"radius", "bend_angle"})
-        x << "<Attribute Name=\"" << v
-          << "\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"" << n
-          << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5 << ":" << g << "/" << v
-          << "</DataItem></Attribute>\n";
-      for (const char* v : {"chain_id", "chain_index"})
-        x << "<Attribute Name=\"" << v
-          << "\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"" << n
-          << "\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" << h5 << ":" << g << "/" << v
-          << "</DataItem></Attribute>\n";
-      x << "</Grid>\n";
-    }
+  x << core::xdmf_open() << "<Grid Name=\"beads\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (const auto& s : snaps) {
+    const std::string g = "/snapshots/" + s;
+    x << "<Grid Name=\"" << s << "\" GridType=\"Uniform\">\n<Time Value=\"" << f.attr_double(g, "time_s")
+      << "\"/>\n<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << f.dims(g + "/radius").at(0)
+      << "\"/>\n<Geometry GeometryType=\"XYZ\">\n"
+      << item(g + "/position") << "</Geometry>\n";
+    for (const char* v : {"velocity", "angular_velocity", "rotation"}) x << attribute(g, v, "Vector", "Node");
+    for (const char* v : {"radius", "bend_angle", "chain_id", "chain_index", "in_deformation_region"})
+      if (f.exists(g + "/" + v)) x << attribute(g, v, "Scalar", "Node");
+    x << "</Grid>\n";
   }
-  x << "</Grid>\n</Domain>\n</Xdmf>\n";
+  x << "</Grid>\n";
+  // The walls at the same times: one quadrilateral per wall.
+  std::ostringstream w;
+  for (const auto& s : snaps) {
+    const std::string g = "/snapshots/" + s, wg = g + "/walls";
+    if (!f.exists(wg)) continue;
+    w << "<Grid Name=\"walls_" << s << "\" GridType=\"Uniform\">\n<Time Value=\""
+      << f.attr_double(g, "time_s") << "\"/>\n<Topology TopologyType=\"Quadrilateral\" NumberOfElements=\""
+      << f.dims(wg + "/quads").at(0) << "\">\n"
+      << item(wg + "/quads") << "</Topology>\n<Geometry GeometryType=\"XYZ\">\n"
+      << item(wg + "/points") << "</Geometry>\n";
+    for (const char* v : {"group", "index", "kind"}) w << attribute(wg, v, "Scalar", "Cell");
+    w << "</Grid>\n";
+  }
+  if (!w.str().empty())
+    x << "<Grid Name=\"walls\" GridType=\"Collection\" CollectionType=\"Temporal\">\n"
+      << w.str() << "</Grid>\n";
+  x << core::xdmf_close();
   core::write_text_atomic(xmf_path, x.str());
 }
 

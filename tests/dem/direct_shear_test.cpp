@@ -150,6 +150,27 @@ TEST_F(QuickShear, SeriesAndPreparationAreTablesReadableByColumnNameWithUnits) {
   EXPECT_EQ(r.out, std::to_string(eta.size()) + "\n") << r.err;
 }
 
+TEST_F(QuickShear, SidecarShowsTheBoxWallsMovingWithTheLowerHalf) {
+  auto f = core::H5File::open(file("quick.h5"));
+  std::vector<std::string> shear;  // snapshots of the shearing stage
+  for (const auto& s : f.list("/snapshots"))
+    if (f.has_attr("/snapshots/" + s, "shear_displacement_m")) shear.push_back("/snapshots/" + s);
+  ASSERT_GE(shear.size(), 2u);
+  const auto p0 = f.read_double(shear.front() + "/walls/points");
+  const auto p1 = f.read_double(shear.back() + "/walls/points");
+  EXPECT_EQ(f.dims(shear.back() + "/walls/quads"), (std::vector<std::size_t>{12, 4}));  // the 12 box walls
+  double max_dx = 0;
+  for (std::size_t k = 0; k < p0.size(); k += 3) max_dx = std::max(max_dx, p1[k] - p0[k]);
+  EXPECT_NEAR(max_dx,
+              f.attr_double(shear.back(), "shear_displacement_m") -
+                  f.attr_double(shear.front(), "shear_displacement_m"),
+              1e-9);
+  const std::string why = test::h5py_unavailable();
+  if (!why.empty()) GTEST_SKIP() << why;
+  const auto c = test::check_xdmf({file("quick.xmf")});
+  EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
+}
+
 TEST_F(QuickShear, StressRatioAndPackingHaveThePhysicalMagnitudes) {
   // Loose frictional chains under 30 kPa: the shear stress builds up from
   // about 0 to the order of the normal stress; the packing is that of a

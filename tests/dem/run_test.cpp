@@ -223,6 +223,57 @@ Scene small_run_scene() {
   return s;
 }
 
+TEST(DemRun, SidecarShowsBeadsAndWallsAtEverySnapshotWhereTheGroupsHaveMoved) {
+  test::TempDir tmp;
+  Scene s = small_run_scene();
+  s.output.checkpoint_every = 0;
+  s.time.steps = 2000;
+  Wall belt;  // a rectangle well above the beads, moving along +x
+  belt.type = WallType::Rect;
+  belt.point_m = {0.01, 0.01, 0.05};
+  belt.normal = {0, 0, -1};
+  belt.half_u_m = {0.004, 0, 0};
+  belt.half_v_m = {0, 0.003, 0};
+  belt.group = "belt";
+  s.walls.push_back(belt);
+  WallGroup g;
+  g.name = "belt";
+  g.mode = GroupMode::Velocity;
+  g.velocity_m_s = {0.01, 0, 0};
+  s.groups = {g};
+  RunOptions o;
+  o.progress = false;
+  o.output_path = tmp / "walls.h5";
+  run_scene(s, to_json(s), o);
+  auto f = core::H5File::open(o.output_path);
+  const auto snaps = f.list("/snapshots");
+  ASSERT_EQ(snaps.size(), 3u);  // steps 0, 1000, 2000
+  const std::string last = "/snapshots/" + snaps.back();
+  const std::size_t walls = s.walls.size();  // 5 planes + the belt
+  EXPECT_EQ(f.dims(last + "/walls/points"), (std::vector<std::size_t>{4 * walls, 3}));
+  EXPECT_EQ(f.dims(last + "/walls/quads"), (std::vector<std::size_t>{walls, 2 * 2}));
+  const auto p0 = f.read_double("/snapshots/" + snaps.front() + "/walls/points");
+  const auto p1 = f.read_double(last + "/walls/points");
+  const double shift = 0.01 * f.attr_double(last, "time_s");
+  const std::size_t k = 3 * 4 * (walls - 1);  // first corner of the belt
+  EXPECT_NEAR(p0[k], 0.01 - 0.004, 1e-12);
+  EXPECT_NEAR(p0[k + 1], 0.01 - 0.003, 1e-12);
+  EXPECT_NEAR(p1[k] - p0[k], shift, 1e-9);
+  EXPECT_NEAR(p1[k + 2], 0.05, 1e-12);
+  EXPECT_EQ(f.read_int32(last + "/walls/group").back(), f.read_int32(last + "/walls/group").front() + 1);
+  // The floor (plane z = 0) is drawn at z = 0 under the beads.
+  const auto floor = 3 * 4 * 4;  // wall 4: the plane with normal +z
+  for (int c = 0; c < 4; ++c) EXPECT_NEAR(p1[floor + 3 * c + 2], 0.0, 1e-12);
+  const std::string xmf = test::slurp(tmp / "walls.xmf");
+  EXPECT_NE(xmf.find("TopologyType=\"Quadrilateral\""), std::string::npos);
+  EXPECT_NE(xmf.find("walls.h5:" + last + "/walls/points"), std::string::npos);
+  const std::string why = test::h5py_unavailable();
+  if (!why.empty()) GTEST_SKIP() << why;
+  const auto c = test::check_xdmf({tmp / "walls.xmf"});
+  EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
+  EXPECT_NE(c.out.find("6 grids"), std::string::npos) << c.out;  // 3 bead + 3 wall snapshots
+}
+
 TEST(DemRun, KilledRunResumesFromItsCheckpointBitForBit) {
   test::TempDir tmp;
   const Scene s = small_run_scene();

@@ -105,7 +105,9 @@ void register_dem(CLI::App& root) {
          "scene", a->scene,
          "Scene JSON (see 'shearlab config --defaults dem' or 'shearlab config --defaults direct_shear')")
       ->required();
-  run->add_option("-o,--output", a->output, "Output HDF5 file (an XDMF sidecar .xmf is written beside it)")
+  run->add_option("-o,--output", a->output,
+                  "Output HDF5 file (an XDMF sidecar .xmf with the beads and the walls per snapshot is "
+                  "written beside it, for ParaView)")
       ->required();
   run->add_option("--set", a->sets, "Override a scene key: key.path=value (repeatable)");
   run->add_option("--csv", a->csv,

@@ -194,7 +194,8 @@ void register_strain(CLI::App& root) {
                   "PIV file (.h5, schema shearlab.piv) or one field as CSV (x,y,u,v[,valid])")
       ->required();
   cmd->add_option("-o,--output", a->output,
-                  "Output: .h5 (strain file, docs/hdf5_schema.md) or, for CSV input, .csv")
+                  "Output: .h5 (strain file, docs/hdf5_schema.md; name.xdmf beside it opens in ParaView) or, "
+                  "for CSV input, .csv")
       ->required();
   cmd->add_option("--png", a->png_dir,
                   "Folder for PNG maps (shear zones with dominant ZELs, e1, e2, volumetric)");

@@ -147,8 +147,8 @@ void register_piv(CLI::App& root) {
   cmd->add_option("-o,--output", a->output,
                   "Output. A pair: .csv, .h5 (+ .xdmf sidecar for ParaView) or .mat (PIVlab variables). "
                   "A folder: .h5 (+ .xdmf), .mat, or a folder ending in '/' for one CSV per pair "
-                  "(<frameA>__<frameB>.csv + shearlab_piv.json); .h5, .mat and CSV folders resume when run "
-                  "again with the same configuration")
+                  "(<frameA>__<frameB>.csv + shearlab_piv.json). Running the same command again resumes a "
+                  "killed run (and finds a finished .h5 or CSV folder complete)")
       ->required();
   cmd->add_option("--windows", a->windows,
                   "Window sizes of the passes in px, e.g. 64,32,16 (piv.windows_px)");

@@ -274,7 +274,12 @@ class CsvDirStore : public SequenceStore {
       for (std::size_t k = 0; k < paths_.size(); ++k)
         if (core::file_exists(paths_[k])) done_.insert(static_cast<int>(k));
     } else {
-      for (const auto& path : paths_) core::guard_output(path, batch.force);
+      // --force: this run's old CSVs go before the new manifest, so a killed
+      // rebuild can never resume onto results of the previous configuration.
+      for (const auto& path : paths_) {
+        core::guard_output(path, batch.force);
+        std::remove(path.c_str());
+      }
       core::ensure_dir(dir_);
       core::write_text_atomic(manifest, m.dump(2) + "\n");
     }
@@ -312,6 +317,12 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
   const auto t0 = std::chrono::steady_clock::now();
   const std::string ext = core::extension_lower(batch.output);
   const bool folder = is_folder_output(batch.output);
+  if (ext == ".csv" && !folder)
+    throw ConfigError(
+        "output '" + batch.output +
+        "' is one CSV file, but a folder of frames gives one field per pair: name an output folder "
+        "for one CSV per pair (e.g. -o '" +
+        batch.output.substr(0, batch.output.size() - 4) + "/'), or a .h5 or .mat file");
   if (!folder && !is_h5(ext) && ext != ".mat")
     throw ConfigError("output '" + batch.output +
                       "' must end in .h5 (one HDF5 file) or .mat (PIVlab), or be a folder ending in '/' (one "

@@ -247,6 +247,33 @@ TEST_F(PivExport, FolderOutputWritesOneCsvPerPairAndResumesOnlyTheSameConfigurat
   EXPECT_NE(test::slurp(out + "frame_000__frame_001.csv"), text);
 }
 
+TEST_F(PivExport, FolderToOneCsvFileIsAOneLineErrorNamingTheFolderForm) {
+  TempDir t;
+  const auto r = run_cli("piv " + q(frames()) + " -o " + q(t / "seq.csv") + kFast);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("-o '" + t.path() + "/seq/'"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(test::exists(t / "seq.csv"));
+}
+
+TEST_F(PivExport, ForcedRebuildOfACsvFolderRemovesTheOldCsvsFirst) {
+  TempDir t;
+  const std::string out = t / "csv/";
+  ASSERT_EQ(run_cli("piv " + q(frames()) + " -o " + q(out) + kFast).exit_code, 0);
+  // A forced rebuild with another configuration that fails on frame 2 (no
+  // image) must not leave the old CSVs of the pairs it did not redo under the
+  // new manifest, where a resume would take them for its own.
+  TempDir bad;
+  fs::create_directories(bad / "frames");
+  for (int k = 0; k < 4; ++k) fs::copy_file(frame(k), bad / ("frames/frame_00" + std::to_string(k) + ".png"));
+  { std::ofstream(bad / "frames/frame_002.png", std::ios::trunc) << "not a png"; }
+  const auto r = run_cli("piv " + q(bad / "frames") + " -o " + q(out) + " --windows 32 -q --force");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("frame_002.png"), std::string::npos) << r.err;
+  EXPECT_FALSE(test::exists(out + "frame_001__frame_002.csv"));
+  EXPECT_FALSE(test::exists(out + "frame_002__frame_003.csv"));
+}
+
 TEST_F(PivExport, FolderOutputNeverOverwritesCsvsItDidNotRecord) {
   TempDir t;
   fs::create_directories(t / "csv");

@@ -7,7 +7,8 @@ add_library(shearlab_core
   src/csv.cpp
   src/plot.cpp
   src/field.cpp
-  src/piv_file.cpp)
+  src/piv_file.cpp
+  src/xdmf.cpp)
 add_library(shearlab::core ALIAS shearlab_core)
 # Figures (src/plot.cpp): PLplot's C++ binding; its cairo drivers write PNG and SVG.
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++ plplot)

@@ -89,31 +89,25 @@ core::CsvTable* QuickShear::table_ = nullptr;
 // regenerate with SHEARLAB_GOLDEN_UPDATE=1, see golden.hpp).
 TEST_F(QuickShear, SeriesReproducesTheGoldenBitForBit) {
   core::H5File f = core::H5File::open(file("quick.h5"));
-  std::vector<std::size_t> dims;
-  const auto table = f.read_double("/direct_shear/series", &dims);
   const auto columns = dem::direct_shear_columns();
-  ASSERT_EQ(dims.size(), 2u);
-  ASSERT_EQ(dims[1], columns.size());
   const std::string path = dem::golden::path("quick_direct_shear_series");
   if (dem::golden::updating()) {
     core::Json g = {{"description",
                      "Shear series of data_samples/dem/quick.json on one thread (dem::run_direct_shear), one "
-                     "array per column"},
-                    {"rows", dims[0]}};
-    for (std::size_t c = 0; c < columns.size(); ++c) {
-      std::vector<double> col(dims[0]);
-      for (std::size_t r = 0; r < dims[0]; ++r) col[r] = table[r * dims[1] + c];
-      g["series"][columns[c]] = dem::golden::numbers(col);
+                     "array per column"}};
+    for (const auto& c : columns) {
+      const auto col = f.read_table_column("/direct_shear/series", c);
+      g["rows"] = col.size();
+      g["series"][c] = dem::golden::numbers(col);
     }
     core::write_text_atomic(path, g.dump(1) + "\n");
     return;
   }
   const core::Json g = core::load_json_file(path);
-  ASSERT_EQ(g["rows"].get<std::size_t>(), dims[0]) << "row count differs from the golden";
-  for (std::size_t c = 0; c < columns.size(); ++c) {
-    std::vector<double> col(dims[0]);
-    for (std::size_t r = 0; r < dims[0]; ++r) col[r] = table[r * dims[1] + c];
-    dem::golden::expect_identical(g["series"][columns[c]], col, "series column " + columns[c]);
+  for (const auto& c : columns) {
+    const auto col = f.read_table_column("/direct_shear/series", c);
+    ASSERT_EQ(g["rows"].get<std::size_t>(), col.size()) << "row count differs from the golden";
+    dem::golden::expect_identical(g["series"][c], col, "series column " + c);
   }
 }
 
@@ -155,6 +149,55 @@ TEST_F(QuickShear, SeriesHasTheDocumentedColumnsAndReachesTheTargetStrain) {
     EXPECT_NEAR(z[i] - znc[i], 2.0 * 3.0 / 4.0, 1e-7);  // N = 4: 3 links per 4 beads
   }
   EXPECT_LT(col("inertial_number").back(), 1e-3);
+}
+
+TEST_F(QuickShear, SeriesAndPreparationAreTablesReadableByColumnNameWithUnits) {
+  auto f = core::H5File::open(file("quick.h5"));
+  EXPECT_EQ(f.table_columns("/direct_shear/series"), dem::direct_shear_columns());
+  EXPECT_FALSE(f.exists("/direct_shear/columns"));
+  const auto eta = f.read_table_column("/direct_shear/series", "stress_ratio");
+  ASSERT_EQ(eta.size(), col("stress_ratio").size());
+  for (std::size_t i = 0; i < eta.size(); ++i)
+    EXPECT_NEAR(eta[i], col("stress_ratio")[i], 1e-8 * std::abs(eta[i]));
+  const auto stage = f.read_table_column("/direct_shear/preparation", "stage");
+  ASSERT_FALSE(stage.empty());
+  EXPECT_EQ(stage.front(), 0.0);  // pour first
+  EXPECT_EQ(stage.back(), 2.0);   // consolidation last
+  const std::string why = test::h5py_unavailable();
+  if (!why.empty()) GTEST_SKIP() << why;
+  // What a Python user types (h5py; pandas takes the same structured array).
+  const auto r = test::run_shell(
+      test::system_python() + " -c \"import h5py, numpy as np; f = h5py.File('" + file("quick.h5") +
+      "', 'r'); s = f['direct_shear/series']; "
+      "u = dict(zip(s.attrs['columns'], s.attrs['units'])); "
+      "assert u['shear_stress_Pa'] == 'Pa' and u['shear_displacement_m'] == 'm' and u['stress_ratio'] == "
+      "'1', u; "
+      "assert np.allclose(s['stress_ratio'], s['shear_stress_Pa'] / s['normal_stress_Pa']); "
+      "p = f['direct_shear/preparation']; assert 'unbalanced_ratio' in p.dtype.names; "
+      "print(len(s['stress_ratio']))\"");
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_EQ(r.out, std::to_string(eta.size()) + "\n") << r.err;
+}
+
+TEST_F(QuickShear, SidecarShowsTheBoxWallsMovingWithTheLowerHalf) {
+  auto f = core::H5File::open(file("quick.h5"));
+  std::vector<std::string> shear;  // snapshots of the shearing stage
+  for (const auto& s : f.list("/snapshots"))
+    if (f.has_attr("/snapshots/" + s, "shear_displacement_m")) shear.push_back("/snapshots/" + s);
+  ASSERT_GE(shear.size(), 2u);
+  const auto p0 = f.read_double(shear.front() + "/walls/points");
+  const auto p1 = f.read_double(shear.back() + "/walls/points");
+  EXPECT_EQ(f.dims(shear.back() + "/walls/quads"), (std::vector<std::size_t>{12, 4}));  // the 12 box walls
+  double max_dx = 0;
+  for (std::size_t k = 0; k < p0.size(); k += 3) max_dx = std::max(max_dx, p1[k] - p0[k]);
+  EXPECT_NEAR(max_dx,
+              f.attr_double(shear.back(), "shear_displacement_m") -
+                  f.attr_double(shear.front(), "shear_displacement_m"),
+              1e-9);
+  const std::string why = test::h5py_unavailable();
+  if (!why.empty()) GTEST_SKIP() << why;
+  const auto c = test::check_xdmf({file("quick.xmf")});
+  EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
 }
 
 TEST_F(QuickShear, StressRatioAndPackingHaveThePhysicalMagnitudes) {
@@ -221,8 +264,11 @@ TEST(DirectShear, RestartMidShearReproducesTheUninterruptedCurve) {
 
   auto fa = core::H5File::open(tmp / "a.h5");
   auto fb = core::H5File::open(tmp / "b.h5");
-  EXPECT_EQ(fa.read_double("/direct_shear/series"), fb.read_double("/direct_shear/series"));
-  EXPECT_EQ(fa.read_double("/direct_shear/preparation"), fb.read_double("/direct_shear/preparation"));
+  for (const char* table : {"/direct_shear/series", "/direct_shear/preparation"}) {
+    ASSERT_EQ(fa.table_columns(table), fb.table_columns(table));
+    for (const auto& c : fa.table_columns(table))
+      EXPECT_EQ(fa.read_table_column(table, c), fb.read_table_column(table, c)) << table << " " << c;
+  }
   const auto sa = fa.list("/snapshots"), sb = fb.list("/snapshots");
   ASSERT_EQ(sa, sb);
   EXPECT_EQ(fa.read_double("/snapshots/" + sa.back() + "/position"),

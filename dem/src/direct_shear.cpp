@@ -555,67 +555,85 @@ struct Protocol {
   int pour_timeout = 0, consolidation_timeout = 0;
   double prep_time_s[3] = {0, 0, 0};
   ForceMeans means;  ///< force sums since the last shear row
-
-  std::vector<double> pack() const {
-    return {static_cast<double>(stage),
-            static_cast<double>(stage_start_step),
-            static_cast<double>(tap),
-            static_cast<double>(tap_phase),
-            static_cast<double>(phase_end_step),
-            next_prep_row_s,
-            h0,
-            x0,
-            phi0,
-            sigma0,
-            static_cast<double>(shear_start_step),
-            static_cast<double>(shear_end_step),
-            static_cast<double>(rows),
-            static_cast<double>(snapshots),
-            max_stress_error,
-            max_inertial,
-            static_cast<double>(pour_timeout),
-            static_cast<double>(consolidation_timeout),
-            prep_time_s[0],
-            prep_time_s[1],
-            prep_time_s[2],
-            means.fu,
-            means.fl,
-            means.fpx,
-            means.fpz,
-            means.smin,
-            means.smax,
-            static_cast<double>(means.n)};
-  }
-  void unpack(const std::vector<double>& v, const std::string& where) {
-    if (v.size() != 28) throw InputError("checkpoint '" + where + "' has no direct shear protocol state");
-    stage = static_cast<int>(v[0]);
-    stage_start_step = static_cast<std::int64_t>(v[1]);
-    tap = static_cast<int>(v[2]);
-    tap_phase = static_cast<int>(v[3]);
-    phase_end_step = static_cast<std::int64_t>(v[4]);
-    next_prep_row_s = v[5];
-    h0 = v[6];
-    x0 = v[7];
-    phi0 = v[8];
-    sigma0 = v[9];
-    shear_start_step = static_cast<std::int64_t>(v[10]);
-    shear_end_step = static_cast<std::int64_t>(v[11]);
-    rows = static_cast<std::int64_t>(v[12]);
-    snapshots = static_cast<std::int64_t>(v[13]);
-    max_stress_error = v[14];
-    max_inertial = v[15];
-    pour_timeout = static_cast<int>(v[16]);
-    consolidation_timeout = static_cast<int>(v[17]);
-    for (int k = 0; k < 3; ++k) prep_time_s[k] = v[18 + k];
-    means.fu = v[21];
-    means.fl = v[22];
-    means.fpx = v[23];
-    means.fpz = v[24];
-    means.smin = v[25];
-    means.smax = v[26];
-    means.n = static_cast<std::int64_t>(v[27]);
-  }
 };
+
+/// The protocol state by name in checkpoints (/checkpoint/protocol/<name>):
+/// a field added to Protocol is added here once, and a checkpoint that lacks
+/// one is an error naming it, never a shifted restart.
+struct ProtocolField {
+  const char* name;
+  double (*get)(const Protocol&);
+  void (*set)(Protocol&, double);
+};
+
+template <auto M>
+ProtocolField protocol_field(const char* name) {
+  return {name, [](const Protocol& p) { return static_cast<double>(p.*M); },
+          [](Protocol& p, double v) { p.*M = static_cast<std::remove_reference_t<decltype(p.*M)>>(v); }};
+}
+template <auto M>
+ProtocolField means_field(const char* name) {
+  return {name, [](const Protocol& p) { return static_cast<double>(p.means.*M); },
+          [](Protocol& p, double v) {
+            p.means.*M = static_cast<std::remove_reference_t<decltype(p.means.*M)>>(v);
+          }};
+}
+
+const std::vector<ProtocolField>& protocol_fields() {
+  static const std::vector<ProtocolField> f = {
+      protocol_field<&Protocol::stage>("stage"),
+      protocol_field<&Protocol::stage_start_step>("stage_start_step"),
+      protocol_field<&Protocol::tap>("tap"),
+      protocol_field<&Protocol::tap_phase>("tap_phase"),
+      protocol_field<&Protocol::phase_end_step>("phase_end_step"),
+      protocol_field<&Protocol::next_prep_row_s>("next_preparation_row_s"),
+      protocol_field<&Protocol::h0>("consolidated_height_m"),
+      protocol_field<&Protocol::x0>("lower_half_x_at_shear_start_m"),
+      protocol_field<&Protocol::phi0>("consolidated_packing"),
+      protocol_field<&Protocol::sigma0>("consolidated_normal_stress_Pa"),
+      protocol_field<&Protocol::shear_start_step>("shear_start_step"),
+      protocol_field<&Protocol::shear_end_step>("shear_end_step"),
+      protocol_field<&Protocol::rows>("rows"),
+      protocol_field<&Protocol::snapshots>("snapshots"),
+      protocol_field<&Protocol::max_stress_error>("max_stress_error"),
+      protocol_field<&Protocol::max_inertial>("max_inertial_number"),
+      protocol_field<&Protocol::pour_timeout>("pour_timeout"),
+      protocol_field<&Protocol::consolidation_timeout>("consolidation_timeout"),
+      {"pour_time_s", [](const Protocol& p) { return p.prep_time_s[0]; },
+       [](Protocol& p, double v) { p.prep_time_s[0] = v; }},
+      {"tap_time_s", [](const Protocol& p) { return p.prep_time_s[1]; },
+       [](Protocol& p, double v) { p.prep_time_s[1] = v; }},
+      {"consolidation_time_s", [](const Protocol& p) { return p.prep_time_s[2]; },
+       [](Protocol& p, double v) { p.prep_time_s[2] = v; }},
+      means_field<&ForceMeans::fu>("interval_upper_force_x_N"),
+      means_field<&ForceMeans::fl>("interval_lower_force_x_N"),
+      means_field<&ForceMeans::fpx>("interval_platen_force_x_N"),
+      means_field<&ForceMeans::fpz>("interval_platen_force_z_N"),
+      means_field<&ForceMeans::smin>("interval_sigma_min_Pa"),
+      means_field<&ForceMeans::smax>("interval_sigma_max_Pa"),
+      means_field<&ForceMeans::n>("interval_steps"),
+  };
+  return f;
+}
+
+void save_protocol(core::H5File& f, const Protocol& p) {
+  for (const auto& field : protocol_fields())
+    f.write(std::string("/checkpoint/protocol/") + field.name, std::vector<double>{field.get(p)});
+}
+
+void load_protocol(const core::H5File& f, Protocol& p) {
+  for (const auto& field : protocol_fields()) {
+    const std::string path = std::string("/checkpoint/protocol/") + field.name;
+    if (!f.exists(path))
+      throw InputError("checkpoint '" + f.path() + "': field '" + path +
+                       "' is missing: it was written by another version of shearlab; start the run again "
+                       "without --resume");
+    const auto v = f.read_double(path);
+    if (v.size() != 1)
+      throw InputError("checkpoint '" + f.path() + "': field '" + path + "' must hold one value");
+    field.set(p, v[0]);
+  }
+}
 
 class ShearRig {
  public:
@@ -941,7 +959,7 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
     if (opt.resume && core::file_exists(ckpt)) {
       auto h = detail::reopen_checkpoint(ckpt, partial, cfg);
       e.load_state(h, "/checkpoint");
-      p.unpack(h.read_double("/checkpoint/protocol"), ckpt);
+      load_protocol(h, p);
       sum.run.resumed = true;
       sum.run.resumed_from_step = e.step_count();
       return h;
@@ -962,7 +980,7 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
   auto checkpoint = [&] {
     if (f.exists("/checkpoint")) f.remove("/checkpoint");
     e.save_state(f, "/checkpoint");
-    f.write("/checkpoint/protocol", p.pack());
+    save_protocol(f, p);
     detail::publish_checkpoint(f, partial, ckpt);
   };
   // A preparation row when one is due (every preparation_series_every_s).

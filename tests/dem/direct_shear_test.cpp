@@ -258,6 +258,23 @@ TEST(DirectShear, RestartMidShearReproducesTheUninterruptedCurve) {
   EXPECT_TRUE(test::exists(tmp / "b.h5.ckpt"));
   r.stop_after_step = -1;
   r.resume = true;
+  {
+    // The protocol state is read by name: a checkpoint lacking a field is a
+    // one-line error naming it, not a restart from shifted values.
+    for (const char* ext : {".ckpt", ".partial"})
+      if (test::exists(tmp / (std::string("b.h5") + ext)))
+        std::filesystem::copy_file(tmp / (std::string("b.h5") + ext), tmp / (std::string("c.h5") + ext));
+    core::H5File::open(tmp / "c.h5.ckpt", true).remove("/checkpoint/protocol/rows");
+    dem::RunOptions rc = r;
+    rc.output_path = tmp / "c.h5";
+    try {
+      dem::run_direct_shear(o, config, rc, tmp / "c.csv");
+      ADD_FAILURE() << "resumed from a checkpoint without its protocol rows";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("'/checkpoint/protocol/rows' is missing"), std::string::npos)
+          << e.what();
+    }
+  }
   const auto b2 = dem::run_direct_shear(o, config, r, tmp / "b.csv");
   EXPECT_TRUE(b2.run.resumed);
   EXPECT_GT(b2.run.resumed_from_step, static_cast<std::int64_t>(steps[1]));

@@ -1,12 +1,33 @@
 // shearlab: one command line for granular shear experiments.
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 
 #include "commands.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/hdf5.hpp"
 
+namespace {
+
+/// OpenMP threads wait for each other at every barrier of a DEM step. libgomp
+/// spins for about 300,000 iterations before it sleeps, which costs nothing
+/// on idle cores but starves a thread whose core is busy (2.4-3.4x slower with
+/// one other busy process on 2 cores). A short spin (1,000) keeps the idle
+/// speed (-2 %) and recovers most of the loss (docs/dem.md, "Speed"). libgomp
+/// reads its settings before main(), so they are set by starting the program
+/// again, once; a user's own OMP_WAIT_POLICY or GOMP_SPINCOUNT is kept.
+void restart_with_short_openmp_spin(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT")) return;
+  if (setenv("GOMP_SPINCOUNT", "1000", 1) != 0) return;
+  execv("/proc/self/exe", argv);  // returns only on failure: then run as we are
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  restart_with_short_openmp_spin(argv);
   CLI::App app{"shearlab: granular shear experiments, from images to physics.", "shearlab"};
   app.footer(
       "Start here (bundled bead images, then the strain of the result, then a DEM direct shear test):\n"

@@ -103,10 +103,13 @@ struct LinearSpring {
   /// limit). n: unit normal from b to a; delta: overlap; vr = v_a - v_b;
   /// sw = r_a w_a + r_b w_b; wr = w_a - w_b; sqrt_meff = sqrt(m_a m_b /
   /// (m_a + m_b)); ir: reduced rolling inertia; dth: time increment of the
-  /// history (0 for a record that must not advance it).
+  /// history (0 for a record that must not advance it). Forced inline: as a
+  /// member GCC kept it out of line, 5-10 % slower in the dense phase.
   template <bool kRoll>
-  ContactForce force(const double* n, double delta, const double* vr, const double* sw, const double* wr,
-                     double sqrt_meff, double rstar, double ir, double dth, History& h) const {
+  __attribute__((always_inline)) inline ContactForce force(const double* n, double delta, const double* vr,
+                                                           const double* sw, const double* wr,
+                                                           double sqrt_meff, double rstar, double ir,
+                                                           double dth, History& h) const {
     ContactForce o;
     const double vn = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
     const double cn = cn_coef * sqrt_meff;

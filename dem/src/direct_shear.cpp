@@ -390,6 +390,7 @@ void DirectShearOptions::validate() const {
   check_range("direct_shear.output.checkpoint_every_wall_s", u.checkpoint_every_wall_s, 0.0, 1e9);
   validate_contact_law("direct_shear.contact", contact);
   validate_contact_law("direct_shear.wall_contact", wall_contact);
+  validate_same_contact_model("direct_shear", contact, wall_contact);
   validate_link_law("direct_shear.links", links);
   if (sample.beads_per_chain > 1)
     check_range("direct_shear.links.gap_max_m", links.gap_max_m, 0.0, d, true, true,

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "chain_links.hpp"
+#include "laws/hertz_mindlin.hpp"
 #include "laws/linear_spring.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/hdf5.hpp"
@@ -167,7 +168,15 @@ struct Engine::Impl {
   bool periodic = false;
   std::vector<std::int32_t> cell_start, cell_items;
 
-  LawRt pp, pw;
+  LawRt pp, pw;  // the linear law; pp also sets the touching links' push
+  laws::HertzMindlin hp, hw;
+  bool hertz = false;  // contact.model == hertz_mindlin: hp, hw act instead of pp, pw
+  /// Calls f(pair law, wall law) with the scene's contact model: the one
+  /// place that names the laws (a new law adds its member and a branch).
+  template <class F>
+  decltype(auto) with_laws(F&& f) const {
+    return hertz ? f(hp, hw) : f(pp, pw);
+  }
   bool roll = false;
 
   std::int64_t step = 0;
@@ -199,8 +208,10 @@ struct Engine::Impl {
   void bin();
   void update_groups(bool advance);
   void forces(double dth);
-  template <bool kRoll, bool kPer, bool kLocal>
-  void forces_t(double dth);
+  template <class Law, bool kRoll, bool kPer, bool kLocal>
+  void forces_t(const Law& lp, const Law& lw, double dth);
+  template <class Law>
+  void forces_with(const Law& lp, const Law& lw, double dth);
   void do_step();
   template <bool kPer>
   double kick_drift();
@@ -439,10 +450,12 @@ void Engine::Impl::compute_dt() {
   // pair oscillates with m_eff = m/2; a tangential spring also turns the
   // beads (1/m + r^2/I = 3.5/m per bead).
   std::vector<laws::StiffnessLimit> c;
-  pp.add_stiffness_limits(mmin, false, "dem.contact", c);
-  pw.add_stiffness_limits(mmin, true, "dem.wall_contact", c);
-  pp.add_rolling_limit(imin, rmin, false, "dem.contact", c);
-  pw.add_rolling_limit(imin, rmin, true, "dem.wall_contact", c);
+  with_laws([&](const auto& lp, const auto& lw) {
+    lp.add_stiffness_limits(mmin, imin, rmin, false, "dem.contact", c);
+    lw.add_stiffness_limits(mmin, imin, rmin, true, "dem.wall_contact", c);
+    return 0;
+  });
+  if (hertz) pp.add_stiffness_limits(mmin, imin, rmin, false, "dem.contact", c);  // touching links
   lk.add_stiffness_limits(mmin, rmin, !link_a.empty(), !bend_a.empty(), c);
   const laws::StiffnessLimit* best = &c[0];
   for (const auto& k : c)
@@ -502,6 +515,11 @@ void Engine::Impl::init() {
   info.density_scale = sc.particles.density_scale;
   pp = LawRt::from(sc.contact);
   pw = LawRt::from(sc.wall_contact);
+  hertz = sc.contact.model == ContactModel::HertzMindlin;
+  if (hertz) {
+    hp = laws::HertzMindlin::from(sc.contact, false);
+    hw = laws::HertzMindlin::from(sc.wall_contact, true);
+  }
   roll = pp.roll || pw.roll;
   lk = ChainLinkLaw::from(sc.links, pp);
   load_beads();
@@ -735,8 +753,8 @@ double Engine::Impl::wall_geometry(const WallRt& w, std::int64_t i, double* n) c
   return wall_distance(w, p, x[i], y[i], z[i], n);
 }
 
-template <bool kRoll, bool kPer, bool kLocal>
-void Engine::Impl::forces_t(double dth) {
+template <class Law, bool kRoll, bool kPer, bool kLocal>
+void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
   const std::size_t G = groups.size();
   const std::size_t nw = walls.size();
   const double gx = sc.gravity_m_s2[0], gy = sc.gravity_m_s2[1], gz = sc.gravity_m_s2[2];
@@ -824,8 +842,10 @@ void Engine::Impl::forces_t(double dth) {
             rstar = ri * rj / rs;
             const double ij = inert[j] + mj * rj * rj;
             ir = ii * ij / (ii + ij);
+          } else if constexpr (!std::is_same_v<Law, LawRt>) {
+            rstar = ri * rj / rs;  // the Hertz stiffness needs R* always
           }
-          const CF o = pp.force<kRoll>(n, rs - r, vr, sw, wr, sqrt_meff, rstar, ir, dth, hh);
+          const CF o = lp.template force<kRoll>(n, rs - r, vr, sw, wr, sqrt_meff, rstar, ir, dth, hh);
           const double Fx = o.fn * n[0] + o.ft[0], Fy = o.fn * n[1] + o.ft[1], Fz = o.fn * n[2] + o.ft[2];
           // torques: t_i = -r_i (n x F_t) + M, t_j = -r_j (n x F_t) - M
           const double q0 = n[1] * o.ft[2] - n[2] * o.ft[1], q1 = n[2] * o.ft[0] - n[0] * o.ft[2],
@@ -874,9 +894,9 @@ void Engine::Impl::forces_t(double dth) {
             const double vr[3] = {vxi - g.vel[0], vyi - g.vel[1], vzi - g.vel[2]};
             const double sw[3] = {ri * wxi, ri * wyi, ri * wzi};
             const double wr[3] = {wxi, wyi, wzi};
-            const CF o = pw.roll ? pw.force<true>(n, ri - d, vr, sw, wr, sqrt_mi, ri, inert[i] + mi * ri * ri,
-                                                  dth, *hp)
-                                 : pw.force<false>(n, ri - d, vr, sw, wr, sqrt_mi, ri, 0, dth, *hp);
+            const CF o = lw.roll ? lw.template force<true>(n, ri - d, vr, sw, wr, sqrt_mi, ri,
+                                                           inert[i] + mi * ri * ri, dth, *hp)
+                                 : lw.template force<false>(n, ri - d, vr, sw, wr, sqrt_mi, ri, 0, dth, *hp);
             const double Fx = o.fn * n[0] + o.ft[0], Fy = o.fn * n[1] + o.ft[1], Fz = o.fn * n[2] + o.ft[2];
             const double q0 = n[1] * o.ft[2] - n[2] * o.ft[1], q1 = n[2] * o.ft[0] - n[0] * o.ft[2],
                          q2 = n[0] * o.ft[1] - n[1] * o.ft[0];
@@ -996,19 +1016,30 @@ void Engine::Impl::forces_t(double dth) {
 }
 
 void Engine::Impl::forces(double dth) {
+  // The contact model is chosen once per step: the kernel is compiled for
+  // each law, with no call through a pointer per contact.
+  with_laws([&](const auto& lp, const auto& lw) {
+    forces_with(lp, lw, dth);
+    return 0;
+  });
+}
+
+template <class Law>
+void Engine::Impl::forces_with(const Law& lp, const Law& lw, double dth) {
   const bool local = sc.local_damping > 0;
   // Features a scene leaves off cost nothing: the kernel is chosen here,
   // outside the loops.
-  if (pp.roll) {
+  if (lp.roll) {
     if (periodic)
-      local ? forces_t<true, true, true>(dth) : forces_t<true, true, false>(dth);
+      local ? forces_t<Law, true, true, true>(lp, lw, dth) : forces_t<Law, true, true, false>(lp, lw, dth);
     else
-      local ? forces_t<true, false, true>(dth) : forces_t<true, false, false>(dth);
+      local ? forces_t<Law, true, false, true>(lp, lw, dth) : forces_t<Law, true, false, false>(lp, lw, dth);
   } else {
     if (periodic)
-      local ? forces_t<false, true, true>(dth) : forces_t<false, true, false>(dth);
+      local ? forces_t<Law, false, true, true>(lp, lw, dth) : forces_t<Law, false, true, false>(lp, lw, dth);
     else
-      local ? forces_t<false, false, true>(dth) : forces_t<false, false, false>(dth);
+      local ? forces_t<Law, false, false, true>(lp, lw, dth)
+            : forces_t<Law, false, false, false>(lp, lw, dth);
   }
 }
 
@@ -1207,16 +1238,22 @@ Energies Engine::energies() const {
       m.min_image(dx, dy);
       const double ov = m.rad[i] + m.rad[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
       if (ov <= 0) continue;
-      el += m.pp.normal_energy(ov);
-      if (m.active[k]) el += m.pp.history_energy(m.hist[k], m.rad[i] * m.rad[j] / (m.rad[i] + m.rad[j]));
+      const double rstar = m.rad[i] * m.rad[j] / (m.rad[i] + m.rad[j]);
+      el += m.with_laws([&](const auto& lp, const auto&) { return lp.normal_energy(ov, rstar); });
+      if (m.active[k])
+        el +=
+            m.with_laws([&](const auto& lp, const auto&) { return lp.history_energy(m.hist[k], rstar, ov); });
     }
     for (int q = 0; q < kWallSlots; ++q) {
       const auto w = m.wslot[static_cast<std::size_t>(i) * kWallSlots + q];
       if (w < 0) continue;
       double n[3];
       const double ov = m.rad[i] - m.wall_geometry(m.walls[w], i, n);
-      if (ov > 0) el += m.pw.normal_energy(ov);
-      el += m.pw.history_energy(m.whist[static_cast<std::size_t>(i) * kWallSlots + q], m.rad[i]);
+      if (ov > 0)
+        el += m.with_laws([&](const auto&, const auto& lw) { return lw.normal_energy(ov, m.rad[i]); });
+      el += m.with_laws([&](const auto&, const auto& lw) {
+        return lw.history_energy(m.whist[static_cast<std::size_t>(i) * kWallSlots + q], m.rad[i], ov);
+      });
     }
   }
   for (const auto& l : links()) {
@@ -1259,10 +1296,10 @@ std::vector<LinkRecord> Engine::links() const {
 std::vector<ContactRecord> Engine::contacts() const {
   const auto& m = *impl_;
   std::vector<ContactRecord> out;
-  auto law_record = [&](const LawRt& L, const double* n, double ov, const double* vr, const double* sw,
-                        double meff, Hist h, ContactRecord& r) {
+  auto law_record = [&](const auto& L, const double* n, double ov, const double* vr, const double* sw,
+                        double meff, double rstar, Hist h, ContactRecord& r) {
     const double wr[3] = {0, 0, 0};
-    const CF o = L.force<false>(n, ov, vr, sw, wr, std::sqrt(meff), 0, 0, 0.0, h);
+    const CF o = L.template force<false>(n, ov, vr, sw, wr, std::sqrt(meff), rstar, 0, 0.0, h);
     for (int a = 0; a < 3; ++a) {
       r.normal_force_N[a] = o.fn * n[a];
       r.tangential_force_N[a] = o.ft[a];
@@ -1294,7 +1331,11 @@ std::vector<ContactRecord> Engine::contacts() const {
       Hist h = m.hist[k];
       if (flip)
         for (int q = 0; q < 3; ++q) h.s[q] = -h.s[q];
-      law_record(m.pp, n, ov, vr, sw, m.mass[a] * m.mass[b] / (m.mass[a] + m.mass[b]), h, c);
+      m.with_laws([&](const auto& lp, const auto&) {
+        law_record(lp, n, ov, vr, sw, m.mass[a] * m.mass[b] / (m.mass[a] + m.mass[b]),
+                   m.rad[a] * m.rad[b] / (m.rad[a] + m.rad[b]), h, c);
+        return 0;
+      });
       for (int q = 0; q < 3; ++q) c.branch_m[q] = n[q] * r;
       c.overlap_m = ov;
       out.push_back(c);
@@ -1312,8 +1353,11 @@ std::vector<ContactRecord> Engine::contacts() const {
       const auto& g = m.groups[m.walls[w].group];
       const double vr[3] = {m.vx[i] - g.vel[0], m.vy[i] - g.vel[1], m.vz[i] - g.vel[2]};
       const double sw[3] = {m.rad[i] * m.wx[i], m.rad[i] * m.wy[i], m.rad[i] * m.wz[i]};
-      law_record(m.pw, n, m.rad[i] - d, vr, sw, m.mass[i],
-                 m.whist[static_cast<std::size_t>(i) * kWallSlots + q], c);
+      m.with_laws([&](const auto&, const auto& lw) {
+        law_record(lw, n, m.rad[i] - d, vr, sw, m.mass[i], m.rad[i],
+                   m.whist[static_cast<std::size_t>(i) * kWallSlots + q], c);
+        return 0;
+      });
       for (int k = 0; k < 3; ++k) c.branch_m[k] = -n[k] * d;  // centre to contact point
       c.overlap_m = m.rad[i] - d;
       out.push_back(c);

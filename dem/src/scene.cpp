@@ -21,18 +21,32 @@ const std::vector<std::pair<GroupMode, const char*>>& group_mode_names() {
   return n;
 }
 
+const std::vector<std::pair<ContactModel, const char*>>& contact_model_names() {
+  static const std::vector<std::pair<ContactModel, const char*>> n = {
+      {ContactModel::Linear, "linear"}, {ContactModel::HertzMindlin, "hertz_mindlin"}};
+  return n;
+}
+
 Json to_json(const ContactLaw& c) {
-  return Json{{"kn_N_m", c.kn_N_m},
+  return Json{{"model", core::enum_name(c.model, contact_model_names())},
+              {"kn_N_m", c.kn_N_m},
               {"kt_over_kn", c.kt_over_kn},
               {"restitution", c.restitution},
               {"tangential_damping_ratio", c.tangential_damping_ratio},
               {"mu_s", c.mu_s},
               {"mu_r", c.mu_r},
               {"kr_Nm_rad", c.kr_Nm_rad},
-              {"rolling_damping_ratio", c.rolling_damping_ratio}};
+              {"rolling_damping_ratio", c.rolling_damping_ratio},
+              {"youngs_modulus_Pa", c.youngs_modulus_Pa},
+              {"poisson_ratio", c.poisson_ratio}};
 }
 
 void read_contact_law(JsonReader r, ContactLaw& c) {
+  r.get_enum("model", c.model, [](const std::string& t, const std::string& where) {
+    return core::parse_enum(t, where, contact_model_names());
+  });
+  r.get("youngs_modulus_Pa", c.youngs_modulus_Pa);
+  r.get("poisson_ratio", c.poisson_ratio);
   r.get("kn_N_m", c.kn_N_m);
   r.get("kt_over_kn", c.kt_over_kn);
   r.get("restitution", c.restitution);
@@ -44,6 +58,14 @@ void read_contact_law(JsonReader r, ContactLaw& c) {
   r.finish();
 }
 
+void validate_same_contact_model(const std::string& p, const ContactLaw& c, const ContactLaw& w) {
+  if (c.model == w.model) return;
+  throw ConfigError(p + ".wall_contact.model = \"" + core::enum_name(w.model, contact_model_names()) +
+                    "\" differs from " + p + ".contact.model = \"" +
+                    core::enum_name(c.model, contact_model_names()) +
+                    "\": use one contact model for beads and walls");
+}
+
 void validate_contact_law(const std::string& p, const ContactLaw& c) {
   check_range(p + ".kn_N_m", c.kn_N_m, 0.0, 1e12, false, true, "the normal stiffness must be positive");
   check_range(p + ".kt_over_kn", c.kt_over_kn, 0.0, 10.0);
@@ -53,6 +75,9 @@ void validate_contact_law(const std::string& p, const ContactLaw& c) {
   check_range(p + ".mu_r", c.mu_r, 0.0, 100.0);
   check_range(p + ".kr_Nm_rad", c.kr_Nm_rad, 0.0, 1e12);
   check_range(p + ".rolling_damping_ratio", c.rolling_damping_ratio, 0.0, 1.0);
+  check_range(p + ".youngs_modulus_Pa", c.youngs_modulus_Pa, 0.0, 1e13, false, true,
+              "Young's modulus must be positive");
+  check_range(p + ".poisson_ratio", c.poisson_ratio, 0.0, 0.5, true, false);
 }
 
 Json to_json(const LinkLaw& l) {
@@ -279,6 +304,7 @@ void Scene::validate() const {
   check_range("dem.threads", threads, 0, 4096);
   validate_contact_law("dem.contact", contact);
   validate_contact_law("dem.wall_contact", wall_contact);
+  validate_same_contact_model("dem", contact, wall_contact);
   validate_link_law("dem.links", links);
   check_range("dem.particles.density_kg_m3", particles.density_kg_m3, 0.0, 1e6, false, true,
               "the density (and so the mass) must be positive");

@@ -1,6 +1,6 @@
 shearlab_add_test(dem_tests
   SOURCES physics_test.cpp chain_test.cpp input_test.cpp run_test.cpp chain_growth_test.cpp
-    sweep_test.cpp direct_shear_test.cpp golden_test.cpp
+    sweep_test.cpp direct_shear_test.cpp golden_test.cpp hertz_test.cpp
   LIBS shearlab::dem)
 # sweep_test reads the figures' pixels.
 target_link_libraries(dem_tests PRIVATE ${OpenCV_LIBS})

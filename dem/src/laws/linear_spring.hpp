@@ -176,10 +176,10 @@ struct LinearSpring {
   }
 
   /// Energy of the normal spring at overlap delta > 0, J.
-  double normal_energy(double delta) const { return 0.5 * kn * delta * delta; }
+  double normal_energy(double delta, double /*rstar*/) const { return 0.5 * kn * delta * delta; }
 
   /// Energy held in the tangential and rolling springs of a history, J.
-  double history_energy(const History& h, double rstar) const {
+  double history_energy(const History& h, double rstar, double /*delta*/) const {
     double s = 0;
     if (kt > 0) s += 0.5 * kt * (h.s[0] * h.s[0] + h.s[1] * h.s[1] + h.s[2] * h.s[2]);
     if (roll) s += 0.5 * (h.m[0] * h.m[0] + h.m[1] * h.m[1] + h.m[2] * h.m[2]) / kr(rstar);
@@ -187,29 +187,22 @@ struct LinearSpring {
   }
 
   /// The highest angular frequencies its springs give the lightest bead
-  /// (mass m_min), for the stability limit 2 / omega_max. Between two beads
-  /// a pair oscillates with m_eff = m / 2 and a tangential spring also turns
-  /// both beads (1/m + r^2/I = 3.5/m per bead); against a wall only the bead
-  /// moves. prefix names the keys ("dem.contact").
-  void add_stiffness_limits(double m_min, bool wall, const std::string& prefix,
+  /// (mass m_min, inertia i_min, radius r_min), for the stability limit
+  /// 2 / omega_max. Between two beads a pair oscillates with m_eff = m / 2
+  /// and a tangential spring also turns both beads (1/m + r^2/I = 3.5/m per
+  /// bead); against a wall only the bead moves. prefix names the keys
+  /// ("dem.contact").
+  void add_stiffness_limits(double m_min, double i_min, double r_min, bool wall, const std::string& prefix,
                             std::vector<StiffnessLimit>& out) const {
     if (wall) {
       out.push_back({kn / m_min, prefix + ".kn_N_m"});
       out.push_back({3.5 * kt / m_min, prefix + ".kt_over_kn"});
+      if (roll) out.push_back({kr(r_min) / i_min, prefix + ".kr_Nm_rad"});
     } else {
       out.push_back({2 * kn / m_min, prefix + ".kn_N_m"});
       out.push_back({7 * kt / m_min, prefix + ".kt_over_kn"});
+      if (roll) out.push_back({2 * kr(r_min / 2) / i_min, prefix + ".kr_Nm_rad"});
     }
-  }
-  /// The rolling spring's limit for the smallest inertia and radius (none
-  /// without rolling resistance).
-  void add_rolling_limit(double i_min, double r_min, bool wall, const std::string& prefix,
-                         std::vector<StiffnessLimit>& out) const {
-    if (!roll) return;
-    if (wall)
-      out.push_back({kr(r_min) / i_min, prefix + ".kr_Nm_rad"});
-    else
-      out.push_back({2 * kr(r_min / 2) / i_min, prefix + ".kr_Nm_rad"});
   }
 };
 

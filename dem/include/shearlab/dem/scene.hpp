@@ -20,7 +20,20 @@ using Vec3 = std::array<double, 3>;
 /// Contact law of a frictional contact (bead-bead or bead-wall): linear
 /// spring-dashpot normal force, tangential spring with Coulomb limit and
 /// rolling resistance "type C" of Ai et al., Powder Technol. 206 (2011) 269.
+enum class ContactModel { Linear, HertzMindlin };
+const std::vector<std::pair<ContactModel, const char*>>& contact_model_names();
+
 struct ContactLaw {
+  /// "linear" (linear spring-dashpot, the keys kn_N_m, kt_over_kn) or
+  /// "hertz_mindlin" (Hertz normal and Mindlin tangential stiffness from
+  /// youngs_modulus_Pa and poisson_ratio, Tsuji damping from restitution;
+  /// LIGGGHTS's default). contact and wall_contact use the same model.
+  ContactModel model = ContactModel::Linear;
+  /// hertz_mindlin: Young's modulus E of the beads, Pa, > 0 (brass about
+  /// 1e11; a softer value allows a longer step). Walls are rigid.
+  double youngs_modulus_Pa = 1.0e10;
+  /// hertz_mindlin: Poisson's ratio nu, in [0, 0.5).
+  double poisson_ratio = 0.3;
   /// Normal spring stiffness k_n, N/m, > 0.
   double kn_N_m = 1.0e5;
   /// Tangential spring stiffness k_t = kt_over_kn * k_n, in [0, 10].
@@ -232,6 +245,8 @@ core::Json to_json(const LinkLaw& law);
 void read_contact_law(core::JsonReader reader, ContactLaw& law);
 void read_link_law(core::JsonReader reader, LinkLaw& law);
 void validate_contact_law(const std::string& path, const ContactLaw& law);
+/// contact and wall_contact must use one model (one law type per step).
+void validate_same_contact_model(const std::string& path, const ContactLaw& contact, const ContactLaw& wall);
 void validate_link_law(const std::string& path, const LinkLaw& law);
 /// Defaults + the keys present in j; unknown keys are ConfigErrors.
 Scene scene_from_json(const core::Json& j, const std::string& base_dir = ".");

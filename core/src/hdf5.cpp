@@ -3,6 +3,7 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <ctime>
 #include <numeric>
 
@@ -13,9 +14,17 @@ namespace {
 
 static_assert(sizeof(hid_t) == sizeof(std::int64_t), "hid_t must be 64-bit (HDF5 >= 1.10)");
 
-// HDF5 prints a stack trace on every failed call by default; we report our own.
+// HDF5 prints a stack trace on every failed call by default; we report our
+// own. And it closes whatever is still open when the process exits: a file
+// whose close failed (a full disk) stays open inside the library and that
+// last close crashes (exit 139 after our own error line). Files are always
+// closed explicitly, so the exit handler is switched off; this must come
+// before the library's first call, which is the next line.
 struct SilenceHdf5 {
-  SilenceHdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+  SilenceHdf5() {
+    H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
 };
 const SilenceHdf5 silence_hdf5;
 
@@ -34,13 +43,27 @@ class Handle {
  private:
   static void H5Oclose_or_other(hid_t id) {
     switch (H5Iget_type(id)) {
-      case H5I_DATASET: H5Dclose(id); break;
-      case H5I_GROUP: H5Gclose(id); break;
-      case H5I_DATASPACE: H5Sclose(id); break;
-      case H5I_DATATYPE: H5Tclose(id); break;
-      case H5I_ATTR: H5Aclose(id); break;
-      case H5I_GENPROP_LST: H5Pclose(id); break;
-      default: H5Oclose(id); break;
+      case H5I_DATASET:
+        H5Dclose(id);
+        break;
+      case H5I_GROUP:
+        H5Gclose(id);
+        break;
+      case H5I_DATASPACE:
+        H5Sclose(id);
+        break;
+      case H5I_DATATYPE:
+        H5Tclose(id);
+        break;
+      case H5I_ATTR:
+        H5Aclose(id);
+        break;
+      case H5I_GENPROP_LST:
+        H5Pclose(id);
+        break;
+      default:
+        H5Oclose(id);
+        break;
     }
   }
   hid_t id_;
@@ -49,20 +72,41 @@ class Handle {
 template <class T>
 hid_t native_type();
 template <>
-hid_t native_type<double>() { return H5T_NATIVE_DOUBLE; }
+hid_t native_type<double>() {
+  return H5T_NATIVE_DOUBLE;
+}
 template <>
-hid_t native_type<float>() { return H5T_NATIVE_FLOAT; }
+hid_t native_type<float>() {
+  return H5T_NATIVE_FLOAT;
+}
 template <>
-hid_t native_type<std::int32_t>() { return H5T_NATIVE_INT32; }
+hid_t native_type<std::int32_t>() {
+  return H5T_NATIVE_INT32;
+}
 template <>
-hid_t native_type<std::int64_t>() { return H5T_NATIVE_INT64; }
+hid_t native_type<std::int64_t>() {
+  return H5T_NATIVE_INT64;
+}
 template <>
-hid_t native_type<std::uint8_t>() { return H5T_NATIVE_UINT8; }
+hid_t native_type<std::uint8_t>() {
+  return H5T_NATIVE_UINT8;
+}
 
 std::string parent_of(const std::string& path) {
   auto slash = path.find_last_of('/');
   if (slash == std::string::npos || slash == 0) return "/";
   return path.substr(0, slash);
+}
+
+/// The path a user asked for: an atomic output's temporary ".tmp-<pid>-name"
+/// is reported as the name it would have been published under.
+std::string shown(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
+  const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+  if (name.rfind(".tmp-", 0) != 0) return path;
+  const auto dash = name.find('-', 5);
+  return dash == std::string::npos ? path : dir + name.substr(dash + 1);
 }
 
 }  // namespace
@@ -73,14 +117,20 @@ H5File::H5File(std::int64_t id, std::string path, bool writable)
     : id_(id), path_(std::move(path)), writable_(writable) {}
 
 H5File H5File::create(const std::string& path) {
+  std::FILE* probe = std::fopen(path.c_str(), "rb");
+  const bool existed = probe != nullptr;
+  if (probe) std::fclose(probe);
   hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (id < 0) throw OutputError("cannot create HDF5 file '" + path + "': check the folder exists and is writable");
+  if (id < 0) {
+    if (!existed) std::remove(path.c_str());  // a full disk can leave an empty file behind
+    throw OutputError("cannot create HDF5 file '" + shown(path) +
+                      "': check the folder exists and is writable and the disk is not full");
+  }
   return H5File(id, path, true);
 }
 
 H5File H5File::open(const std::string& path, bool writable) {
-  if (H5Fis_hdf5(path.c_str()) <= 0)
-    throw InputError("'" + path + "' is missing or not an HDF5 file");
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw InputError("'" + path + "' is missing or not an HDF5 file");
   hid_t id = H5Fopen(path.c_str(), writable ? H5F_ACC_RDWR : H5F_ACC_RDONLY, H5P_DEFAULT);
   if (id < 0) throw InputError("cannot open HDF5 file '" + path + "' (truncated or locked?)");
   return H5File(id, path, writable);
@@ -102,17 +152,25 @@ H5File& H5File::operator=(H5File&& other) noexcept {
   return *this;
 }
 
-H5File::~H5File() { close(); }
+H5File::~H5File() {
+  // A destructor cannot report: writers call close() themselves before they
+  // publish a file, so a failure there is an error and here only cleanup.
+  if (id_ >= 0) H5Fclose(id_);
+}
 
 void H5File::close() {
-  if (id_ >= 0) {
-    H5Fclose(id_);
-    id_ = -1;
-  }
+  if (id_ < 0) return;
+  const herr_t status = H5Fclose(id_);
+  id_ = -1;
+  if (status < 0 && writable_)
+    throw OutputError("cannot finish writing '" + shown(path_) +
+                      "' (disk full or no permission?): nothing was published; free space and run again");
 }
 
 void H5File::flush() {
-  if (id_ >= 0) H5Fflush(id_, H5F_SCOPE_GLOBAL);
+  if (id_ >= 0 && H5Fflush(id_, H5F_SCOPE_GLOBAL) < 0)
+    throw OutputError("cannot write '" + shown(path_) +
+                      "' to disk (disk full?): nothing was published; free space and run again");
 }
 
 bool H5File::exists(const std::string& object_path) const {
@@ -163,8 +221,7 @@ void write_dataset(hid_t file, const std::string& file_path, const std::string& 
                    const std::vector<T>& data, std::vector<std::size_t> dims) {
   if (dims.empty()) dims = {data.size()};
   std::size_t n = std::accumulate(dims.begin(), dims.end(), std::size_t{1}, std::multiplies<>());
-  if (n != data.size())
-    throw OutputError("internal: dataset " + path + " dims do not match its data size");
+  if (n != data.size()) throw OutputError("internal: dataset " + path + " dims do not match its data size");
   std::vector<hsize_t> hd(dims.begin(), dims.end());
   if (H5Lexists(file, path.c_str(), H5P_DEFAULT) > 0) H5Ldelete(file, path.c_str(), H5P_DEFAULT);
   Handle space(H5Screate_simple(static_cast<int>(hd.size()), hd.data(), nullptr));
@@ -180,7 +237,8 @@ void write_dataset(hid_t file, const std::string& file_path, const std::string& 
     H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
     H5Pset_deflate(dcpl.get(), 4);
   }
-  Handle ds(H5Dcreate2(file, path.c_str(), native_type<T>(), space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT));
+  Handle ds(
+      H5Dcreate2(file, path.c_str(), native_type<T>(), space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT));
   if (!ds.ok() || H5Dwrite(ds.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) < 0)
     throw OutputError("cannot write dataset " + path + " to '" + file_path + "'");
 }
@@ -394,7 +452,8 @@ void H5File::append_rows(const std::string& path, const std::vector<double>& row
     Handle dcpl(H5Pcreate(H5P_DATASET_CREATE));
     hsize_t chunk[2] = {std::max<hsize_t>(1, 8192 / ncols), ncols};
     H5Pset_chunk(dcpl.get(), 2, chunk);
-    Handle ds(H5Dcreate2(id_, path.c_str(), H5T_NATIVE_DOUBLE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT));
+    Handle ds(
+        H5Dcreate2(id_, path.c_str(), H5T_NATIVE_DOUBLE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT));
     if (!ds.ok()) throw OutputError("cannot create table " + path + " in '" + path_ + "'");
   }
   if (add == 0) return;
@@ -402,7 +461,9 @@ void H5File::append_rows(const std::string& path, const std::vector<double>& row
   Handle space0(H5Dget_space(ds.get()));
   hsize_t cur[2];
   H5Sget_simple_extent_dims(space0.get(), cur, nullptr);
-  if (cur[1] != ncols) throw OutputError("table " + path + " has " + std::to_string(cur[1]) + " columns, not " + std::to_string(ncols));
+  if (cur[1] != ncols)
+    throw OutputError("table " + path + " has " + std::to_string(cur[1]) + " columns, not " +
+                      std::to_string(ncols));
   hsize_t next[2] = {cur[0] + add, ncols};
   H5Dset_extent(ds.get(), next);
   Handle space(H5Dget_space(ds.get()));
@@ -420,7 +481,8 @@ void write_attr(hid_t file, const std::string& file_path, const std::string& obj
                 hid_t type, hid_t space, const void* buf) {
   if (H5Aexists_by_name(file, obj.c_str(), name.c_str(), H5P_DEFAULT) > 0)
     H5Adelete_by_name(file, obj.c_str(), name.c_str(), H5P_DEFAULT);
-  Handle a(H5Acreate_by_name(file, obj.c_str(), name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  Handle a(
+      H5Acreate_by_name(file, obj.c_str(), name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
   if (!a.ok() || H5Awrite(a.get(), type, buf) < 0)
     throw OutputError("cannot write attribute " + obj + "@" + name + " to '" + file_path + "'");
 }
@@ -556,8 +618,8 @@ void H5File::require_schema(const std::string& expected, int max_version) const 
     throw InputError("'" + path_ + "' holds a '" + s + "' file, expected '" + expected + "'");
   auto v = attr_int("/", "schema_version");
   if (v > max_version)
-    throw InputError("'" + path_ + "' has schema version " + std::to_string(v) +
-                     ", this build reads up to " + std::to_string(max_version) + ": update shearlab");
+    throw InputError("'" + path_ + "' has schema version " + std::to_string(v) + ", this build reads up to " +
+                     std::to_string(max_version) + ": update shearlab");
 }
 
 }  // namespace shearlab::core

@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "shearlab/core/error.hpp"
+#include "shearlab/core/fs.hpp"
 #include "shearlab/core/json_options.hpp"
 #include "shearlab/dem/direct_shear.hpp"
 #include "shearlab/dem/engine.hpp"
@@ -127,6 +128,11 @@ void register_dem(CLI::App& root) {
                   "Testing aid: stop after this step as if killed (leaves OUTPUT.partial and OUTPUT.ckpt)")
       ->group("");
   run->callback([a] {
+    // Before reading the scene: an output over the scene file destroys it.
+    core::guard_not_input(a->output, {a->scene});
+    if (!a->csv.empty()) core::guard_not_input(a->csv, {a->scene, a->output}, "--csv");
+    if (core::extension_lower(a->output) != ".h5")
+      throw ConfigError("-o '" + a->output + "': a DEM run is written as HDF5, name it .h5");
     if (is_direct_shear_file(a->scene)) return run_direct_shear_cmd(*a);
     if (!a->csv.empty())
       throw ConfigError("--csv is for direct shear scenes (\"scene\": \"direct_shear\"); '" + a->scene +

@@ -80,6 +80,7 @@ void run(const PivArgs& a) {
         "--shear-speed-mm-per-s needs --mm-per-px and --frame-interval-s: velocities are normalised in mm/s");
 
   piv::BatchOptions b;
+  core::guard_not_input(a.output, a.inputs);
   b.output = a.output;
   b.force = a.force;
   b.png_dir = a.png;

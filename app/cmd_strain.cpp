@@ -89,6 +89,7 @@ void run_strain(const StrainArgs& a) {
   const strain::StrainOptions o = strain::strain_options_from_json(j);
   o.validate();
   const std::string config_json = strain::to_json(o).dump();
+  core::guard_not_input(a.output, {a.input});
   const std::string in_ext = core::extension_lower(a.input), out_ext = core::extension_lower(a.output);
   const bool in_h5 = in_ext == ".h5" || in_ext == ".hdf5", in_csv = in_ext == ".csv";
   const bool out_h5 = out_ext == ".h5" || out_ext == ".hdf5", out_csv = out_ext == ".csv";

@@ -4,6 +4,7 @@
 
 #include "commands.hpp"
 #include "shearlab/core/error.hpp"
+#include "shearlab/core/fs.hpp"
 #include "shearlab/synth/synth.hpp"
 
 namespace shearlab::app {
@@ -33,6 +34,7 @@ void run_synth(const SynthArgs& a) {
   if (a.o_height->count()) j["image"]["height_px"] = a.height;
   if (a.o_seed->count()) j["image"]["seed"] = a.seed;
   synth::SynthConfig c = synth::synth_config_from_json(j);
+  core::guard_not_input(a.output, {});  // an empty folder name would write into /
   synth::SynthSummary s = synth::write_sequence(c, a.output, a.force, !a.quiet);
   if (!a.quiet) {
     std::cout << "wrote " << c.n_frames << " frame(s) " << c.image.width_px << "x" << c.image.height_px << " "

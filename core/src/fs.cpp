@@ -31,6 +31,18 @@ std::string extension_lower(const std::string& path) {
   return e;
 }
 
+void guard_not_input(const std::string& output, const std::vector<std::string>& inputs,
+                     const std::string& option) {
+  if (output.empty()) throw ConfigError(option + " '' is empty: give the path to write to");
+  for (const auto& in : inputs) {
+    std::error_code ec;
+    const bool same = fs::exists(output, ec) && fs::equivalent(output, in, ec) && !ec;
+    if (same || fs::weakly_canonical(output, ec) == fs::weakly_canonical(in, ec))
+      throw ConfigError(option + " '" + output + "' is the input '" + in +
+                        "': write the result under another name (not even --force overwrites an input)");
+  }
+}
+
 void ensure_dir(const std::string& path) {
   if (path.empty()) return;
   std::error_code ec;

@@ -11,6 +11,13 @@ namespace shearlab::core {
 /// path exists and force is false. Creates the parent folder if missing.
 void guard_output(const std::string& path, bool force);
 
+/// Throws ConfigError before any work when an output would overwrite one of
+/// the inputs (the same file, also through another name or a link), or is
+/// empty: even --force must not destroy an input. option names the flag in
+/// the message ("-o", "--csv").
+void guard_not_input(const std::string& output, const std::vector<std::string>& inputs,
+                     const std::string& option = "-o");
+
 /// Creates a folder and its parents; throws OutputError on failure.
 void ensure_dir(const std::string& path);
 
@@ -49,7 +56,7 @@ std::vector<std::string> list_images(const std::string& folder);
 
 bool file_exists(const std::string& path);
 bool is_directory(const std::string& path);
-std::string file_name(const std::string& path);   ///< last path component
+std::string file_name(const std::string& path);        ///< last path component
 std::string extension_lower(const std::string& path);  ///< ".png"
 
 }  // namespace shearlab::core

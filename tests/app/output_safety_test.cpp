@@ -1,8 +1,9 @@
-// A full disk must not corrupt or destroy outputs: each HDF5 writer (piv,
+// Outputs never destroy anything: a full disk (each HDF5 writer: piv,
 // strain, dem run) fails with one line and exit 2, publishes nothing, leaves
 // no temporary file, and an earlier output of the same name stays as it was.
 // The disk is a small tmpfs mounted for the test (needs root, as in CI; the
-// test is skipped where mounting is not allowed).
+// test is skipped where mounting is not allowed). And an output is never an
+// input (even with --force, even through a link) nor an empty path.
 #include <gtest/gtest.h>
 #include <sys/mount.h>
 #include <sys/statvfs.h>
@@ -98,6 +99,50 @@ TEST_F(FullDisk, DemRunFailsWithOneLineAndPublishesNothing) {
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_NE(r.err.find("disk"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(disk_ + "/d.h5"));
+}
+
+}  // namespace
+
+namespace {
+
+/// Exit 2 with one line containing needle.
+void expect_one_line(const test::RunResult& r, const std::string& needle, const std::string& what) {
+  EXPECT_EQ(r.exit_code, 2) << what << ": " << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << what << ": " << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << what << ": " << r.err;
+}
+
+// Even --force must not write over an input, under its own name or a link.
+TEST(OutputGuard, AnOutputThatIsAnInputIsRefusedByEverySubcommandEvenWithForce) {
+  test::TempDir t;
+  ASSERT_EQ(run_cli("synth --field uniform -n 2 -o " + q(t / "f") + " -q").exit_code, 0);
+  const std::string a = t / "f/frame_000.png", b = t / "f/frame_001.png";
+  const std::string a_bytes = test::slurp(a);
+  fs::create_symlink(a, t / "link.png");
+  expect_one_line(run_cli("piv " + q(a) + " " + q(b) + " -o " + q(a) + " --force -q"), "is the input",
+                  "piv -o A");
+  expect_one_line(run_cli("piv " + q(a) + " " + q(b) + " -o " + q(t / "link.png") + " --force -q"),
+                  "is the input", "piv -o link to A");
+  EXPECT_EQ(test::slurp(a), a_bytes);
+  ASSERT_EQ(run_cli("piv " + q(a) + " " + q(b) + " -o " + q(t / "field.csv") + " -q").exit_code, 0);
+  const std::string csv = test::slurp(t / "field.csv");
+  expect_one_line(run_cli("strain " + q(t / "field.csv") + " -o " + q(t / "field.csv") + " --force -q"),
+                  "is the input", "strain -o input");
+  EXPECT_EQ(test::slurp(t / "field.csv"), csv);
+  const std::string scene = t / "bounce.json";
+  fs::copy_file(test::source_dir() + "/data_samples/dem/bounce.json", scene);
+  const std::string scene_bytes = test::slurp(scene);
+  expect_one_line(run_cli("dem run " + q(scene) + " -o " + q(scene) + " --force -q"), "is the input",
+                  "dem run -o scene");
+  EXPECT_EQ(test::slurp(scene), scene_bytes);
+  expect_one_line(run_cli("dem run " + q(scene) + " -o " + q(t / "run.json") + " -q"), "name it .h5",
+                  "dem run -o .json");
+}
+
+TEST(OutputGuard, AnEmptyOutputPathIsRefused) {
+  expect_one_line(run_cli("synth --field uniform -n 2 -o '' -q"), "is empty", "synth -o ''");
+  expect_one_line(run_cli("dem run " + q(test::source_dir() + "/data_samples/dem/bounce.json") + " -o '' -q"),
+                  "is empty", "dem run -o ''");
 }
 
 }  // namespace

@@ -76,52 +76,11 @@ struct HertzMindlin {
     const double k_n = (2.0 / 3.0) * sn;
     const double vn = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
     o.fn = k_n * delta - damp * std::sqrt(sn) * sqrt_meff * vn;
-    const double c0 = sw[1] * n[2] - sw[2] * n[1], c1 = sw[2] * n[0] - sw[0] * n[2],
-                 c2 = sw[0] * n[1] - sw[1] * n[0];
-    const double vt0 = vr[0] - vn * n[0] - c0, vt1 = vr[1] - vn * n[1] - c1, vt2 = vr[2] - vn * n[2] - c2;
-    project_keep_length(h.s, n);
-    h.s[0] += vt0 * dth;
-    h.s[1] += vt1 * dth;
-    h.s[2] += vt2 * dth;
-    const double ct = damp * std::sqrt(st) * sqrt_meff;
-    o.ft[0] = -st * h.s[0] - ct * vt0;
-    o.ft[1] = -st * h.s[1] - ct * vt1;
-    o.ft[2] = -st * h.s[2] - ct * vt2;
     const double fnp = o.fn > 0 ? o.fn : 0.0;
-    const double fmax = mu * fnp;
-    const double ft2 = o.ft[0] * o.ft[0] + o.ft[1] * o.ft[1] + o.ft[2] * o.ft[2];
-    if (ft2 > fmax * fmax) {
-      const double sc = fmax / std::sqrt(ft2);
-      o.ft[0] *= sc;
-      o.ft[1] *= sc;
-      o.ft[2] *= sc;
-      if (st > 0) {
-        h.s[0] = -(o.ft[0] + ct * vt0) / st;
-        h.s[1] = -(o.ft[1] + ct * vt1) / st;
-        h.s[2] = -(o.ft[2] + ct * vt2) / st;
-      } else {
-        h.s[0] = h.s[1] = h.s[2] = 0;
-      }
-    }
+    coulomb_tangential(n, vn, vr, sw, st, damp * std::sqrt(st) * sqrt_meff, mu * fnp, dth, h, o.ft);
     if constexpr (kRoll) {
-      const double wn = wr[0] * n[0] + wr[1] * n[1] + wr[2] * n[2];
-      const double w0 = wr[0] - wn * n[0], w1 = wr[1] - wn * n[1], w2 = wr[2] - wn * n[2];
       const double k_r = kr(rstar, k_n);
-      project_keep_length(h.m, n);
-      h.m[0] -= k_r * w0 * dth;
-      h.m[1] -= k_r * w1 * dth;
-      h.m[2] -= k_r * w2 * dth;
-      const double mmax = mur * rstar * fnp;
-      const double m2 = h.m[0] * h.m[0] + h.m[1] * h.m[1] + h.m[2] * h.m[2];
-      if (m2 > mmax * mmax) {
-        const double sc = m2 > 0 ? mmax / std::sqrt(m2) : 0.0;
-        for (int k = 0; k < 3; ++k) o.m[k] = h.m[k] *= sc;
-      } else {
-        const double cr = eta_r * 2.0 * std::sqrt(ir * k_r);
-        o.m[0] = h.m[0] - cr * w0;
-        o.m[1] = h.m[1] - cr * w1;
-        o.m[2] = h.m[2] - cr * w2;
-      }
+      rolling_type_c(n, wr, k_r, mur * rstar * fnp, eta_r, ir, dth, h, o.m);
     } else {
       (void)wr;
       (void)ir;

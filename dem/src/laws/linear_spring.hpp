@@ -14,50 +14,16 @@
 #include <string>
 #include <vector>
 
+#include "friction.hpp"
 #include "shearlab/dem/scene.hpp"
 
 namespace shearlab::dem::laws {
-
-/// Per-contact history: tangential spring displacement s (m) and rolling
-/// spring torque m (N m), both kept in the current tangent plane.
-struct ContactHistory {
-  double s[3] = {0, 0, 0};
-  double m[3] = {0, 0, 0};
-};
-
-/// What one contact exerts on its first body a (the reaction acts on b).
-struct ContactForce {
-  double fn;     ///< signed normal force on a along n (> 0 repulsive)
-  double ft[3];  ///< tangential force on a
-  double m[3];   ///< rolling torque on a (the reaction acts on b)
-};
 
 /// An angular frequency squared that bounds the time step, and the key that sets it.
 struct StiffnessLimit {
   double omega2;
   std::string why;
 };
-
-/// Rotates v into the plane normal to n keeping its length (LAMMPS
-/// gran/hooke/history does the same with the shear history).
-inline void project_keep_length(double* v, const double* n) {
-  const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-  if (vn == 0.0) return;
-  const double old2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-  v[0] -= vn * n[0];
-  v[1] -= vn * n[1];
-  v[2] -= vn * n[2];
-  // Restoring the length costs a division and a root; below a relative
-  // change of 5e-11 per step (rotation < 1e-5 rad) it is skipped.
-  if (vn * vn <= 1e-10 * old2) return;
-  const double new2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-  if (new2 > 0) {
-    const double s = std::sqrt(old2 / new2);
-    v[0] *= s;
-    v[1] *= s;
-    v[2] *= s;
-  }
-}
 
 struct LinearSpring {
   using History = ContactHistory;
@@ -95,12 +61,9 @@ struct LinearSpring {
   /// Rolling spring stiffness for the reduced radius R*, N m/rad.
   double kr(double rstar) const { return kr_fixed > 0 ? kr_fixed : kr_auto * rstar * rstar; }
 
-  /// The law on geometry computed once: normal spring-dashpot, then
-  /// tangential spring with Coulomb limit (history rotated into the tangent
-  /// plane, magnitude kept, as LAMMPS gran/hooke/history), then rolling
-  /// resistance type C (Ai et al. 2011, Eqs. 18-22: incremental spring
-  /// torque with plastic limit mu_r R* F_n, viscous part switched off at the
-  /// limit). n: unit normal from b to a; delta: overlap; vr = v_a - v_b;
+  /// The law on geometry computed once: normal spring-dashpot, then the
+  /// tangential spring with Coulomb limit and rolling resistance type C
+  /// (friction.hpp). n: unit normal from b to a; delta: overlap; vr = v_a - v_b;
   /// sw = r_a w_a + r_b w_b; wr = w_a - w_b; sqrt_meff = sqrt(m_a m_b /
   /// (m_a + m_b)); ir: reduced rolling inertia; dth: time increment of the
   /// history (0 for a record that must not advance it). Forced inline: as a
@@ -114,58 +77,11 @@ struct LinearSpring {
     const double vn = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
     const double cn = cn_coef * sqrt_meff;
     o.fn = kn * delta - cn * vn;
-    // relative velocity of the contact point: vr - (sw x n)
-    const double c0 = sw[1] * n[2] - sw[2] * n[1], c1 = sw[2] * n[0] - sw[0] * n[2],
-                 c2 = sw[0] * n[1] - sw[1] * n[0];
-    const double vt0 = vr[0] - vn * n[0] - c0, vt1 = vr[1] - vn * n[1] - c1, vt2 = vr[2] - vn * n[2] - c2;
-    project_keep_length(h.s, n);
-    h.s[0] += vt0 * dth;
-    h.s[1] += vt1 * dth;
-    h.s[2] += vt2 * dth;
-    const double ct = ct_ratio * cn;
-    o.ft[0] = -kt * h.s[0] - ct * vt0;
-    o.ft[1] = -kt * h.s[1] - ct * vt1;
-    o.ft[2] = -kt * h.s[2] - ct * vt2;
     const double fnp = o.fn > 0 ? o.fn : 0.0;
-    const double fmax = mu * fnp;
-    const double ft2 = o.ft[0] * o.ft[0] + o.ft[1] * o.ft[1] + o.ft[2] * o.ft[2];
-    if (ft2 > fmax * fmax) {
-      const double sc = fmax / std::sqrt(ft2);
-      o.ft[0] *= sc;
-      o.ft[1] *= sc;
-      o.ft[2] *= sc;
-      if (kt > 0) {
-        h.s[0] = -(o.ft[0] + ct * vt0) / kt;
-        h.s[1] = -(o.ft[1] + ct * vt1) / kt;
-        h.s[2] = -(o.ft[2] + ct * vt2) / kt;
-      } else {
-        h.s[0] = h.s[1] = h.s[2] = 0;
-      }
-    }
+    coulomb_tangential(n, vn, vr, sw, kt, ct_ratio * cn, mu * fnp, dth, h, o.ft);
     if constexpr (kRoll) {
-      const double wn = wr[0] * n[0] + wr[1] * n[1] + wr[2] * n[2];
-      const double w0 = wr[0] - wn * n[0], w1 = wr[1] - wn * n[1], w2 = wr[2] - wn * n[2];  // no twisting
       const double k_r = kr(rstar);
-      project_keep_length(h.m, n);
-      h.m[0] -= k_r * w0 * dth;
-      h.m[1] -= k_r * w1 * dth;
-      h.m[2] -= k_r * w2 * dth;
-      const double mmax = mur * rstar * fnp;
-      const double m2 = h.m[0] * h.m[0] + h.m[1] * h.m[1] + h.m[2] * h.m[2];
-      if (m2 > mmax * mmax) {
-        const double sc = m2 > 0 ? mmax / std::sqrt(m2) : 0.0;
-        h.m[0] *= sc;
-        h.m[1] *= sc;
-        h.m[2] *= sc;
-        o.m[0] = h.m[0];
-        o.m[1] = h.m[1];
-        o.m[2] = h.m[2];
-      } else {
-        const double cr = eta_r * 2.0 * std::sqrt(ir * k_r);
-        o.m[0] = h.m[0] - cr * w0;
-        o.m[1] = h.m[1] - cr * w1;
-        o.m[2] = h.m[2] - cr * w2;
-      }
+      rolling_type_c(n, wr, k_r, mur * rstar * fnp, eta_r, ir, dth, h, o.m);
     } else {
       (void)wr;
       (void)rstar;

@@ -1,0 +1,113 @@
+// What the contact laws share: the history a contact carries, the force it
+// returns, and the two frictional parts that are the same whatever the
+// normal force law: the tangential spring with its Coulomb limit (history
+// rotated into the tangent plane, magnitude kept, as LAMMPS
+// gran/hooke/history) and rolling resistance type C (Ai et al., Powder
+// Technol. 206 (2011) 269, Eqs. 18-22: incremental spring torque with plastic
+// limit mu_r R* F_n, viscous part switched off at the limit).
+#pragma once
+
+#include <cmath>
+#include <string>
+
+namespace shearlab::dem::laws {
+
+/// Per-contact history: tangential spring displacement s (m) and rolling
+/// spring torque m (N m), both kept in the current tangent plane.
+struct ContactHistory {
+  double s[3] = {0, 0, 0};
+  double m[3] = {0, 0, 0};
+};
+
+/// What one contact exerts on its first body a (the reaction acts on b).
+struct ContactForce {
+  double fn;     ///< signed normal force on a along n (> 0 repulsive)
+  double ft[3];  ///< tangential force on a
+  double m[3];   ///< rolling torque on a (the reaction acts on b)
+};
+
+/// Rotates v into the plane normal to n keeping its length (LAMMPS
+/// gran/hooke/history does the same with the shear history).
+inline void project_keep_length(double* v, const double* n) {
+  const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+  if (vn == 0.0) return;
+  const double old2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+  v[0] -= vn * n[0];
+  v[1] -= vn * n[1];
+  v[2] -= vn * n[2];
+  // Restoring the length costs a division and a root; below a relative
+  // change of 5e-11 per step (rotation < 1e-5 rad) it is skipped.
+  if (vn * vn <= 1e-10 * old2) return;
+  const double new2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+  if (new2 > 0) {
+    const double s = std::sqrt(old2 / new2);
+    v[0] *= s;
+    v[1] *= s;
+    v[2] *= s;
+  }
+}
+
+/// The tangential force ft on a: spring kt on the history h.s plus damping
+/// ct on the tangential velocity of the contact point, vr - vn n - (sw x n),
+/// limited to fmax (mu F_n), the history reset to the limit when sliding.
+__attribute__((always_inline)) inline void coulomb_tangential(const double* n, double vn, const double* vr,
+                                                              const double* sw, double kt, double ct,
+                                                              double fmax, double dth, ContactHistory& h,
+                                                              double* ft) {
+  const double c0 = sw[1] * n[2] - sw[2] * n[1], c1 = sw[2] * n[0] - sw[0] * n[2],
+               c2 = sw[0] * n[1] - sw[1] * n[0];
+  const double vt0 = vr[0] - vn * n[0] - c0, vt1 = vr[1] - vn * n[1] - c1, vt2 = vr[2] - vn * n[2] - c2;
+  project_keep_length(h.s, n);
+  h.s[0] += vt0 * dth;
+  h.s[1] += vt1 * dth;
+  h.s[2] += vt2 * dth;
+  ft[0] = -kt * h.s[0] - ct * vt0;
+  ft[1] = -kt * h.s[1] - ct * vt1;
+  ft[2] = -kt * h.s[2] - ct * vt2;
+  const double ft2 = ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2];
+  if (ft2 > fmax * fmax) {
+    const double sc = fmax / std::sqrt(ft2);
+    ft[0] *= sc;
+    ft[1] *= sc;
+    ft[2] *= sc;
+    if (kt > 0) {
+      h.s[0] = -(ft[0] + ct * vt0) / kt;
+      h.s[1] = -(ft[1] + ct * vt1) / kt;
+      h.s[2] = -(ft[2] + ct * vt2) / kt;
+    } else {
+      h.s[0] = h.s[1] = h.s[2] = 0;
+    }
+  }
+}
+
+/// The rolling torque m on a (the reaction acts on b): spring k_r on the
+/// history h.m driven by the relative spin wr in the tangent plane (no
+/// twisting), limited to mmax (mu_r R* F_n); below the limit plus the
+/// damping eta_r 2 sqrt(I_r k_r) (ir = I_r, the reduced rolling inertia).
+__attribute__((always_inline)) inline void rolling_type_c(const double* n, const double* wr, double k_r,
+                                                          double mmax, double eta_r, double ir, double dth,
+                                                          ContactHistory& h, double* m) {
+  const double wn = wr[0] * n[0] + wr[1] * n[1] + wr[2] * n[2];
+  const double w0 = wr[0] - wn * n[0], w1 = wr[1] - wn * n[1], w2 = wr[2] - wn * n[2];
+  project_keep_length(h.m, n);
+  h.m[0] -= k_r * w0 * dth;
+  h.m[1] -= k_r * w1 * dth;
+  h.m[2] -= k_r * w2 * dth;
+  const double m2 = h.m[0] * h.m[0] + h.m[1] * h.m[1] + h.m[2] * h.m[2];
+  if (m2 > mmax * mmax) {
+    const double sc = m2 > 0 ? mmax / std::sqrt(m2) : 0.0;
+    h.m[0] *= sc;
+    h.m[1] *= sc;
+    h.m[2] *= sc;
+    m[0] = h.m[0];
+    m[1] = h.m[1];
+    m[2] = h.m[2];
+  } else {
+    const double cr = eta_r * 2.0 * std::sqrt(ir * k_r);
+    m[0] = h.m[0] - cr * w0;
+    m[1] = h.m[1] - cr * w1;
+    m[2] = h.m[2] - cr * w2;
+  }
+}
+
+}  // namespace shearlab::dem::laws

@@ -64,6 +64,14 @@ AtomicPath::AtomicPath(std::string final_path) : final_(std::move(final_path)) {
   temp_ = (p.parent_path() / (".tmp-" + std::to_string(getpid()) + "-" + p.filename().string())).string();
 }
 
+std::string published_path(const std::string& path) {
+  const fs::path p(path);
+  const std::string name = p.filename().string();
+  if (name.rfind(".tmp-", 0) != 0) return path;
+  const auto dash = name.find('-', 5);
+  return dash == std::string::npos ? path : (p.parent_path() / name.substr(dash + 1)).string();
+}
+
 AtomicPath::~AtomicPath() {
   if (!committed_) {
     std::error_code ec;

@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "shearlab/core/error.hpp"
+#include "shearlab/core/fs.hpp"
 
 namespace shearlab::core {
 namespace {
@@ -98,17 +99,6 @@ std::string parent_of(const std::string& path) {
   return path.substr(0, slash);
 }
 
-/// The path a user asked for: an atomic output's temporary ".tmp-<pid>-name"
-/// is reported as the name it would have been published under.
-std::string shown(const std::string& path) {
-  const auto slash = path.find_last_of('/');
-  const std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
-  const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
-  if (name.rfind(".tmp-", 0) != 0) return path;
-  const auto dash = name.find('-', 5);
-  return dash == std::string::npos ? path : dir + name.substr(dash + 1);
-}
-
 }  // namespace
 
 std::string code_version() { return SHEARLAB_VERSION_STRING; }
@@ -123,7 +113,7 @@ H5File H5File::create(const std::string& path) {
   hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (id < 0) {
     if (!existed) std::remove(path.c_str());  // a full disk can leave an empty file behind
-    throw OutputError("cannot create HDF5 file '" + shown(path) +
+    throw OutputError("cannot create HDF5 file '" + published_path(path) +
                       "': check the folder exists and is writable and the disk is not full");
   }
   return H5File(id, path, true);
@@ -163,13 +153,13 @@ void H5File::close() {
   const herr_t status = H5Fclose(id_);
   id_ = -1;
   if (status < 0 && writable_)
-    throw OutputError("cannot finish writing '" + shown(path_) +
+    throw OutputError("cannot finish writing '" + published_path(path_) +
                       "' (disk full or no permission?): nothing was published; free space and run again");
 }
 
 void H5File::flush() {
   if (id_ >= 0 && H5Fflush(id_, H5F_SCOPE_GLOBAL) < 0)
-    throw OutputError("cannot write '" + shown(path_) +
+    throw OutputError("cannot write '" + published_path(path_) +
                       "' to disk (disk full?): nothing was published; free space and run again");
 }
 

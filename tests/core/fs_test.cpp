@@ -46,3 +46,10 @@ TEST(AtomicPath, UncommittedTempIsRemovedAndFinalUntouched) {
   write_text_atomic(final_path, "new");
   EXPECT_EQ(shearlab::test::slurp(final_path), "new");
 }
+
+TEST(PublishedPath, NamesTheFinalPathOfAnAtomicTemporaryAndLeavesOtherPathsAlone) {
+  shearlab::core::AtomicPath a("/data/run/out.h5");
+  EXPECT_EQ(shearlab::core::published_path(a.temp()), "/data/run/out.h5");
+  EXPECT_EQ(shearlab::core::published_path("/data/run/out.h5.partial"), "/data/run/out.h5.partial");
+  EXPECT_EQ(shearlab::core::published_path("out.h5"), "out.h5");
+}

@@ -40,6 +40,11 @@ class AtomicPath {
   bool committed_ = false;
 };
 
+/// The path an atomic output is published under: AtomicPath's temporary
+/// ("dir/.tmp-<pid>-name") gives "dir/name", any other path itself. For
+/// messages, which should name what the user asked for.
+std::string published_path(const std::string& path);
+
 /// Writes text to path atomically.
 void write_text_atomic(const std::string& path, const std::string& text);
 

@@ -1,4 +1,4 @@
-// The paper's direct shear test in DEM (`../shared/seeds/`, Methods
+// The paper's direct shear test in DEM (Sarate et al., Methods
 // "Simulation", Figs. 2-3): a split box, chains grown as random walks, poured
 // under gravity, tapped, consolidated by a servo-controlled platen to the
 // normal stress sigma_n, then sheared by moving the lower half at constant

@@ -1,4 +1,4 @@
-// The paper's matrix of direct shear tests (`../shared/seeds/`, Figs. 2-3):
+// The paper's matrix of direct shear tests (Sarate et al., Figs. 2-3):
 // every chain length N against every normal stress sigma_n, one
 // run_direct_shear() each, then the two paper figures and a table. This is
 // what `shearlab dem sweep` calls.

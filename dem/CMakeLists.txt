@@ -2,8 +2,14 @@ add_library(shearlab_dem
   src/scene.cpp
   src/engine.cpp
   src/run.cpp
+  src/run_file.cpp
   src/chain_growth.cpp
-  src/direct_shear.cpp
+  src/direct_shear/options.cpp
+  src/direct_shear/geometry.cpp
+  src/direct_shear/protocol.cpp
+  src/direct_shear/rig.cpp
+  src/direct_shear/series.cpp
+  src/direct_shear/run.cpp
   src/sweep.cpp)
 add_library(shearlab::dem ALIAS shearlab_dem)
 target_include_directories(shearlab_dem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

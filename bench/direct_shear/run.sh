@@ -32,4 +32,25 @@ for size in full half; do
         $c["strain_at_peak"], $c["final_stress_ratio"], $c["hardening"], $c["final_dilatancy"],
         $c["max_inertial_number"], $c["wall_s"] }' "$out/$size/summary.csv"
 done
+echo "--- rate by stage (particle-steps/s = beads x steps / wall s of the stage; the target for the shear stage"
+echo "    of the full-size production sample is >= 1.5e7 on 2 threads, issue 10)"
+python3 - "$out" <<'PY'
+import glob, os, sys
+import h5py
+for path in sorted(glob.glob(os.path.join(sys.argv[1], "*", "*.h5"))):
+    with h5py.File(path, "r") as f:
+        g = f["direct_shear"].attrs
+        dt = float(f["info"].attrs["dt_s"])
+        beads = int(g["beads"])
+        wall = list(g["wall_s_by_stage_this_invocation"])
+        series = f["direct_shear/series"]
+        sim = [float(g["pour_s"]), float(g["tap_s"]), float(g["consolidation_s"]),
+               float(series["time_s"][-1] - series["time_s"][0])]
+        parts = []
+        for name, s, w in zip(("pour", "tap", "consolidate", "shear"), sim, wall):
+            rate = beads * s / dt / w if w > 0 else float("nan")
+            parts.append(f"{name} {w:6.0f} s {rate:8.3g}")
+        print(f"{os.path.relpath(path, sys.argv[1]):28s} beads {beads:6d}  " + "  ".join(parts) +
+              f"  total {sum(wall) / 60:5.1f} min")
+PY
 echo "figures: $out/{full,half}/stress_ratio_strain.png, stress_ratio_dilatancy.png"

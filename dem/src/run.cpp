@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "run_file.hpp"
 #include "run_io.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/fs.hpp"
@@ -28,6 +29,15 @@ std::string describe(const EngineInfo& i) {
      << i.dt_limit_s << " s from " << i.dt_limit_reason << "); lightest bead " << i.min_mass_kg
      << " kg; density scale " << i.density_scale << "; " << i.threads << " threads";
   return os.str();
+}
+
+std::string describe(const StageTimes& t) {
+  char buf[256];
+  std::snprintf(
+      buf, sizeof buf,
+      "pair %.2f s, walls %.2f s, links %.2f s, gather+kick %.2f s, integrate %.2f s, neighbour %.2f s",
+      t.pair, t.wall, t.link, t.gather, t.integrate, t.neighbor);
+  return buf;
 }
 
 namespace {
@@ -314,36 +324,6 @@ void write_xdmf(const std::string& h5_path, const std::string& xmf_path) {
   core::write_text_atomic(xmf_path, x.str());
 }
 
-/// Copies src to dst through a temporary name and a rename (atomic).
-void copy_atomic(const std::string& src, const std::string& dst) {
-  const std::string tmp = dst + ".tmp";
-  std::error_code ec;
-  fs::copy_file(src, tmp, fs::copy_options::overwrite_existing, ec);
-  if (ec) throw OutputError("cannot write checkpoint '" + tmp + "': " + ec.message());
-  fs::rename(tmp, dst, ec);
-  if (ec) throw OutputError("cannot move '" + tmp + "' to '" + dst + "': " + ec.message());
-}
-
-void publish_checkpoint(core::H5File& f, const std::string& partial, const std::string& ckpt) {
-  f.close();
-  copy_atomic(partial, ckpt);
-  f = core::H5File::open(partial, true);
-}
-
-core::H5File reopen_checkpoint(const std::string& ckpt, const std::string& partial, const std::string& cfg) {
-  {
-    auto c = core::H5File::open(ckpt);
-    if (c.attr_string("/", "config_json") != cfg)
-      throw InputError("checkpoint '" + ckpt +
-                       "' was written for a different configuration: rerun without --resume (or restore "
-                       "the original scene and --set options)");
-  }
-  std::error_code ec;
-  fs::copy_file(ckpt, partial, fs::copy_options::overwrite_existing, ec);
-  if (ec) throw OutputError("cannot copy '" + ckpt + "' to '" + partial + "': " + ec.message());
-  return core::H5File::open(partial, true);
-}
-
 void write_info(core::H5File& h, const EngineInfo& i) {
   h.create_group("/info");
   h.set_attr("/info", "beads", static_cast<std::int64_t>(i.beads));
@@ -363,34 +343,20 @@ using detail::write_snapshot;
 using detail::write_xdmf;
 
 RunSummary run_scene(const Scene& scene, const core::Json& config, const RunOptions& opt) {
-  if (opt.output_path.empty()) throw ConfigError("no output file given: pass -o run.h5");
-  core::guard_output(opt.output_path, opt.force);
-  const std::string partial = opt.output_path + ".partial";
-  const std::string ckpt = opt.output_path + ".ckpt";
-  const std::string xmf = fs::path(opt.output_path).replace_extension(".xmf").string();
-  const std::string cfg = config.dump();
-
+  detail::RunFile rf(opt, config);
   Engine e(scene);  // validates everything before any step or file
   RunSummary sum;
   sum.info = e.info();
-  core::H5File f = [&] {
-    if (opt.resume && core::file_exists(ckpt)) {
-      auto h = detail::reopen_checkpoint(ckpt, partial, cfg);
-      e.load_state(h, "/checkpoint");
-      sum.resumed = true;
-      sum.resumed_from_step = e.step_count();
-      return h;
-    }
-    auto h = core::H5File::create(partial);
-    h.stamp_root(kDemSchema, kDemSchemaVersion, cfg);
-    detail::write_info(h, e.info());
-    h.create_group("/series");
-    h.write("/series/columns", series_columns(e));
-    if (scene.output.series_every > 0) write_series_row(h, e);
-    if (scene.output.snapshot_every > 0) write_snapshot(h, e, scene.output.contacts);
-    return h;
-  }();
-
+  sum.resumed = rf.open(
+      [&](core::H5File& h) {
+        detail::write_info(h, e.info());
+        h.create_group("/series");
+        h.write("/series/columns", series_columns(e));
+        if (scene.output.series_every > 0) write_series_row(h, e);
+        if (scene.output.snapshot_every > 0) write_snapshot(h, e, scene.output.contacts);
+      },
+      [&](const core::H5File& h) { e.load_state(h, "/checkpoint"); });
+  if (sum.resumed) sum.resumed_from_step = e.step_count();
   const std::int64_t total = scene.time.steps;
   const auto& out = scene.output;
   auto next_multiple = [](std::int64_t s, std::int64_t every) {
@@ -407,13 +373,10 @@ RunSummary run_scene(const Scene& scene, const core::Json& config, const RunOpti
     if (opt.stop_after_step >= 0 && opt.stop_after_step > s) target = std::min(target, opt.stop_after_step);
     e.step(target - s);
     const std::int64_t now = e.step_count();
-    if (out.series_every > 0 && now % out.series_every == 0) write_series_row(f, e);
-    if (out.snapshot_every > 0 && now % out.snapshot_every == 0) write_snapshot(f, e, out.contacts);
-    if (out.checkpoint_every > 0 && now % out.checkpoint_every == 0 && now < total) {
-      f.remove("/checkpoint");
-      e.save_state(f, "/checkpoint");
-      detail::publish_checkpoint(f, partial, ckpt);
-    }
+    if (out.series_every > 0 && now % out.series_every == 0) write_series_row(rf.file(), e);
+    if (out.snapshot_every > 0 && now % out.snapshot_every == 0) write_snapshot(rf.file(), e, out.contacts);
+    if (out.checkpoint_every > 0 && now % out.checkpoint_every == 0 && now < total)
+      rf.checkpoint([&](core::H5File& h) { e.save_state(h, "/checkpoint"); });
     progress.update(now, now - first);
     if (opt.stop_after_step >= 0 && now >= opt.stop_after_step) {
       sum.stopped_early = true;
@@ -429,17 +392,11 @@ RunSummary run_scene(const Scene& scene, const core::Json& config, const RunOpti
   sum.particle_steps_per_s = sum.wall_s > 0 ? sum.steps * static_cast<double>(e.size()) / sum.wall_s : 0;
   sum.times = e.stage_times();
   if (sum.stopped_early) {
-    f.close();
+    rf.close_unfinished();
     return sum;
   }
-  write_snapshot(f, e, out.contacts);  // the final state, always
-  f.remove("/checkpoint");
-  f.close();
-  std::error_code ec;
-  fs::rename(partial, opt.output_path, ec);
-  if (ec) throw OutputError("cannot move '" + partial + "' to '" + opt.output_path + "': " + ec.message());
-  fs::remove(ckpt, ec);
-  write_xdmf(opt.output_path, xmf);
+  write_snapshot(rf.file(), e, out.contacts);  // the final state, always
+  rf.publish();
   return sum;
 }
 

@@ -19,12 +19,4 @@ std::string write_snapshot(core::H5File& f, const Engine& e, bool contacts);
 void write_xdmf(const std::string& h5_path, const std::string& xmf_path);
 /// The /info attributes (bead, chain and link counts, dt and its limit, ...).
 void write_info(core::H5File& f, const EngineInfo& info);
-/// Checks that the checkpoint was written for this configuration (the
-/// complete JSON), copies it over the partial output and opens that for
-/// writing. Throws InputError / OutputError.
-core::H5File reopen_checkpoint(const std::string& ckpt, const std::string& partial, const std::string& cfg);
-/// Closes the partial output f (holding a fresh /checkpoint), copies it
-/// atomically to ckpt and reopens f for writing.
-void publish_checkpoint(core::H5File& f, const std::string& partial, const std::string& ckpt);
-
 }  // namespace shearlab::dem::detail

@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -389,4 +390,39 @@ TEST(DirectShear, DefaultsPrintAndReadBackUnchanged) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = core::Json::parse(r.out);
   EXPECT_EQ(dem::to_json(dem::direct_shear_from_json(j)), j);
+}
+
+// A preparation stage that runs out of time is an error by default (exit 2,
+// one line naming the limit, nothing published, the partial file kept for
+// its preparation rows); with preparation.on_timeout = "continue" the run
+// goes on and the warning is printed even with -q.
+TEST(DirectShear, PourThatDoesNotSettleIsAnErrorUnlessTheConfigSaysContinue) {
+  test::TempDir tmp;
+  const std::string sets =
+      " --threads 1 -q --set preparation.taps=0 --set preparation.pour_min_s=0.002"
+      " --set preparation.pour_max_s=0.002 --set shear.target_strain=0.004 --set "
+      "output.snapshot_every_strain=0"
+      " --set output.contacts=false";
+  const auto r = test::run_cli("dem run " + quick_scene() + " -o " + (tmp / "a.h5") + sets);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("the pour did not settle within direct_shear.preparation.pour_max_s"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("on_timeout"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(test::exists(tmp / "a.h5"));
+  EXPECT_TRUE(test::exists(tmp / "a.h5.partial"));
+
+  const auto c = test::run_cli("dem run " + quick_scene() + " -o " + (tmp / "b.h5") + sets +
+                               " --set preparation.on_timeout=continue");
+  EXPECT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_NE(c.err.find("warning: the pour did not settle"), std::string::npos) << c.err;
+  EXPECT_TRUE(test::exists(tmp / "b.h5"));
+  auto f = core::H5File::open(tmp / "b.h5");
+  EXPECT_NE(f.attr_string("/direct_shear", "warnings").find("the pour did not settle"), std::string::npos);
+
+  const auto bad = test::run_cli("dem run " + quick_scene() + " -o " + (tmp / "c.h5") + sets +
+                                 " --set preparation.on_timeout=maybe");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("direct_shear.preparation.on_timeout"), std::string::npos) << bad.err;
 }

@@ -413,7 +413,8 @@ TEST(DemSweepCli, SweepsATinyMatrixResumesACheckpointAndSkipsFinishedRuns) {
   test::TempDir tmp;
   const std::string base = test::source_dir() + "/data_samples/dem/quick.json", dir = tmp / "sweep";
   const std::string sets =
-      " --threads 1 --set preparation.taps=0 --set preparation.pour_min_s=0.02 --set density_scale=100"
+      " --threads 1 --set preparation.taps=0 --set preparation.pour_min_s=0.02 --set "
+      "particles.density_scale=100"
       " --set shear.speed_m_s=0.002 --set shear.target_strain=0.06 --set output.snapshot_every_strain=0"
       " --set output.contacts=false --set output.checkpoint_every_wall_s=0";
   const SweepCase n1 = sweep_case(dir, 1, 30), n4 = sweep_case(dir, 4, 30);

@@ -36,6 +36,14 @@ class OutputError : public Error {
   using Error::Error;
 };
 
+/// A run that cannot give a valid result: a preparation stage that did not
+/// finish within its limit, a series that became non-finite. What was
+/// written so far is kept.
+class RunError : public Error {
+ public:
+  using Error::Error;
+};
+
 /// Joins parts into one line (newlines in parts are replaced by spaces).
 std::string one_line(const std::string& text);
 

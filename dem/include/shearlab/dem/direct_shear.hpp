@@ -102,6 +102,12 @@ struct DirectShearPreparation {
   /// Stage criteria (equilibrium, end of pour) are checked every this many
   /// steps (> 0).
   std::int64_t check_every_steps = 200;
+  /// A pour that does not settle within pour_max_s, or a consolidation that
+  /// does not reach equilibrium within consolidation_max_s: "error" stops
+  /// the run with a one-line error naming the limit (exit 2; the partial
+  /// file stays for a look at its preparation rows), "continue" goes on
+  /// with a warning printed (also with -q) and recorded in the file.
+  std::string on_timeout = "error";
 };
 
 struct DirectShearShear {
@@ -147,24 +153,41 @@ struct DirectShearOutput {
   double checkpoint_every_wall_s = 60.0;
 };
 
+/// The engine's particles.* keys that a grown sample uses (the same keys,
+/// units and meaning as in an engine scene).
+struct DirectShearParticles {
+  /// Bead density, kg/m^3 (> 0; nickel-coated brass).
+  double density_kg_m3 = 8500.0;
+  /// Multiplies mass and inertia (density scaling), > 0.
+  double density_scale = 1.0;
+};
+
+/// The engine's time.* keys (time.steps has no meaning here: the protocol
+/// decides when to stop).
+struct DirectShearTime {
+  /// Time step, s; 0 = dt_safety x the stability limit.
+  double dt_s = 0.0;
+  /// Fraction of the stability limit used when dt_s = 0, in (0, 1]. 0.15
+  /// here against the engine's 0.1: 1.5x fewer steps, and the servo holds
+  /// sigma_n within 2 % at it (docs/dem.md, "Direct shear").
+  double dt_safety = 0.15;
+};
+
 struct DirectShearOptions {
   DirectShearBox box;
   DirectShearSample sample;
   DirectShearPreparation preparation;
   DirectShearShear shear;
   DirectShearOutput output;
-  /// Bead-bead and bead-wall laws, links, density (the engine's keys).
+  // The engine's keys, in the engine's shape (docs/dem.md, "Scene JSON").
   ContactLaw contact;
   ContactLaw wall_contact;
   LinkLaw links;
-  double density_kg_m3 = 8500.0;
-  double density_scale = 1.0;
+  DirectShearParticles particles;
   Vec3 gravity_m_s2{0, 0, -9.81};
   int threads = 0;
   NeighborOptions neighbor;
-  /// Time step (0 = dt_safety x the stability limit).
-  double dt_s = 0.0;
-  double dt_safety = 0.15;
+  DirectShearTime time;
 
   DirectShearOptions();
   /// Gap in m with the default resolved.

@@ -58,4 +58,8 @@ RunSummary run_scene(const Scene& scene, const core::Json& config, const RunOpti
 /// One-paragraph human summary of the engine set-up (bead count, dt, limit).
 std::string describe(const EngineInfo& info);
 
+/// "pair 1.20 s, walls 0.10 s, links 0.05 s, gather+kick 0.08 s, integrate
+/// 0.10 s, neighbour 0.02 s": the time of each pass of the step.
+std::string describe(const StageTimes& times);
+
 }  // namespace shearlab::dem

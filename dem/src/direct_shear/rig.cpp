@@ -1,0 +1,180 @@
+// Measurements and stage transitions of the direct shear rig (rig.hpp).
+#include "rig.hpp"
+
+#include <algorithm>
+#include <limits>
+
+#include "series.hpp"
+
+namespace shearlab::dem::ds {
+
+double ShearRig::sample_top() const {
+  double top = -std::numeric_limits<double>::max();
+  for (std::size_t i = 0; i < e_.size(); ++i) top = std::max(top, e_.position(i)[2] + G_.r);
+  return top;
+}
+
+double ShearRig::unbalanced_ratio() const {
+  double fsum = 0;
+  for (std::size_t i = 0; i < e_.size(); ++i) {
+    const auto f = e_.force(i);
+    fsum += std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+  }
+  double csum = 0;
+  std::size_t nc = 0;
+  for (const auto& c : e_.contacts()) {
+    if (c.kind == ContactKind::Link) continue;
+    const auto& f = c.normal_force_N;
+    csum += std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+    ++nc;
+  }
+  if (nc == 0 || csum <= 0) return 1.0;
+  return (fsum / static_cast<double>(e_.size())) / (csum / static_cast<double>(nc));
+}
+
+std::size_t ShearRig::escaped() const {
+  const double eps = 1e-9, xl = e_.group_state(lower_).displacement_m[0];
+  const double zb = bottom_z(), zp = platen_z();
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < e_.size(); ++i) {
+    const auto p = e_.position(i);
+    const double z = p[2] - zb;
+    bool out = p[1] < -eps || p[1] > G_.W + eps || z < -eps || p[2] > zp + eps;
+    if (z < G_.z_gap_lo)
+      out = out || p[0] < xl - eps || p[0] > G_.L + xl + eps;
+    else if (z > G_.z_gap_hi)
+      out = out || p[0] < -eps || p[0] > G_.L + eps;
+    else
+      out = out || p[0] < std::min(0.0, xl) - eps || p[0] > G_.L + std::max(0.0, xl) + eps;
+    n += out;
+  }
+  return n;
+}
+
+void ShearRig::sample_forces(ForceMeans& m) const {
+  const auto u = e_.group_state(upper_), l = e_.group_state(lower_), p = e_.group_state(platen_);
+  m.fu += u.force_N[0];
+  m.fl += l.force_N[0];
+  m.fpx += p.force_N[0];
+  m.fpz += p.force_N[2];
+  const double s = p.force_N[2] / area_;
+  m.smin = m.n == 0 ? s : std::min(m.smin, s);
+  m.smax = m.n == 0 ? s : std::max(m.smax, s);
+  ++m.n;
+}
+
+std::vector<double> ShearRig::shear_row(const Protocol& p, const ForceMeans& m) const {
+  std::vector<double> row(cCount, 0.0);
+  const double n = std::max<std::int64_t>(1, m.n);
+  const double delta = shear_disp(p), h = height(), A = contact_area(delta);
+  const double fu = m.fu / n, fl = m.fl / n, fpx = m.fpx / n, fpz = m.fpz / n;
+  const double sigma = fpz / area_;
+  const double tau = 0.5 * (fu + fpx - fl) / A;
+  const auto en = e_.energies();
+  const double ke = en.kinetic_translational_J + en.kinetic_rotational_J;
+  row[cStep] = static_cast<double>(e_.step_count());
+  row[cTime] = e_.time_s();
+  row[cGamma] = delta / G_.L;
+  row[cDelta] = delta;
+  row[cTau] = tau;
+  row[cSigma] = sigma;
+  row[cEta] = sigma > 0 ? tau / sigma : std::numeric_limits<double>::quiet_NaN();
+  row[cDil] = std::numeric_limits<double>::quiet_NaN();  // filled at the end (centred window)
+  row[cEv] = (h - p.h0) / p.h0;
+  row[cPhi] = packing(h);
+  row[cH] = h;
+  row[cZ] = z_total();
+  row[cZnc] = z_nc();
+  row[cI] = inertial_number(sigma);
+  row[cKe] = en.elastic_J > 0 ? ke / en.elastic_J : std::numeric_limits<double>::infinity();
+  row[cArea] = A;
+  row[cFu] = fu;
+  row[cFl] = fl;
+  row[cFpx] = fpx;
+  row[cFpz] = fpz;
+  row[cSmin] = m.smin;
+  row[cSmax] = m.smax;
+  row[cEsc] = static_cast<double>(escaped());
+  return row;
+}
+
+double ShearRig::inertial_number(double sigma) const {
+  if (!(sigma > 0)) return std::numeric_limits<double>::infinity();
+  const double rho = o_.particles.density_kg_m3 * o_.particles.density_scale;
+  const double hr = o_.shear.region_thickness_diameters * d_;
+  return (o_.shear.speed_m_s / hr) * d_ * std::sqrt(rho / sigma);
+}
+
+double ShearRig::servo_gain() const {
+  const double nc = std::max(1.0, area_ / (2 * std::sqrt(3.0) * G_.r * G_.r));
+  return o_.shear.servo_gain_fraction / (o_.wall_contact.kn_N_m * nc * dt_);
+}
+
+void ShearRig::start_tap_phase(Protocol& p) {
+  const auto& pr = o_.preparation;
+  if (p.tap_phase == 0) {
+    const Vec3 amp{0, 0, pr.tap_amplitude_m};
+    e_.set_group_motion(lower_, {0, 0, 0}, amp, pr.tap_frequency_hz);
+    e_.set_group_motion(upper_, {0, 0, 0}, amp, pr.tap_frequency_hz);
+    p.phase_end_step =
+        e_.step_count() + std::max<std::int64_t>(1, std::llround(1.0 / (pr.tap_frequency_hz * dt_)));
+  } else {
+    e_.set_group_motion(lower_, {0, 0, 0});
+    e_.set_group_motion(upper_, {0, 0, 0});
+    p.phase_end_step = e_.step_count() + std::llround(pr.tap_rest_s / dt_);
+  }
+}
+
+void ShearRig::start_consolidation(Protocol& p) {
+  e_.set_group_motion(lower_, {0, 0, 0});
+  e_.set_group_motion(upper_, {0, 0, 0});
+  // Park the platen half a radius above the highest bead instead of
+  // driving it down from the top of the growth box.
+  const double dz = sample_top() + 0.5 * G_.r - platen_z();
+  if (dz < 0) e_.shift_group(platen_, {0, 0, dz});
+  e_.set_group_servo(platen_, {0, 0, -1}, o_.shear.normal_stress_Pa * area_, servo_gain(),
+                     o_.preparation.platen_max_speed_m_s, o_.shear.servo_integral_time_s);
+  p.stage = kConsolidate;
+  p.stage_start_step = e_.step_count();
+}
+
+void ShearRig::start_shear(Protocol& p) {
+  p.h0 = height();
+  p.phi0 = packing(p.h0);
+  p.sigma0 = platen_stress();
+  p.x0 = e_.group_state(lower_).displacement_m[0];
+  p.shear_start_step = e_.step_count();
+  const double steps = o_.target_displacement() / (o_.shear.speed_m_s * dt_);
+  p.shear_end_step = p.shear_start_step + std::max<std::int64_t>(1, std::llround(steps));
+  e_.set_local_damping(o_.shear.local_damping);
+  e_.set_group_motion(lower_, {o_.shear.speed_m_s, 0, 0});
+  p.stage = kShear;
+  p.stage_start_step = e_.step_count();
+}
+
+std::int64_t ShearRig::row_step(const Protocol& p, std::int64_t k) const {
+  const double per = std::max(1.0, o_.output.series_every_strain * G_.L / (o_.shear.speed_m_s * dt_));
+  return std::min<std::int64_t>(p.shear_end_step,
+                                p.shear_start_step + std::llround(static_cast<double>(k) * per));
+}
+
+std::int64_t ShearRig::snapshot_step(const Protocol& p, std::int64_t k) const {
+  if (o_.output.snapshot_every_strain <= 0) return k == 0 ? p.shear_start_step : p.shear_end_step;
+  const double per = std::max(1.0, o_.output.snapshot_every_strain * G_.L / (o_.shear.speed_m_s * dt_));
+  return std::min<std::int64_t>(p.shear_end_step,
+                                p.shear_start_step + std::llround(static_cast<double>(k) * per));
+}
+
+std::vector<std::uint8_t> ShearRig::region_mask(double delta) const {
+  const double zc = bottom_z() + 0.5 * (G_.z_gap_lo + G_.z_gap_hi);
+  const double hh = 0.5 * o_.shear.region_thickness_diameters * d_;
+  const double x0 = std::max(0.0, delta), x1 = G_.L + std::min(0.0, delta);
+  std::vector<std::uint8_t> m(e_.size());
+  for (std::size_t i = 0; i < e_.size(); ++i) {
+    const auto q = e_.position(i);
+    m[i] = std::abs(q[2] - zc) <= hh && q[0] >= x0 && q[0] <= x1;
+  }
+  return m;
+}
+
+}  // namespace shearlab::dem::ds

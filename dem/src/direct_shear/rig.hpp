@@ -1,0 +1,93 @@
+// The rig: what the direct shear box measures and sets on the engine (platen
+// height and stress, shear displacement, packing, escaped beads, the
+// deformation region; the stage transitions' wall motions and servo)
+// (internal).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "geometry.hpp"
+#include "protocol.hpp"
+#include "shearlab/dem/engine.hpp"
+
+namespace shearlab::dem::ds {
+
+class ShearRig {
+ public:
+  ShearRig(const DirectShearOptions& o, Engine& e)
+      : o_(o),
+        e_(e),
+        G_(geometry(o)),
+        lower_(e.group_index("lower")),
+        upper_(e.group_index("upper")),
+        platen_(e.group_index("platen")) {
+    beads_volume_ = static_cast<double>(e.size()) * G_.bead_volume;
+    links_ = e.info().links;
+    area_ = G_.L * G_.W;
+    dt_ = e.info().dt_s;
+    d_ = 2 * G_.r;
+  }
+
+  const Geometry& geo() const { return G_; }
+  double dt() const { return dt_; }
+  double bottom_z() const { return e_.group_state(lower_).displacement_m[2]; }
+  double platen_z() const { return G_.z_top + e_.group_state(platen_).displacement_m[2]; }
+  double height() const { return platen_z() - bottom_z(); }
+  double shear_disp(const Protocol& p) const { return e_.group_state(lower_).displacement_m[0] - p.x0; }
+  double contact_area(double delta) const { return (G_.L - std::abs(delta)) * G_.W; }
+  double platen_stress() const { return e_.group_state(platen_).force_N[2] / area_; }
+
+  double sample_top() const;
+
+  /// Mean |net force| on a bead over the mean contact force magnitude (the
+  /// PFC "unbalanced force ratio"); 1 when nothing touches.
+  double unbalanced_ratio() const;
+
+  double z_nc() const { return 2.0 * static_cast<double>(e_.frictional_contact_count()) / e_.size(); }
+  double z_total() const { return z_nc() + 2.0 * static_cast<double>(links_) / e_.size(); }
+  double packing(double h) const { return h > 0 ? beads_volume_ / (area_ * h) : 0; }
+
+  /// Beads whose centre is outside the container: over a side wall, under
+  /// the bottom, above the platen, or through the gap into the region the
+  /// lower half has left.
+  std::size_t escaped() const;
+
+  void sample_forces(ForceMeans& m) const;
+
+  std::vector<double> shear_row(const Protocol& p, const ForceMeans& m) const;
+
+  /// I = (v / h_r) d sqrt(rho_s / sigma), h_r the deformation-region
+  /// thickness; infinite without a normal stress.
+  double inertial_number(double sigma) const;
+
+  /// Servo gain: servo_gain_fraction of the explicit bound 1/(k_n n_c dt)
+  /// with n_c the beads of one close-packed layer under the platen.
+  double servo_gain() const;
+
+  void start_tap_phase(Protocol& p);
+
+  void start_consolidation(Protocol& p);
+
+  void start_shear(Protocol& p);
+
+  /// Step at which shear row k (k = 0 at the start) is due.
+  std::int64_t row_step(const Protocol& p, std::int64_t k) const;
+  std::int64_t snapshot_step(const Protocol& p, std::int64_t k) const;
+
+  /// The deformation region for the current state: a band
+  /// region_thickness_diameters bead diameters thick centred on the gap,
+  /// over the length where the halves overlap.
+  std::vector<std::uint8_t> region_mask(double delta) const;
+
+ private:
+  const DirectShearOptions& o_;
+  Engine& e_;
+  Geometry G_;
+  int lower_, upper_, platen_;
+  double beads_volume_ = 0, area_ = 0, dt_ = 0, d_ = 0;
+  std::size_t links_ = 0;
+};
+
+}  // namespace shearlab::dem::ds

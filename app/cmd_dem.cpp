@@ -60,8 +60,9 @@ void run_direct_shear_cmd(const DemArgs& a) {
     if (s.run.resumed)
       std::fprintf(stderr, "[dem] resumed from the checkpoint at step %lld\n",
                    static_cast<long long>(s.run.resumed_from_step));
-    std::fprintf(stderr, "[dem] %lld steps in %.1f s: %.4g particle-steps/s\n",
-                 static_cast<long long>(s.run.steps), s.run.wall_s, s.run.particle_steps_per_s);
+    std::fprintf(stderr, "[dem] %lld steps in %.1f s: %.4g particle-steps/s (%s)\n",
+                 static_cast<long long>(s.run.steps), s.run.wall_s, s.run.particle_steps_per_s,
+                 dem::describe(s.run.times).c_str());
   }
   if (s.run.stopped_early) {
     std::fprintf(stderr, "[dem] stopped after step %lld on request; continue with --resume\n",
@@ -151,11 +152,9 @@ void register_dem(CLI::App& root) {
       if (s.resumed)
         std::fprintf(stderr, "[dem] resumed from the checkpoint at step %lld\n",
                      static_cast<long long>(s.resumed_from_step));
-      std::fprintf(stderr,
-                   "[dem] %lld steps in %.3f s: %.4g particle-steps/s (pair+walls %.2f s, links %.2f s, "
-                   "gather+kick %.2f s, integrate %.2f s, neighbour %.2f s)\n",
-                   static_cast<long long>(s.steps), s.wall_s, s.particle_steps_per_s, s.times.pair,
-                   s.times.link, s.times.gather, s.times.integrate, s.times.neighbor);
+      std::fprintf(stderr, "[dem] %lld steps in %.3f s: %.4g particle-steps/s (%s)\n",
+                   static_cast<long long>(s.steps), s.wall_s, s.particle_steps_per_s,
+                   dem::describe(s.times).c_str());
     }
     if (s.stopped_early)
       std::fprintf(stderr, "[dem] stopped after step %lld on request; continue with --resume\n",

@@ -25,6 +25,7 @@
 #include "shearlab/core/fs.hpp"
 #include "shearlab/core/hdf5.hpp"
 #include "shearlab/dem/engine.hpp"
+#include "shearlab/dem/run.hpp"
 
 using namespace shearlab;
 using namespace shearlab::dem;
@@ -199,12 +200,16 @@ int main(int argc, char** argv) {
     const auto st0 = e.stage_times();
     phase("dense", nrun);
     const auto st = e.stage_times();
-    std::printf(
-        "SHEARLAB %s threads=%d dense stages: pair+walls %.2f s, links %.2f s, gather+kick %.2f s, "
-        "integrate %.2f s, neighbour %.2f s; rebuilds %lld; dt %g s (limit %g s)\n",
-        label.c_str(), threads, st.pair - st0.pair, st.link - st0.link, st.gather - st0.gather,
-        st.integrate - st0.integrate, st.neighbor - st0.neighbor, static_cast<long long>(e.rebuild_count()),
-        e.info().dt_s, e.info().dt_limit_s);
+    StageTimes dense;
+    dense.pair = st.pair - st0.pair;
+    dense.wall = st.wall - st0.wall;
+    dense.link = st.link - st0.link;
+    dense.gather = st.gather - st0.gather;
+    dense.integrate = st.integrate - st0.integrate;
+    dense.neighbor = st.neighbor - st0.neighbor;
+    std::printf("SHEARLAB %s threads=%d dense stages: %s; rebuilds %lld; dt %g s (limit %g s)\n",
+                label.c_str(), threads, describe(dense).c_str(), static_cast<long long>(e.rebuild_count()),
+                e.info().dt_s, e.info().dt_limit_s);
   } catch (const Error& err) {
     std::fprintf(stderr, "bench_dem: %s\n", err.what());
     return 2;

@@ -104,6 +104,14 @@ struct Engine::Impl {
   std::vector<std::int32_t> wslot;      // N * kWallSlots wall index or -1
   std::vector<double> wpos;             // current wall points (3 per wall), set per force call
   std::vector<std::uint8_t> near_wall;  // bead within r + skin of a wall at the last rebuild
+  /// The walls each bead may touch before the next rebuild (within r + skin
+  /// at the last one), ascending, CSR: a bead at a box wall tries one or
+  /// two walls instead of all of them.
+  std::vector<std::int64_t> wcand_off;
+  std::vector<std::int32_t> wcand;
+  /// Pair force and torque of the beads near a wall, left for the wall pass
+  /// to add (6 per bead), so F[i] receives one sum as if both were one loop.
+  std::vector<double> pair_sum;
   std::vector<double> wall_disp_build;  // group displacements at the last rebuild (3 per group)
   std::vector<Hist> whist;
 
@@ -650,18 +658,42 @@ void Engine::Impl::rebuild(bool sort) {
   bx = x;
   by = y;
   bz = z;
-  // Beads that may touch a wall before the next rebuild (beads and walls
-  // each move less than skin / 2 until then).
-  near_wall.assign(N, 0);
+  // Walls each bead may touch before the next rebuild (beads and walls
+  // each move less than skin / 2 until then). A wall contact slot of a wall
+  // out of reach is freed now: that contact has ended.
   wall_disp_build.assign(3 * groups.size(), 0.0);
   for (std::size_t g = 0; g < groups.size(); ++g)
     for (int a = 0; a < 3; ++a) wall_disp_build[3 * g + a] = groups[g].disp[a];
+  near_wall.assign(N, 0);
+  const std::int64_t nw = static_cast<std::int64_t>(walls.size());
+  const auto in_reach = [&](std::int64_t i, std::int64_t w) {
+    double n[3];
+    return wall_geometry(walls[w], i, n) < rad[i] + skin;
+  };
+  wcand_off.assign(N + 1, 0);
+  pair_sum.resize(6 * static_cast<std::size_t>(N));
+  if (nw > 0) {
 #pragma omp parallel for num_threads(T) schedule(static)
-  for (std::int64_t i = 0; i < N; ++i)
-    for (const auto& w : walls) {
-      double n[3];
-      if (wall_geometry(w, i, n) < rad[i] + skin) near_wall[i] = 1;
+    for (std::int64_t i = 0; i < N; ++i) {
+      std::int64_t c = 0;
+      for (std::int64_t w = 0; w < nw; ++w) c += in_reach(i, w);
+      wcand_off[i + 1] = c;
+      near_wall[i] = c > 0;
+      std::int32_t* slots = &wslot[static_cast<std::size_t>(i) * kWallSlots];
+      for (int q = 0; q < kWallSlots; ++q)
+        if (slots[q] >= 0 && !in_reach(i, slots[q])) slots[q] = -1;
     }
+  }
+  for (std::int64_t i = 0; i < N; ++i) wcand_off[i + 1] += wcand_off[i];
+  wcand.resize(static_cast<std::size_t>(wcand_off[N]));
+  if (nw > 0) {
+#pragma omp parallel for num_threads(T) schedule(static)
+    for (std::int64_t i = 0; i < N; ++i) {
+      std::int64_t k = wcand_off[i];
+      for (std::int64_t w = 0; w < nw && k < wcand_off[i + 1]; ++w)
+        if (in_reach(i, w)) wcand[static_cast<std::size_t>(k++)] = static_cast<std::int32_t>(w);
+    }
+  }
   ++rebuilds;
 }
 
@@ -684,7 +716,7 @@ void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
   const double alpha = sc.local_damping;
   const double h = 0.5 * dt;
   const bool kick = dth > 0;
-  double t_pair = 0, t_link = 0, t_gather = 0;
+  double t_pair = 0, t_wall = 0, t_link = 0, t_gather = 0;
   wpos.resize(3 * nw);
   for (std::size_t w = 0; w < nw; ++w)
     for (int a = 0; a < 3; ++a) wpos[3 * w + a] = walls[w].p[a] + groups[walls[w].group].disp[a];
@@ -724,14 +756,12 @@ void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
       double* __restrict F3 = F[3];
       double* __restrict F4 = F[4];
       double* __restrict F5 = F[5];
-      const WallRt* __restrict wl = walls.data();
-      const double* __restrict wp = wpos.data();
 #pragma omp for schedule(static) nowait
       for (std::int64_t i = 0; i < N; ++i) {
         const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i], mi = mass[i];
         const double vxi = vx[i], vyi = vy[i], vzi = vz[i], wxi = wx[i], wyi = wy[i], wzi = wz[i];
         const double ii = kRoll ? inert[i] + mi * ri * ri : 0.0;
-        const double sqrt_half_mi = std::sqrt(0.5 * mi), sqrt_mi = std::sqrt(mi);
+        const double sqrt_half_mi = std::sqrt(0.5 * mi);
         double fi[3] = {0, 0, 0}, ti[3] = {0, 0, 0};
         for (std::int64_t k = nb_off[i]; k < nb_off[i + 1]; ++k) {
           const std::int32_t j = nb_j[k];
@@ -786,54 +816,15 @@ void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
           F4[j] += -rj * q1 - o.m[1];
           F5[j] += -rj * q2 - o.m[2];
         }
-        // walls
-        if (near_wall[i]) {  // else no wall is within reach until the next rebuild
-          std::int32_t* slots = &wslot[static_cast<std::size_t>(i) * kWallSlots];
-          bool any_slot = false;
-          for (int q = 0; q < kWallSlots; ++q) any_slot = any_slot || slots[q] >= 0;
-          for (std::size_t w = 0; w < nw; ++w) {
-            double n[3];
-            const double d = wall_distance(wl[w], wp + 3 * w, xi, yi, zi, n);
-            if (d >= ri && !any_slot) continue;  // the common case: far from every wall
-            int s = -1;
-            for (int q = 0; q < kWallSlots; ++q)
-              if (slots[q] == static_cast<std::int32_t>(w)) s = q;
-            if (d >= ri) {
-              if (s >= 0) slots[s] = -1;
-              continue;
-            }
-            Hist tmp;
-            Hist* hp = &tmp;
-            if (s < 0) {
-              for (int q = 0; q < kWallSlots && s < 0; ++q)
-                if (slots[q] < 0) s = q;
-              if (s >= 0) {
-                slots[s] = static_cast<std::int32_t>(w);
-                whist[static_cast<std::size_t>(i) * kWallSlots + s] = Hist{};
-              }
-            }
-            if (s >= 0) hp = &whist[static_cast<std::size_t>(i) * kWallSlots + s];
-            const auto& g = groups[walls[w].group];
-            const double vr[3] = {vxi - g.vel[0], vyi - g.vel[1], vzi - g.vel[2]};
-            const double sw[3] = {ri * wxi, ri * wyi, ri * wzi};
-            const double wr[3] = {wxi, wyi, wzi};
-            const CF o = lw.roll ? lw.template force<true>(n, ri - d, vr, sw, wr, sqrt_mi, ri,
-                                                           inert[i] + mi * ri * ri, dth, *hp)
-                                 : lw.template force<false>(n, ri - d, vr, sw, wr, sqrt_mi, ri, 0, dth, *hp);
-            const double Fx = o.fn * n[0] + o.ft[0], Fy = o.fn * n[1] + o.ft[1], Fz = o.fn * n[2] + o.ft[2];
-            const double q0 = n[1] * o.ft[2] - n[2] * o.ft[1], q1 = n[2] * o.ft[0] - n[0] * o.ft[2],
-                         q2 = n[0] * o.ft[1] - n[1] * o.ft[0];
-            fi[0] += Fx;
-            fi[1] += Fy;
-            fi[2] += Fz;
-            ti[0] += -ri * q0 + o.m[0];
-            ti[1] += -ri * q1 + o.m[1];
-            ti[2] += -ri * q2 + o.m[2];
-            double* gg = gb + 3 * walls[w].group;
-            gg[0] -= Fx;
-            gg[1] -= Fy;
-            gg[2] -= Fz;
-          }
+        if (near_wall[i]) {  // the wall pass adds this sum with the wall forces
+          double* ps = pair_sum.data() + 6 * i;
+          ps[0] = fi[0];
+          ps[1] = fi[1];
+          ps[2] = fi[2];
+          ps[3] = ti[0];
+          ps[4] = ti[1];
+          ps[5] = ti[2];
+          continue;
         }
         F0[i] += fi[0];
         F1[i] += fi[1];
@@ -844,6 +835,83 @@ void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
       }
     }
     const double t1 = t == 0 ? now_s() : 0;
+    // --- wall contacts of the beads near a wall, the walls within reach
+    // only. The same static schedule as the pair pass gives each bead to
+    // the same thread, so F[i] gets the same sum in the same order as if
+    // the walls were part of the pair loop.
+    if (!walls.empty()) {
+      double* __restrict F0 = F[0];
+      double* __restrict F1 = F[1];
+      double* __restrict F2 = F[2];
+      double* __restrict F3 = F[3];
+      double* __restrict F4 = F[4];
+      double* __restrict F5 = F[5];
+      const WallRt* __restrict wl = walls.data();
+      const double* __restrict wp = wpos.data();
+#pragma omp for schedule(static) nowait
+      for (std::int64_t i = 0; i < N; ++i) {
+        if (!near_wall[i]) continue;  // no wall within reach until the next rebuild
+        const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i], mi = mass[i];
+        const double vxi = vx[i], vyi = vy[i], vzi = vz[i], wxi = wx[i], wyi = wy[i], wzi = wz[i];
+        const double sqrt_mi = std::sqrt(mi);
+        const double* ps = pair_sum.data() + 6 * i;
+        double fi[3] = {ps[0], ps[1], ps[2]}, ti[3] = {ps[3], ps[4], ps[5]};
+        std::int32_t* slots = &wslot[static_cast<std::size_t>(i) * kWallSlots];
+        bool any_slot = false;
+        for (int q = 0; q < kWallSlots; ++q) any_slot = any_slot || slots[q] >= 0;
+        for (std::int64_t c = wcand_off[i]; c < wcand_off[i + 1]; ++c) {
+          const std::size_t w = static_cast<std::size_t>(wcand[static_cast<std::size_t>(c)]);
+          double n[3];
+          const double d = wall_distance(wl[w], wp + 3 * w, xi, yi, zi, n);
+          if (d >= ri && !any_slot) continue;  // the common case: far from every wall
+          int s = -1;
+          for (int q = 0; q < kWallSlots; ++q)
+            if (slots[q] == static_cast<std::int32_t>(w)) s = q;
+          if (d >= ri) {
+            if (s >= 0) slots[s] = -1;
+            continue;
+          }
+          Hist tmp;
+          Hist* hp = &tmp;
+          if (s < 0) {
+            for (int q = 0; q < kWallSlots && s < 0; ++q)
+              if (slots[q] < 0) s = q;
+            if (s >= 0) {
+              slots[s] = static_cast<std::int32_t>(w);
+              whist[static_cast<std::size_t>(i) * kWallSlots + s] = Hist{};
+            }
+          }
+          if (s >= 0) hp = &whist[static_cast<std::size_t>(i) * kWallSlots + s];
+          const auto& g = groups[walls[w].group];
+          const double vr[3] = {vxi - g.vel[0], vyi - g.vel[1], vzi - g.vel[2]};
+          const double sw[3] = {ri * wxi, ri * wyi, ri * wzi};
+          const double wr[3] = {wxi, wyi, wzi};
+          const CF o = lw.roll ? lw.template force<true>(n, ri - d, vr, sw, wr, sqrt_mi, ri,
+                                                         inert[i] + mi * ri * ri, dth, *hp)
+                               : lw.template force<false>(n, ri - d, vr, sw, wr, sqrt_mi, ri, 0, dth, *hp);
+          const double Fx = o.fn * n[0] + o.ft[0], Fy = o.fn * n[1] + o.ft[1], Fz = o.fn * n[2] + o.ft[2];
+          const double q0 = n[1] * o.ft[2] - n[2] * o.ft[1], q1 = n[2] * o.ft[0] - n[0] * o.ft[2],
+                       q2 = n[0] * o.ft[1] - n[1] * o.ft[0];
+          fi[0] += Fx;
+          fi[1] += Fy;
+          fi[2] += Fz;
+          ti[0] += -ri * q0 + o.m[0];
+          ti[1] += -ri * q1 + o.m[1];
+          ti[2] += -ri * q2 + o.m[2];
+          double* gg = gb + 3 * walls[w].group;
+          gg[0] -= Fx;
+          gg[1] -= Fy;
+          gg[2] -= Fz;
+        }
+        F0[i] += fi[0];
+        F1[i] += fi[1];
+        F2[i] += fi[2];
+        F3[i] += ti[0];
+        F4[i] += ti[1];
+        F5[i] += ti[2];
+      }
+    }
+    const double t2 = t == 0 ? now_s() : 0;
     // --- chain links (the paper's I-links) and bending, positions only
     const std::int64_t nl = static_cast<std::int64_t>(link_a.size());
 #pragma omp for schedule(static) nowait
@@ -884,7 +952,7 @@ void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
         F[k][b] -= fa[k] + fc[k];
       }
     }
-    const double t2 = t == 0 ? now_s() : 0;
+    const double t3 = t == 0 ? now_s() : 0;
 #pragma omp barrier
     // --- deterministic gather (fixed thread order), gravity, local damping, second kick
 #pragma omp for schedule(static) nowait  // the region's end is the barrier
@@ -923,8 +991,9 @@ void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
     }
     if (t == 0) {
       t_pair = t1 - t0;
-      t_link = t2 - t1;
-      t_gather = now_s() - t2;
+      t_wall = t2 - t1;
+      t_link = t3 - t2;
+      t_gather = now_s() - t3;
     }
   }
   for (std::size_t g = 0; g < G; ++g)
@@ -934,6 +1003,7 @@ void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
       groups[g].force[a] = s;
     }
   times.pair += t_pair;
+  times.wall += t_wall;
   times.link += t_link;
   times.gather += t_gather;
 }
@@ -1359,7 +1429,9 @@ Snapshot Engine::snapshot() const {
 
 namespace {
 
-constexpr std::int64_t kCheckpointLayout = 2;  // 1: positional /d0../d25, /i0../i11, 26-double group records
+// 1: positional /d0../d25, /i0../i11, 26-double group records; 2: by name;
+// 3: + the walls within each bead's reach (walls/reach_offsets, walls/reach).
+constexpr std::int64_t kCheckpointLayout = 3;
 
 std::vector<double> flatten(const std::vector<Hist>& h) {
   std::vector<double> v(h.size() * LawRt::kHistory);
@@ -1467,6 +1539,8 @@ void Engine::save_state(core::H5File& f, const std::string& g) const {
   f.write(g + "/beads/wall_slots", m.wslot);
   f.write(g + "/beads/wall_history", flatten(m.whist));
   f.write(g + "/beads/near_wall", m.near_wall);
+  f.write(g + "/walls/reach_offsets", m.wcand_off);
+  f.write(g + "/walls/reach", m.wcand);
   f.write(g + "/neighbors/offsets", m.nb_off);
   f.write(g + "/neighbors/j", m.nb_j);
   f.write(g + "/neighbors/active", m.active);
@@ -1516,6 +1590,9 @@ void Engine::load_state(const core::H5File& f, const std::string& g) {
   m.wslot = r.read<std::int32_t>("beads/wall_slots", slots);
   m.whist = unflatten(r.read<double>("beads/wall_history", slots * LawRt::kHistory));
   m.near_wall = r.read<std::uint8_t>("beads/near_wall", m.N);
+  m.wcand_off = r.read<std::int64_t>("walls/reach_offsets", m.N + 1);
+  m.wcand = r.read<std::int32_t>("walls/reach", m.wcand_off.back());
+  m.pair_sum.resize(6 * static_cast<std::size_t>(m.N));
   m.nb_off = r.read<std::int64_t>("neighbors/offsets", m.N + 1);
   const std::int64_t pairs = m.nb_off.back();
   m.nb_j = r.read<std::int32_t>("neighbors/j", pairs);

@@ -540,30 +540,37 @@ void Engine::Impl::sort_beads(std::vector<std::int32_t>& inv) {
 }
 
 void Engine::Impl::rebuild(bool sort) {
-  // Carry the history of touching pairs across the rebuild.
-  struct Entry {
-    std::int32_t a, b;
-    Hist h;
-  };
-  std::vector<Entry> old;
-  {
-    // collected per thread over contiguous blocks, then joined in order
-    const std::int64_t nl = static_cast<std::int64_t>(nb_off.size()) - 1;
-    std::vector<std::vector<Entry>> part(T);
-#pragma omp parallel num_threads(T)
-    {
-      auto& mine = part[omp_get_thread_num()];
-#pragma omp for schedule(static)
-      for (std::int64_t i = 0; i < nl; ++i)
-        for (std::int64_t k = nb_off[i]; k < nb_off[i + 1]; ++k)
-          if (active[k]) mine.push_back({static_cast<std::int32_t>(i), nb_j[k], hist[k]});
-    }
-    std::size_t total = 0;
-    for (const auto& p : part) total += p.size();
-    old.reserve(total);
-    for (const auto& p : part) old.insert(old.end(), p.begin(), p.end());
-  }
+  // The history of touching pairs is carried across the rebuild from a
+  // source list in CSR form, sorted by (i, j): without a re-sort that is the
+  // old list itself (no copy); after a re-sort, its touching entries renamed
+  // to the new order and sorted.
+  std::vector<std::int64_t> src_off;
+  std::vector<std::int32_t> src_j;
+  std::vector<Hist> src_h;
+  std::vector<std::uint8_t> src_active;  // empty: every source entry touches
   if (sort) {
+    struct Entry {
+      std::int32_t a, b;
+      Hist h;
+    };
+    std::vector<Entry> old;
+    {
+      // collected per thread over contiguous blocks, then joined in order
+      const std::int64_t nl = static_cast<std::int64_t>(nb_off.size()) - 1;
+      std::vector<std::vector<Entry>> part(T);
+#pragma omp parallel num_threads(T)
+      {
+        auto& mine = part[omp_get_thread_num()];
+#pragma omp for schedule(static)
+        for (std::int64_t i = 0; i < nl; ++i)
+          for (std::int64_t k = nb_off[i]; k < nb_off[i + 1]; ++k)
+            if (active[k]) mine.push_back({static_cast<std::int32_t>(i), nb_j[k], hist[k]});
+      }
+      std::size_t total = 0;
+      for (const auto& p : part) total += p.size();
+      old.reserve(total);
+      for (const auto& p : part) old.insert(old.end(), p.begin(), p.end());
+    }
     if (where.size() != static_cast<std::size_t>(N)) where.assign(N, 0);
     std::vector<std::int32_t> inv;
     sort_beads(inv);
@@ -580,23 +587,38 @@ void Engine::Impl::rebuild(bool sort) {
     }
     std::sort(old.begin(), old.end(),
               [](const Entry& p, const Entry& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; });
+    src_off.assign(N + 1, 0);
+    for (const auto& e : old) ++src_off[e.a + 1];
+    for (std::int64_t i = 0; i < N; ++i) src_off[i + 1] += src_off[i];
+    src_j.resize(old.size());
+    src_h.resize(old.size());
+    for (std::size_t k = 0; k < old.size(); ++k) {
+      src_j[k] = old[k].b;
+      src_h[k] = old[k].h;
+    }
+  } else if (static_cast<std::int64_t>(nb_off.size()) == N + 1) {
+    src_off.swap(nb_off);
+    src_j.swap(nb_j);
+    src_h.swap(hist);
+    src_active.swap(active);
+  } else {
+    src_off.assign(N + 1, 0);  // the first build: nothing to carry
   }
   bin();
-  std::vector<std::int64_t> eoff(N + 1, 0);
-  for (const auto& e : old) ++eoff[e.a + 1];
-  for (std::int64_t i = 0; i < N; ++i) eoff[i + 1] += eoff[i];
 
   const double skin = sc.neighbor.skin_m;
   std::vector<std::vector<std::int32_t>> tj(T);
   std::vector<std::vector<Hist>> th(T);
   std::vector<std::vector<std::uint8_t>> ta(T);
-  std::vector<std::int64_t> count(N, 0);
+  std::vector<std::int64_t> first_i(T + 1, N);  // the first bead of each thread's block
+  nb_off.assign(N + 1, 0);
 #pragma omp parallel num_threads(T)
   {
     const int t = omp_get_thread_num();
     std::vector<std::int32_t> cand;
 #pragma omp for schedule(static)
     for (std::int64_t i = 0; i < N; ++i) {
+      if (first_i[t] == N) first_i[t] = i;
       cand.clear();
       const int c0 = cell_of(i, 0), c1 = cell_of(i, 1), c2 = cell_of(i, 2);
       for (int dz = -1; dz <= 1; ++dz) {
@@ -627,13 +649,14 @@ void Engine::Impl::rebuild(bool sort) {
         }
       }
       std::sort(cand.begin(), cand.end());
-      count[i] = static_cast<std::int64_t>(cand.size());
-      std::int64_t e = eoff[i];
+      nb_off[i + 1] = static_cast<std::int64_t>(cand.size());
+      std::int64_t e = src_off[i];
+      const std::int64_t e_end = src_off[i + 1];
       for (const auto j : cand) {
-        while (e < eoff[i + 1] && old[e].b < j) ++e;
+        while (e < e_end && src_j[e] < j) ++e;
         tj[t].push_back(j);
-        if (e < eoff[i + 1] && old[e].b == j) {
-          th[t].push_back(old[e].h);
+        if (e < e_end && src_j[e] == j && (src_active.empty() || src_active[e])) {
+          th[t].push_back(src_h[e]);
           ta[t].push_back(1);
         } else {
           th[t].push_back(Hist{});
@@ -641,23 +664,28 @@ void Engine::Impl::rebuild(bool sort) {
         }
       }
     }
+    // The list in bead order: each thread holds a contiguous, ordered block
+    // of beads (static schedule) and copies it to its place.
+#pragma omp single
+    {
+      for (std::int64_t i = 0; i < N; ++i) nb_off[i + 1] += nb_off[i];
+      nb_j.resize(static_cast<std::size_t>(nb_off[N]));
+      hist.resize(static_cast<std::size_t>(nb_off[N]));
+      active.resize(static_cast<std::size_t>(nb_off[N]));
+    }
+    if (!tj[t].empty()) {
+      const std::int64_t at = nb_off[first_i[t]];
+      std::copy(tj[t].begin(), tj[t].end(), nb_j.begin() + at);
+      std::copy(th[t].begin(), th[t].end(), hist.begin() + at);
+      std::copy(ta[t].begin(), ta[t].end(), active.begin() + at);
+    }
+#pragma omp for schedule(static) nowait
+    for (std::int64_t i = 0; i < N; ++i) {
+      bx[i] = x[i];
+      by[i] = y[i];
+      bz[i] = z[i];
+    }
   }
-  nb_off.assign(N + 1, 0);
-  for (std::int64_t i = 0; i < N; ++i) nb_off[i + 1] = nb_off[i] + count[i];
-  nb_j.clear();
-  hist.clear();
-  active.clear();
-  nb_j.reserve(nb_off[N]);
-  hist.reserve(nb_off[N]);
-  active.reserve(nb_off[N]);
-  for (int t = 0; t < T; ++t) {  // static schedule: thread t holds a contiguous, ordered block of i
-    nb_j.insert(nb_j.end(), tj[t].begin(), tj[t].end());
-    hist.insert(hist.end(), th[t].begin(), th[t].end());
-    active.insert(active.end(), ta[t].begin(), ta[t].end());
-  }
-  bx = x;
-  by = y;
-  bz = z;
   // Walls each bead may touch before the next rebuild (beads and walls
   // each move less than skin / 2 until then). A wall contact slot of a wall
   // out of reach is freed now: that contact has ended.

@@ -59,11 +59,13 @@ std::vector<std::pair<std::string, std::vector<double>>> record(const Engine& e,
 
 class EngineGolden : public ::testing::TestWithParam<std::string> {};
 
-TEST_P(EngineGolden, ReproducesTheRecordedStatesBitForBitOnOneThread) {
+// At the file's thread count ("threads", default 1): the force sums are
+// gathered in a fixed thread order, so a run is bit for bit at a given count.
+TEST_P(EngineGolden, ReproducesTheRecordedStatesBitForBitAtItsThreadCount) {
   const std::string file = golden::path(GetParam());
   core::Json g = core::load_json_file(file);
   Scene scene = scene_from_json(g["scene"]);
-  scene.threads = 1;
+  scene.threads = g.contains("threads") ? g["threads"].get<int>() : 1;
   Engine e(scene);
   const auto at = g["record_at_steps"].get<std::vector<std::int64_t>>();
   const auto state_at = g["state_at_steps"].get<std::vector<std::int64_t>>();
@@ -96,7 +98,7 @@ TEST_P(EngineGolden, ReproducesTheRecordedStatesBitForBitOnOneThread) {
 INSTANTIATE_TEST_SUITE_P(Dem, EngineGolden,
                          ::testing::Values("two_beads_head_on", "two_beads_oblique_friction",
                                            "bead_tripod_rolling", "bead_wall", "chain_triple_bent",
-                                           "settle_1000"),
+                                           "settle_1000", "settle_1000_two_threads"),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

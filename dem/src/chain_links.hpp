@@ -38,16 +38,17 @@ struct ChainLinkLaw {
 
   /// Scalar force (> 0 compressive, < 0 tensile) of a loaded link with
   /// centre separation d = x_a - x_b (length s, radii sum rs), relative
-  /// velocity dv = v_a - v_b and reduced mass meff; n receives d / s. The
-  /// force on a is force * n, on b its opposite.
-  double force(const double* d, double s, double rs, const double* dv, double meff, double* n) const {
+  /// velocity dv = v_a - v_b and sqrt_meff, the root of the reduced mass
+  /// (fixed per link: the step passes it precomputed); n receives d / s.
+  /// The force on a is force * n, on b its opposite.
+  double force(const double* d, double s, double rs, const double* dv, double sqrt_meff, double* n) const {
     const double inv = 1.0 / s;
     n[0] = d[0] * inv;
     n[1] = d[1] * inv;
     n[2] = d[2] * inv;
     const double vn = dv[0] * n[0] + dv[1] * n[1] + dv[2] * n[2];
-    if (s < rs) return kn * (rs - s) - cn_coef * std::sqrt(meff) * vn;  // touching: compressive link force
-    return -k_link * (s - rs - gap) - cl_coef * std::sqrt(meff) * vn;   // taut: tensile spring
+    if (s < rs) return kn * (rs - s) - cn_coef * sqrt_meff * vn;  // touching: compressive link force
+    return -k_link * (s - rs - gap) - cl_coef * sqrt_meff * vn;   // taut: tensile spring
   }
 
   /// The links' and bends' limits on the time step for the lightest bead

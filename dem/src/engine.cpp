@@ -116,6 +116,7 @@ struct Engine::Impl {
   std::vector<Hist> whist;
 
   std::vector<std::int32_t> link_a, link_b;          // internal indices
+  std::vector<double> link_sqrt_meff;                // sqrt of each link's reduced mass (masses are fixed)
   std::vector<std::int32_t> bend_a, bend_b, bend_c;  // internal indices
   ChainLinkLaw lk;                                   // links and bends
 
@@ -300,6 +301,11 @@ void Engine::Impl::setup_chains() {
         bend_c.push_back(static_cast<std::int32_t>(b));
       }
     }
+  }
+  link_sqrt_meff.resize(link_a.size());
+  for (std::size_t l = 0; l < link_a.size(); ++l) {
+    const auto a = link_a[l], b = link_b[l];
+    link_sqrt_meff[l] = std::sqrt(mass[a] * mass[b] / (mass[a] + mass[b]));
   }
   info.chains = lists.size();
   info.links = link_a.size();
@@ -953,7 +959,7 @@ void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
       if (lk.loaded(s, rs)) {
         const double d[3] = {dx, dy, dz}, dv[3] = {vx[a] - vx[b], vy[a] - vy[b], vz[a] - vz[b]};
         double n[3];
-        const double fn = lk.force(d, s, rs, dv, mass[a] * mass[b] / (mass[a] + mass[b]), n);
+        const double fn = lk.force(d, s, rs, dv, link_sqrt_meff[l], n);
         F[0][a] += fn * n[0];
         F[1][a] += fn * n[1];
         F[2][a] += fn * n[2];
@@ -1306,7 +1312,7 @@ std::vector<LinkRecord> Engine::links() const {
     if (m.lk.loaded(s, rs)) {
       const double d[3] = {dx, dy, dz}, dv[3] = {m.vx[a] - m.vx[b], m.vy[a] - m.vy[b], m.vz[a] - m.vz[b]};
       double n[3];
-      r.force_N = m.lk.force(d, s, rs, dv, m.mass[a] * m.mass[b] / (m.mass[a] + m.mass[b]), n);
+      r.force_N = m.lk.force(d, s, rs, dv, m.link_sqrt_meff[l], n);
     }
     out.push_back(r);
   }

@@ -86,6 +86,10 @@ int main(int argc, char** argv) {
   int threads = 1;
   long nset = 30000, nrun = 20000;
   double mu_r = 0;
+  // --configured-zero: the same scene with rolling resistance, local damping
+  // and a servo-driven wall group configured but zero or out of reach, to
+  // show that a feature a scene does not use costs nothing.
+  bool configured_zero = false;
   std::string state;  // --state FILE: reuse a settled state (skips the settle phase when FILE exists)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -112,10 +116,12 @@ int main(int argc, char** argv) {
       mu_r = std::stod(next());
     else if (a == "--state")
       state = next();
+    else if (a == "--configured-zero")
+      configured_zero = true;
     else {
       std::fprintf(stderr,
                    "usage: bench_dem --spheres FILE | --chains FILE [--unlinked] [--threads N] "
-                   "[--settle N] [--dense N] [--mu-r X]\n");
+                   "[--settle N] [--dense N] [--mu-r X] [--configured-zero] [--state FILE]\n");
       return 2;
     }
   }
@@ -155,6 +161,24 @@ int main(int argc, char** argv) {
     plane(1, 0, 1);
     plane(1, L, -1);
     plane(2, 0, 1);
+    if (configured_zero) {
+      s.contact.kr_Nm_rad = 1e-3;  // a rolling spring, but mu_r = 0: no rolling torque
+      s.contact.rolling_damping_ratio = 0.3;
+      s.local_damping = 0.0;
+      WallGroup g;  // a servo lid 1 m above the box: never within reach, target 0 N
+      g.name = "lid";
+      g.mode = GroupMode::Servo;
+      g.servo_axis = {0, 0, -1};
+      g.servo_target_force_N = 0.0;
+      s.groups.push_back(g);
+      Wall w;
+      w.type = WallType::Rect;
+      w.point_m = {0.03, 0.03, 1.0};
+      w.half_u_m = {0.03, 0, 0};
+      w.half_v_m = {0, 0.03, 0};
+      w.group = "lid";
+      s.walls.push_back(w);
+    }
     if (!spheres.empty())
       read_spheres(spheres, s);
     else if (!chains.empty())
@@ -165,8 +189,10 @@ int main(int argc, char** argv) {
     }
     Engine e(s);
     const double N = static_cast<double>(e.size());
-    const std::string label =
-        !chains.empty() ? (linked ? "chains" : "unlinked") : (mu_r > 0 ? "roll" : "hooke");
+    const std::string label = !chains.empty() ? (linked ? "chains" : "unlinked")
+                                              : (mu_r > 0          ? "roll"
+                                                 : configured_zero ? "hooke_configured_zero"
+                                                                   : "hooke");
     auto cpu_s = [] {
       rusage u;
       getrusage(RUSAGE_SELF, &u);

@@ -71,6 +71,9 @@ if have liggghts; then
   run liggghts_hooke_np1 liggghts -in in.liggghts_hooke "${V[@]}" -var ROLL 0 -log none
   run liggghts_hooke_np2 "${MPI[@]}" liggghts -in in.liggghts_hooke "${V[@]}" -var ROLL 0 -log none
 fi
+# 1b. features configured but zero (rolling spring with mu_r = 0, a servo lid out of reach): must cost nothing
+run shearlab_hooke_configured_zero_t1 "$B" --spheres spheres.txt --threads 1 --settle "$NSET" --dense "$NRUN" \
+  --configured-zero
 # 2. rolling resistance
 run shearlab_roll_t1 "$B" --spheres spheres.txt --threads 1 --settle "$NSET" --dense "$NRUN" --mu-r 0.1
 run shearlab_roll_t2 "$B" --spheres spheres.txt --threads 2 --settle "$NSET" --dense "$NRUN" --mu-r 0.1
@@ -116,6 +119,9 @@ def dense(t): return rows.get(t, ((None, None), 0, 0))[0][1]
 for c, (a, b) in (('1 core', ('shearlab_chains_t1', 'shearlab_unlinked_t1')), ('2 cores', ('shearlab_chains_t2', 'shearlab_unlinked_t2'))):
     if dense(a) and dense(b):
         print('chains cost vs unlinked (dense, %s): %.2fx' % (c, dense(b) / dense(a)))
+if dense('shearlab_hooke_t1') and dense('shearlab_hooke_configured_zero_t1'):
+    print('features configured but zero vs plain spheres (dense, 1 core): %.3fx the plain rate'
+          % (dense('shearlab_hooke_configured_zero_t1') / dense('shearlab_hooke_t1')))
 best = max([v for v in (dense('lammps_hooke_np2'), dense('liggghts_hooke_np2')) if v] or [0])
 if best and dense('shearlab_hooke_t2'):
     print('dense, 2 cores: shearlab / best anchor = %.2f' % (dense('shearlab_hooke_t2') / best))

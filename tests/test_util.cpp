@@ -1,9 +1,13 @@
 #include "test_util.hpp"
 
+#include <sys/mount.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -28,6 +32,51 @@ std::string slurp(const std::string& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+SmallDisk::SmallDisk(const std::string& size) : path_(dir_ / "disk"), size_(size) {
+  std::filesystem::create_directories(path_);
+  if (mount("tmpfs", path_.c_str(), "tmpfs", 0, ("size=" + size_).c_str()) != 0)
+    why_ = std::string("cannot mount a tmpfs here (needs root): ") + std::strerror(errno);
+  else
+    mounted_ = true;
+}
+
+SmallDisk::~SmallDisk() {
+  if (mounted_) umount2(path_.c_str(), MNT_DETACH);
+}
+
+void SmallDisk::fill_leaving(std::size_t free_bytes) {
+  std::FILE* f = std::fopen((path_ + "/fill").c_str(), "ab");
+  if (!f) return;
+  struct statvfs st {};
+  if (free_bytes > 0 && statvfs(path_.c_str(), &st) == 0) {
+    const std::size_t avail = st.f_bavail * st.f_frsize;
+    if (avail > free_bytes) {
+      const std::vector<char> zeros(avail - free_bytes, 0);
+      std::fwrite(zeros.data(), 1, zeros.size(), f);
+    }
+  } else {
+    // Until the disk refuses (then not even one more page fits).
+    const std::vector<char> page(4096, 0);
+    while (std::fwrite(page.data(), 1, page.size(), f) == page.size() && std::fflush(f) == 0) {
+    }
+  }
+  std::fclose(f);
+}
+
+void SmallDisk::free_space() { std::remove((path_ + "/fill").c_str()); }
+
+bool SmallDisk::remount_read_only(bool read_only) {
+  const unsigned long flags = MS_REMOUNT | (read_only ? MS_RDONLY : 0);
+  return mount("tmpfs", path_.c_str(), "tmpfs", flags, ("size=" + size_).c_str()) == 0;
+}
+
+std::vector<std::string> SmallDisk::temporaries() const {
+  std::vector<std::string> out;
+  for (const auto& e : std::filesystem::directory_iterator(path_))
+    if (e.path().filename().string().rfind(".tmp-", 0) == 0) out.push_back(e.path().string());
+  return out;
 }
 
 RunResult run_cli(const std::string& args) { return run_shell(cli() + " " + args); }

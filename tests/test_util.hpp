@@ -1,5 +1,6 @@
 // Helpers shared by the tests: paths to the source tree, the bundled test
-// data (tests/data, see its PROVENANCE.md) and the built CLI, temporary folders, and running the CLI capturing its output.
+// data (tests/data, see its PROVENANCE.md) and the built CLI, temporary folders, and running the CLI
+// capturing its output.
 #pragma once
 
 #include <string>
@@ -46,6 +47,35 @@ inline std::string system_python() { return "/usr/bin/python3"; }
 std::string h5py_unavailable();
 /// Runs tests/xdmf_check.py on the given .xdmf/.xmf files (quoted here).
 RunResult check_xdmf(const std::vector<std::string>& files);
+
+/// A small tmpfs mounted on a fresh folder, for full-disk and read-only
+/// tests. Mounting needs root (CI runs as root): where it is not allowed,
+/// ok() is false and why() says why, for GTEST_SKIP.
+class SmallDisk {
+ public:
+  explicit SmallDisk(const std::string& size = "1m");
+  ~SmallDisk();
+  SmallDisk(const SmallDisk&) = delete;
+  SmallDisk& operator=(const SmallDisk&) = delete;
+  bool ok() const { return mounted_; }
+  const std::string& why() const { return why_; }
+  const std::string& path() const { return path_; }
+  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
+  /// Fills the disk so that about free_bytes remain (0: completely full).
+  void fill_leaving(std::size_t free_bytes);
+  /// Removes what fill_leaving() wrote.
+  void free_space();
+  /// Remounts the disk read-only (true) or read-write (false).
+  bool remount_read_only(bool read_only);
+  /// Files directly on the disk whose name starts with ".tmp-" (what a
+  /// failed atomic write would leave).
+  std::vector<std::string> temporaries() const;
+
+ private:
+  TempDir dir_;
+  std::string path_, size_, why_;
+  bool mounted_ = false;
+};
 
 /// True if the file exists.
 bool exists(const std::string& path);

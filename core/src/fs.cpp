@@ -1,11 +1,12 @@
 #include "shearlab/core/fs.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <filesystem>
-#include <fstream>
 
 #include "shearlab/core/error.hpp"
 
@@ -82,19 +83,69 @@ AtomicPath::~AtomicPath() {
 void AtomicPath::commit() {
   std::error_code ec;
   fs::rename(temp_, final_, ec);
-  if (ec) throw OutputError("cannot move '" + temp_ + "' to '" + final_ + "': " + ec.message());
+  // Named for what the user asked for: the temporary is gone with the object.
+  if (ec)
+    throw OutputError("cannot publish '" + final_ + "' (" + write_failure_reason(ec.value()) +
+                      "): nothing was published");
   committed_ = true;
 }
 
-void write_text_atomic(const std::string& path, const std::string& text) {
-  AtomicPath out(path);
-  {
-    std::ofstream f(out.temp(), std::ios::binary);
-    f << text;
-    if (!f) throw OutputError("cannot write '" + path + "' (disk full or no permission?)");
+std::string write_failure_reason(int err) {
+  switch (err) {
+    case ENOSPC:
+    case EDQUOT:
+      return "disk full";
+    case EROFS:
+      return "read-only file system";
+    case EACCES:
+    case EPERM:
+      return "no permission";
+    case ENAMETOOLONG:
+      return "file name too long";
+    case EISDIR:
+      return "a folder is in the way";
+    case ENOENT:
+    case ENOTDIR:
+      return "its folder does not exist";
+    default:
+      return "disk full or no permission?";
   }
+}
+
+void write_file_checked(const std::string& path, const std::string& bytes) {
+  // POSIX calls rather than a stream: each write and the close report their
+  // errno (a stream's close in a destructor reports nothing).
+  int err = 0;
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd < 0) {
+    err = errno;
+  } else {
+    const char* p = bytes.data();
+    std::size_t left = bytes.size();
+    while (left > 0 && err == 0) {
+      const ssize_t n = ::write(fd, p, left);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        err = n < 0 ? errno : ENOSPC;
+      } else {
+        p += n;
+        left -= static_cast<std::size_t>(n);
+      }
+    }
+    if (::close(fd) != 0 && err == 0) err = errno;
+  }
+  if (err != 0)
+    throw OutputError("cannot write '" + published_path(path) + "' (" + write_failure_reason(err) +
+                      "): nothing was published");
+}
+
+void write_bytes_atomic(const std::string& path, const std::string& bytes) {
+  AtomicPath out(path);
+  write_file_checked(out.temp(), bytes);
   out.commit();
 }
+
+void write_text_atomic(const std::string& path, const std::string& text) { write_bytes_atomic(path, text); }
 
 bool natural_less(const std::string& a, const std::string& b) {
   std::size_t i = 0, j = 0;

@@ -3,6 +3,7 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <ctime>
 #include <numeric>
@@ -110,11 +111,15 @@ H5File H5File::create(const std::string& path) {
   std::FILE* probe = std::fopen(path.c_str(), "rb");
   const bool existed = probe != nullptr;
   if (probe) std::fclose(probe);
+  errno = 0;
   hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (id < 0) {
+    // The library's open() leaves its errno: say which of the usual causes it was.
+    const int err = errno;
     if (!existed) std::remove(path.c_str());  // a full disk can leave an empty file behind
-    throw OutputError("cannot create HDF5 file '" + published_path(path) +
-                      "': check the folder exists and is writable and the disk is not full");
+    throw OutputError("cannot create HDF5 file '" + published_path(path) + "' (" +
+                      (err ? write_failure_reason(err) : std::string("disk full or no permission?")) +
+                      "): nothing was published");
   }
   return H5File(id, path, true);
 }
@@ -180,7 +185,9 @@ void H5File::create_group(const std::string& group_path) {
   Handle lcpl(H5Pcreate(H5P_LINK_CREATE));
   H5Pset_create_intermediate_group(lcpl.get(), 1);
   Handle g(H5Gcreate2(id_, group_path.c_str(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT));
-  if (!g.ok()) throw OutputError("cannot create group " + group_path + " in '" + path_ + "'");
+  if (!g.ok())
+    throw OutputError("cannot create group " + group_path + " in '" + published_path(path_) +
+                      "' (disk full or no permission?)");
 }
 
 std::vector<std::string> H5File::list(const std::string& group_path) const {
@@ -230,7 +237,8 @@ void write_dataset(hid_t file, const std::string& file_path, const std::string& 
   Handle ds(
       H5Dcreate2(file, path.c_str(), native_type<T>(), space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT));
   if (!ds.ok() || H5Dwrite(ds.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) < 0)
-    throw OutputError("cannot write dataset " + path + " to '" + file_path + "'");
+    throw OutputError("cannot write dataset " + path + " to '" + published_path(file_path) +
+                      "' (disk full or no permission?)");
 }
 
 template <class T>
@@ -282,7 +290,8 @@ void H5File::write(const std::string& path, const std::vector<std::string>& data
   std::vector<const char*> ptrs;
   for (const auto& s : data) ptrs.push_back(s.c_str());
   if (!ds.ok() || (n > 0 && H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0))
-    throw OutputError("cannot write dataset " + path + " to '" + path_ + "'");
+    throw OutputError("cannot write dataset " + path + " to '" + published_path(path_) +
+                      "' (disk full or no permission?)");
 }
 
 std::vector<double> H5File::read_double(const std::string& p, std::vector<std::size_t>* d) const {
@@ -393,7 +402,8 @@ void H5File::write_table(const std::string& path, const std::vector<std::string>
   Handle ds(H5Dcreate2(id_, path.c_str(), type.get(), space.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT));
   if (!ds.ok() ||
       (rows > 0 && H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, packed.data()) < 0))
-    throw OutputError("cannot write table " + path + " to '" + path_ + "'");
+    throw OutputError("cannot write table " + path + " to '" + published_path(path_) +
+                      "' (disk full or no permission?)");
   set_attr(path, "columns", names);
   set_attr(path, "units", units);
 }
@@ -444,7 +454,9 @@ void H5File::append_rows(const std::string& path, const std::vector<double>& row
     H5Pset_chunk(dcpl.get(), 2, chunk);
     Handle ds(
         H5Dcreate2(id_, path.c_str(), H5T_NATIVE_DOUBLE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT));
-    if (!ds.ok()) throw OutputError("cannot create table " + path + " in '" + path_ + "'");
+    if (!ds.ok())
+      throw OutputError("cannot create table " + path + " in '" + published_path(path_) +
+                        "' (disk full or no permission?)");
   }
   if (add == 0) return;
   Handle ds(H5Dopen2(id_, path.c_str(), H5P_DEFAULT));
@@ -462,7 +474,8 @@ void H5File::append_rows(const std::string& path, const std::vector<double>& row
   H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr);
   Handle mem(H5Screate_simple(2, count, nullptr));
   if (H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, mem.get(), space.get(), H5P_DEFAULT, rows.data()) < 0)
-    throw OutputError("cannot append to table " + path + " in '" + path_ + "'");
+    throw OutputError("cannot append to table " + path + " in '" + published_path(path_) +
+                      "' (disk full or no permission?)");
 }
 
 namespace {
@@ -474,7 +487,8 @@ void write_attr(hid_t file, const std::string& file_path, const std::string& obj
   Handle a(
       H5Acreate_by_name(file, obj.c_str(), name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
   if (!a.ok() || H5Awrite(a.get(), type, buf) < 0)
-    throw OutputError("cannot write attribute " + obj + "@" + name + " to '" + file_path + "'");
+    throw OutputError("cannot write attribute " + obj + "@" + name + " to '" + published_path(file_path) +
+                      "' (disk full or no permission?)");
 }
 
 }  // namespace

@@ -504,22 +504,40 @@ void Figure::Impl::draw(plstream& pls, const Layout& l, double page_w, double pa
 
 namespace {
 
-// One replay of all panels onto a device; the caller holds the lock.
-void replay(const std::vector<const Figure::Impl*>& panels, int columns, double cell_w, double cell_h,
-            const char* device, const std::string& path) {
-  // PLplot exits the process when it cannot open its file, so check first.
-  {
-    std::FILE* f = std::fopen(path.c_str(), "wb");
-    if (!f) throw OutputError("cannot write figure '" + path + "'");
-    std::fclose(f);
+// A FILE* that collects what PLplot writes into a string: the figure is
+// drawn in memory and written to disk in one checked write, so a full disk
+// is our one-line error instead of a silent short file (the cairo drivers
+// ignore their write errors) or libpng's own message.
+struct MemoryFile {
+  std::string bytes;
+  bool closed = false;
+  static ssize_t write(void* cookie, const char* data, std::size_t size) {
+    static_cast<MemoryFile*>(cookie)->bytes.append(data, size);
+    return static_cast<ssize_t>(size);
   }
+  static int close(void* cookie) {
+    static_cast<MemoryFile*>(cookie)->closed = true;
+    return 0;
+  }
+};
+
+// One replay of all panels onto a device; the caller holds the lock.
+std::string replay(const std::vector<const Figure::Impl*>& panels, int columns, double cell_w, double cell_h,
+                   const char* device) {
+  MemoryFile mem;
+  cookie_io_functions_t io{};
+  io.write = &MemoryFile::write;
+  io.close = &MemoryFile::close;
+  std::FILE* file = fopencookie(&mem, "wb", io);
+  if (!file) throw std::bad_alloc();
   const int rows = (int(panels.size()) + columns - 1) / columns;
   plplot_messages().clear();
   plsabort(on_plplot_abort);
   {
     plstream pls;
     pls.sdev(device);
-    pls.sfnam(path.c_str());
+    // A file of our own: PLplot opens none (it would exit() when it cannot).
+    pls.sfile(file);
     pls.spage(0, 0, PLINT(cell_w * columns), PLINT(cell_h * rows), 0, 0);
     pls.ssub(columns, rows);
     pls.scolbg(255, 255, 255);
@@ -534,7 +552,10 @@ void replay(const std::vector<const Figure::Impl*>& panels, int columns, double 
     }
   }
   plsabort(nullptr);
+  if (!mem.closed) std::fclose(file);  // PLplot closes its output file at the end; in case it did not
   if (!plplot_messages().empty()) throw Error("internal: PLplot: " + plplot_messages());
+  if (mem.bytes.empty()) throw Error(std::string("internal: PLplot's ") + device + " driver wrote nothing");
+  return std::move(mem.bytes);
 }
 
 void save_all(const std::vector<const Figure::Impl*>& panels, int columns, const std::string& png_path) {
@@ -546,13 +567,17 @@ void save_all(const std::vector<const Figure::Impl*>& panels, int columns, const
     w = std::max(w, l.width);
     h = std::max(h, l.height);
   }
-  const std::string svg_path = png_path.substr(0, png_path.size() - 4) + ".svg";
-  AtomicPath png(png_path), svg(svg_path);
+  std::string png_bytes, svg_bytes;
   {
     std::lock_guard<std::mutex> lock(plplot_mutex());
-    replay(panels, columns, w, h, "pngcairo", png.temp());
-    replay(panels, columns, w, h, "svgcairo", svg.temp());
+    png_bytes = replay(panels, columns, w, h, "pngcairo");
+    svg_bytes = replay(panels, columns, w, h, "svgcairo");
   }
+  // Both written before either is published: a failure leaves the pair as it was.
+  const std::string svg_path = png_path.substr(0, png_path.size() - 4) + ".svg";
+  AtomicPath png(png_path), svg(svg_path);
+  write_file_checked(png.temp(), png_bytes);
+  write_file_checked(svg.temp(), svg_bytes);
   png.commit();
   svg.commit();
 }

@@ -77,9 +77,10 @@ void rect_grid(std::ostringstream& x, const H5File& f, const std::string& h5, co
 
 }  // namespace
 
-void write_rect_xdmf(const std::string& h5_path, const std::string& xdmf_path, const XdmfRectSpec& spec) {
+void write_rect_xdmf(const std::string& h5_path, const std::string& xdmf_path, const XdmfRectSpec& spec,
+                     const std::string& h5_name) {
   const auto f = H5File::open(h5_path);
-  const std::string h5 = fs::path(h5_path).filename().string();
+  const std::string h5 = h5_name.empty() ? fs::path(h5_path).filename().string() : h5_name;
   std::ostringstream x;
   x << xdmf_open();
   if (!spec.series.empty()) {
@@ -93,7 +94,7 @@ void write_rect_xdmf(const std::string& h5_path, const std::string& xdmf_path, c
   write_text_atomic(xdmf_path, x.str());
 }
 
-void write_piv_xdmf(const std::string& h5_path) {
+void write_piv_xdmf(const std::string& h5_path, const std::string& published) {
   const auto f = H5File::open(h5_path);
   const double dt = f.has_attr("/", "frame_interval_s") ? f.attr_double("/", "frame_interval_s") : 0.0;
   XdmfRectSpec spec;
@@ -108,7 +109,8 @@ void write_piv_xdmf(const std::string& h5_path) {
       const double frame_a = static_cast<double>(f.attr_int(g, "frame_a"));
       spec.series.push_back({"pair_" + name, dt > 0 ? frame_a * dt : frame_a, {{g, ""}}});
     }
-  write_rect_xdmf(h5_path, xdmf_sidecar_path(h5_path), spec);
+  const std::string out = published.empty() ? h5_path : published;
+  write_rect_xdmf(h5_path, xdmf_sidecar_path(out), spec, fs::path(out).filename().string());
 }
 
 }  // namespace shearlab::core

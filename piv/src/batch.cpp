@@ -145,8 +145,9 @@ BatchSummary run_pair(const std::string& path_a, const std::string& path_b, cons
       w.write_pair(0, p);
       w.close();
     }
+    // The sidecar first, from the temporary: a failure publishes neither.
+    core::write_piv_xdmf(out.temp(), batch.output);
     out.commit();
-    core::write_piv_xdmf(batch.output);
   }
   if (!batch.png_dir.empty()) write_piv_pngs(batch.png_dir, stem, a, r.field);
   BatchSummary s;
@@ -230,12 +231,17 @@ class H5Store : public SequenceStore {
       std::remove(partial_.c_str());
       return;
     }
+    // The sidecar before the rename: a failure leaves the partial file to
+    // resume from and the previous output as it was. Also after a resume
+    // that had nothing to do.
+    core::write_piv_xdmf(writing_, output_);
     if (writing_ == partial_) {
       std::error_code ec;
       std::filesystem::rename(partial_, output_, ec);
-      if (ec) throw OutputError("cannot move '" + partial_ + "' to '" + output_ + "': " + ec.message());
+      if (ec)
+        throw OutputError("cannot publish '" + output_ + "' (" + core::write_failure_reason(ec.value()) +
+                          "): the finished pairs stay in '" + partial_ + "' for a resume");
     }
-    core::write_piv_xdmf(output_);  // also after a resume that had nothing to do
   }
 
  private:

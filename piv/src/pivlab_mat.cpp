@@ -3,6 +3,7 @@
 
 #include <matio.h>
 
+#include <cerrno>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -20,6 +21,26 @@ struct VarFree {
   void operator()(matvar_t* v) const { Mat_VarFree(v); }
 };
 using Var = std::unique_ptr<matvar_t, VarFree>;
+
+// matio prints its own complaints on stderr; shearlab's one-line error says
+// what went wrong instead.
+void quiet_matio(int, char*) {}
+
+// matio does not report every failed write (a full disk), and a short file
+// still closes: the file is read back, its last variable in full, before it
+// is published.
+bool reads_back(const std::string& path, int expected_vars, const char* last_name) {
+  mat_t* m = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
+  if (!m) return false;
+  int n = 0;
+  while (matvar_t* v = Mat_VarReadNextInfo(m)) {
+    ++n;
+    Mat_VarFree(v);
+  }
+  const Var last(Mat_VarRead(m, last_name));
+  Mat_Close(m);
+  return n == expected_vars && last != nullptr;
+}
 
 /// A [rows, cols] double matrix from row-major values (MATLAB stores
 /// column-major: element (i, j) at j * rows + i).
@@ -123,11 +144,22 @@ void write_pivlab_mat(const std::string& path, const std::vector<core::PivPair>&
         "u_smoothed, v_smoothed: empty (not computed separately)."})
     info.push_back(text(nullptr, line));
 
+  static const int quiet = Mat_LogInitFunc("shearlab", quiet_matio);
+  (void)quiet;
   core::AtomicPath out(path);
+  errno = 0;
   mat_t* mat = Mat_CreateVer(out.temp().c_str(), nullptr, MAT_FT_MAT5);
-  if (!mat) throw OutputError("cannot create '" + out.temp() + "' (MATLAB file)");
+  if (!mat)
+    throw OutputError(
+        "cannot create MATLAB file '" + path + "' (" +
+        (errno ? core::write_failure_reason(errno) : std::string("disk full or no permission?")) +
+        "): nothing was published");
   bool ok = true;
-  auto put = [&](Var v) { ok = ok && v && Mat_VarWrite(mat, v.get(), MAT_COMPRESSION_ZLIB) == 0; };
+  int vars = 0;
+  auto put = [&](Var v) {
+    ok = ok && v && Mat_VarWrite(mat, v.get(), MAT_COMPRESSION_ZLIB) == 0;
+    ++vars;
+  };
   put(cell("x", std::move(x)));
   put(cell("y", std::move(y)));
   put(cell("u_original", std::move(uo)));
@@ -143,8 +175,10 @@ void write_pivlab_mat(const std::string& path, const std::vector<core::PivPair>&
   put(scalar("calv", cal.calv));
   put(text("units", cal.units));
   put(cell("information", std::move(info)));
-  Mat_Close(mat);
-  if (!ok) throw OutputError("cannot write the MATLAB variables to '" + out.temp() + "'");
+  ok = Mat_Close(mat) == 0 && ok;
+  if (!ok || !reads_back(out.temp(), vars, "information"))
+    throw OutputError("cannot write MATLAB file '" + path +
+                      "' (disk full or no permission?): nothing was published");
   out.commit();
 }
 

@@ -257,8 +257,9 @@ void StrainFileWriter::commit(const StrainSummary& s) {
   f.set_attr("/", "zel_radius_x_nodes", std::int64_t(s.zel_radius_x));
   f.set_attr("/", "zel_radius_y_nodes", std::int64_t(s.zel_radius_y));
   f.close();
+  // The sidecar first, from the temporary: a failure publishes neither.
+  write_strain_xdmf(impl_->atomic.temp(), impl_->atomic.final_path());
   impl_->atomic.commit();
-  write_strain_xdmf(impl_->atomic.final_path());
 }
 
 std::vector<std::string> write_maps(const std::string& dir, const StrainField& s,

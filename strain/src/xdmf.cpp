@@ -3,11 +3,12 @@
 
 #include <cmath>
 
+#include "shearlab/core/fs.hpp"
 #include "shearlab/strain/output.hpp"
 
 namespace shearlab::strain {
 
-void write_strain_xdmf(const std::string& h5_path) {
+void write_strain_xdmf(const std::string& h5_path, const std::string& published) {
   const auto f = core::H5File::open(h5_path);
   core::XdmfRectSpec spec;
   std::vector<double> time_mid;
@@ -29,7 +30,8 @@ void write_strain_xdmf(const std::string& h5_path) {
     for (const auto& level : f.list("/shear_zone"))
       if (!f.is_dataset("/shear_zone/" + level)) mean.groups.push_back({"/shear_zone/" + level, level + "_"});
   spec.statics.push_back(mean);
-  core::write_rect_xdmf(h5_path, core::xdmf_sidecar_path(h5_path), spec);
+  const std::string out = published.empty() ? h5_path : published;
+  core::write_rect_xdmf(h5_path, core::xdmf_sidecar_path(out), spec, core::file_name(out));
 }
 
 }  // namespace shearlab::strain

@@ -1,6 +1,7 @@
 // Writing images and the truth files (truth.json, truth.h5).
 #include <algorithm>
 #include <cstdio>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -12,7 +13,7 @@
 
 namespace shearlab::synth {
 
-void write_image(const std::string& path, const core::ImageF& image, int bit_depth) {
+std::string encode_image(const std::string& path, const core::ImageF& image, int bit_depth) {
   if (bit_depth != 8 && bit_depth != 16)
     throw OutputError("cannot write '" + path + "': bit depth " + std::to_string(bit_depth) +
                       " is not 8 or 16");
@@ -27,16 +28,21 @@ void write_image(const std::string& path, const core::ImageF& image, int bit_dep
       else
         m.at<std::uint8_t>(i, j) = static_cast<std::uint8_t>(q);
     }
-  core::AtomicPath out(path);
+  // Encoded in memory and written by core's checked writer: libpng never
+  // touches the disk, so a full disk is our one line, not its "Write Error".
+  std::vector<unsigned char> bytes;
   bool ok = false;
   try {
-    ok = cv::imwrite(out.temp(), m);
+    ok = cv::imencode(core::extension_lower(path), m, bytes);
   } catch (const cv::Exception& e) {
-    throw OutputError("cannot write image '" + path + "': " + one_line(e.what()));
+    throw OutputError("cannot encode image '" + path + "': " + one_line(e.what()));
   }
-  if (!ok)
-    throw OutputError("cannot write image '" + path + "' (unknown extension, disk full or no permission?)");
-  out.commit();
+  if (!ok || bytes.empty()) throw OutputError("cannot encode image '" + path + "': name it .png or .tif");
+  return std::string(bytes.begin(), bytes.end());
+}
+
+void write_image(const std::string& path, const core::ImageF& image, int bit_depth) {
+  core::write_bytes_atomic(path, encode_image(path, image, bit_depth));
 }
 
 namespace {
@@ -78,10 +84,20 @@ SynthSummary write_sequence(const SynthConfig& config, const std::string& dir, b
         "per run (e.g. " +
         std::to_string(std::max<std::size_t>(1, (32u << 20) / std::max<std::size_t>(1, scene.size()))) + ")");
   std::vector<Scene> scenes;
+  // Every file is written under its temporary name and all are published at
+  // the end: a failure (a full disk) publishes nothing and leaves an earlier
+  // sequence in the folder as it was.
+  std::vector<std::unique_ptr<core::AtomicPath>> outputs;
+  auto start_output = [&](const std::string& name) -> const std::string& {
+    outputs.push_back(std::make_unique<core::AtomicPath>(dir + "/" + name));
+    return outputs.back()->temp();
+  };
   core::Progress progress("synth", n, "frames", show_progress);
   for (int k = 0; k < n; ++k) {
     if (k > 0) advance_scene(config.image, config.field, scene, k, &summary);
-    write_image(dir + "/" + names[k], render_frame(config.image, scene, k), config.image.bit_depth);
+    const std::string& temp = start_output(names[k]);
+    core::write_file_checked(
+        temp, encode_image(names[k], render_frame(config.image, scene, k), config.image.bit_depth));
     scenes.push_back(scene);
     progress.advance();
   }
@@ -92,88 +108,84 @@ SynthSummary write_sequence(const SynthConfig& config, const std::string& dir, b
   const auto ys = grid_axis(config.image.height_px, config.truth_step_px);
   const core::VectorField inc = truth_on_grid(config.field, xs, ys);
   {
-    core::AtomicPath out(dir + "/truth.h5");
-    {
-      auto h5 = core::H5File::create(out.temp());
-      h5.stamp_root(kSchema, kSchemaVersion, cfg.dump());
-      h5.set_attr("/", "field_kind", to_string(config.field.kind));
-      h5.set_attr("/", "formula", config.field.formula());
-      h5.set_attr("/", "motion",
-                  "incremental: x_{k+1} = x_k + d(x_k) for every object; /increment is d on the grid of "
-                  "frame k for any k");
-      h5.set_attr("/", "n_frames", n);
-      h5.set_attr("/", "width_px", config.image.width_px);
-      h5.set_attr("/", "height_px", config.image.height_px);
-      h5.set_attr("/", "image_kind", to_string(config.image.kind));
-      h5.set_attr("/", "seed", static_cast<std::int64_t>(config.image.seed));
-      h5.write("/frames", names);
-      h5.create_group("/grid");
-      h5.write("/grid/x", xs);
-      h5.set_attr("/grid/x", "units", "px");
-      h5.write("/grid/y", ys);
-      h5.set_attr("/grid/y", "units", "px");
-      h5.create_group("/increment");
-      const std::vector<std::size_t> d2 = {ys.size(), xs.size()};
-      h5.write("/increment/u", inc.u, d2);
-      h5.write("/increment/v", inc.v, d2);
-      for (const char* c : {"/increment/u", "/increment/v"}) {
-        h5.set_attr(c, "units", "px/frame");
-        h5.set_attr(c, "description",
-                    "exact displacement from frame k to k+1 of the point at (grid/x, grid/y) in frame k");
-      }
-      h5.create_group("/cumulative");
-      // Frame 0 -> k by the objects' own rule (as cumulative_on_grid, without
-      // holding n VectorFields): x_{k+1} = x_k + d(x_k).
-      const std::size_t nodes = xs.size() * ys.size();
-      std::vector<double> cu(nodes * n, 0.0), cv(nodes * n, 0.0), px(nodes), py(nodes);
-      for (std::size_t i = 0; i < ys.size(); ++i)
-        for (std::size_t j = 0; j < xs.size(); ++j) {
-          px[i * xs.size() + j] = xs[j];
-          py[i * xs.size() + j] = ys[i];
-        }
-      for (int k = 1; k < n; ++k)
-        for (std::size_t q = 0; q < nodes; ++q) {
-          auto [du, dv] = displacement(config.field, px[q], py[q]);
-          px[q] += du;
-          py[q] += dv;
-          cu[k * nodes + q] = px[q] - xs[q % xs.size()];
-          cv[k * nodes + q] = py[q] - ys[q / xs.size()];
-        }
-      const std::vector<std::size_t> d3 = {static_cast<std::size_t>(n), ys.size(), xs.size()};
-      h5.write("/cumulative/u", cu, d3);
-      h5.write("/cumulative/v", cv, d3);
-      for (const char* c : {"/cumulative/u", "/cumulative/v"}) {
-        h5.set_attr(c, "units", "px");
-        h5.set_attr(
-            c, "description",
-            "displacement from frame 0 to frame k of the material point at (grid/x, grid/y) in frame 0");
-      }
-      // The objects themselves, frame by frame.
-      const std::size_t m = scene.size();
-      std::vector<double> ox, oy, oi;
-      std::vector<std::uint8_t> ob;
-      for (const auto& s : scenes) {
-        ox.insert(ox.end(), s.x.begin(), s.x.end());
-        oy.insert(oy.end(), s.y.begin(), s.y.end());
-        oi.insert(oi.end(), s.intensity.begin(), s.intensity.end());
-        ob.insert(ob.end(), s.born.begin(), s.born.end());
-      }
-      const std::vector<std::size_t> dm = {static_cast<std::size_t>(n), m};
-      h5.create_group("/objects");
-      h5.set_attr("/objects", "margin_px", scene.margin_px);
-      h5.write("/objects/x", ox, dm);
-      h5.set_attr("/objects/x", "units", "px");
-      h5.write("/objects/y", oy, dm);
-      h5.set_attr("/objects/y", "units", "px");
-      h5.write("/objects/diameter", scene.diameter);
-      h5.set_attr("/objects/diameter", "units", "px");
-      h5.write("/objects/intensity", oi, dm);
-      h5.set_attr("/objects/intensity", "units",
-                  config.image.kind == ImageKind::Particles ? "grey (8-bit scale)" : "1 (brightness factor)");
-      h5.write("/objects/born", ob, dm);
-      h5.close();
+    auto h5 = core::H5File::create(start_output("truth.h5"));
+    h5.stamp_root(kSchema, kSchemaVersion, cfg.dump());
+    h5.set_attr("/", "field_kind", to_string(config.field.kind));
+    h5.set_attr("/", "formula", config.field.formula());
+    h5.set_attr("/", "motion",
+                "incremental: x_{k+1} = x_k + d(x_k) for every object; /increment is d on the grid of "
+                "frame k for any k");
+    h5.set_attr("/", "n_frames", n);
+    h5.set_attr("/", "width_px", config.image.width_px);
+    h5.set_attr("/", "height_px", config.image.height_px);
+    h5.set_attr("/", "image_kind", to_string(config.image.kind));
+    h5.set_attr("/", "seed", static_cast<std::int64_t>(config.image.seed));
+    h5.write("/frames", names);
+    h5.create_group("/grid");
+    h5.write("/grid/x", xs);
+    h5.set_attr("/grid/x", "units", "px");
+    h5.write("/grid/y", ys);
+    h5.set_attr("/grid/y", "units", "px");
+    h5.create_group("/increment");
+    const std::vector<std::size_t> d2 = {ys.size(), xs.size()};
+    h5.write("/increment/u", inc.u, d2);
+    h5.write("/increment/v", inc.v, d2);
+    for (const char* c : {"/increment/u", "/increment/v"}) {
+      h5.set_attr(c, "units", "px/frame");
+      h5.set_attr(c, "description",
+                  "exact displacement from frame k to k+1 of the point at (grid/x, grid/y) in frame k");
     }
-    out.commit();
+    h5.create_group("/cumulative");
+    // Frame 0 -> k by the objects' own rule (as cumulative_on_grid, without
+    // holding n VectorFields): x_{k+1} = x_k + d(x_k).
+    const std::size_t nodes = xs.size() * ys.size();
+    std::vector<double> cu(nodes * n, 0.0), cv(nodes * n, 0.0), px(nodes), py(nodes);
+    for (std::size_t i = 0; i < ys.size(); ++i)
+      for (std::size_t j = 0; j < xs.size(); ++j) {
+        px[i * xs.size() + j] = xs[j];
+        py[i * xs.size() + j] = ys[i];
+      }
+    for (int k = 1; k < n; ++k)
+      for (std::size_t q = 0; q < nodes; ++q) {
+        auto [du, dv] = displacement(config.field, px[q], py[q]);
+        px[q] += du;
+        py[q] += dv;
+        cu[k * nodes + q] = px[q] - xs[q % xs.size()];
+        cv[k * nodes + q] = py[q] - ys[q / xs.size()];
+      }
+    const std::vector<std::size_t> d3 = {static_cast<std::size_t>(n), ys.size(), xs.size()};
+    h5.write("/cumulative/u", cu, d3);
+    h5.write("/cumulative/v", cv, d3);
+    for (const char* c : {"/cumulative/u", "/cumulative/v"}) {
+      h5.set_attr(c, "units", "px");
+      h5.set_attr(
+          c, "description",
+          "displacement from frame 0 to frame k of the material point at (grid/x, grid/y) in frame 0");
+    }
+    // The objects themselves, frame by frame.
+    const std::size_t m = scene.size();
+    std::vector<double> ox, oy, oi;
+    std::vector<std::uint8_t> ob;
+    for (const auto& s : scenes) {
+      ox.insert(ox.end(), s.x.begin(), s.x.end());
+      oy.insert(oy.end(), s.y.begin(), s.y.end());
+      oi.insert(oi.end(), s.intensity.begin(), s.intensity.end());
+      ob.insert(ob.end(), s.born.begin(), s.born.end());
+    }
+    const std::vector<std::size_t> dm = {static_cast<std::size_t>(n), m};
+    h5.create_group("/objects");
+    h5.set_attr("/objects", "margin_px", scene.margin_px);
+    h5.write("/objects/x", ox, dm);
+    h5.set_attr("/objects/x", "units", "px");
+    h5.write("/objects/y", oy, dm);
+    h5.set_attr("/objects/y", "units", "px");
+    h5.write("/objects/diameter", scene.diameter);
+    h5.set_attr("/objects/diameter", "units", "px");
+    h5.write("/objects/intensity", oi, dm);
+    h5.set_attr("/objects/intensity", "units",
+                config.image.kind == ImageKind::Particles ? "grey (8-bit scale)" : "1 (brightness factor)");
+    h5.write("/objects/born", ob, dm);
+    h5.close();
   }
 
   // truth.json: the formula and everything needed to regenerate.
@@ -206,7 +218,8 @@ SynthSummary write_sequence(const SynthConfig& config, const std::string& dir, b
                   {"relaxation_sweeps", summary.relaxation_sweeps},
                   {"replaced", summary.replaced}};
   t["config"] = cfg;
-  core::write_text_atomic(dir + "/truth.json", t.dump(1) + "\n");
+  core::write_file_checked(start_output("truth.json"), t.dump(1) + "\n");
+  for (auto& o : outputs) o->commit();
   return summary;
 }
 

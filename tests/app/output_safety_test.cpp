@@ -5,12 +5,8 @@
 // test is skipped where mounting is not allowed). And an output is never an
 // input (even with --force, even through a link) nor an empty path.
 #include <gtest/gtest.h>
-#include <sys/mount.h>
-#include <sys/statvfs.h>
 
 #include <algorithm>
-#include <cerrno>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <vector>
@@ -28,47 +24,32 @@ std::string q(const std::string& s) { return "'" + s + "'"; }
 class FullDisk : public ::testing::Test {
  protected:
   void SetUp() override {
-    disk_ = tmp_ / "disk";
-    fs::create_directories(disk_);
-    if (mount("tmpfs", disk_.c_str(), "tmpfs", 0, "size=1m") != 0)
-      GTEST_SKIP() << "cannot mount a tmpfs here (needs root): " << std::strerror(errno);
-    mounted_ = true;
+    if (!small_.ok()) GTEST_SKIP() << small_.why();
     // Inputs live outside the small disk.
     ASSERT_EQ(
         run_cli("synth --field uniform --set synth.field.u0_px=0.3 -n 3 -o " + q(tmp_ / "frames") + " -q")
             .exit_code,
         0);
   }
-  void TearDown() override {
-    if (mounted_) umount2(disk_.c_str(), MNT_DETACH);
-  }
-  /// Fills the disk so that about free_bytes remain.
-  void fill_leaving(std::size_t free_bytes) {
-    struct statvfs st {};
-    ASSERT_EQ(statvfs(disk_.c_str(), &st), 0);
-    const std::size_t avail = st.f_bavail * st.f_frsize;
-    std::ofstream f(disk_ + "/fill", std::ios::binary);
-    if (avail > free_bytes) {
-      const std::vector<char> zeros(avail - free_bytes, 0);
-      f.write(zeros.data(), static_cast<std::streamsize>(zeros.size()));
-    }
-  }
+  /// Fills the disk so that about free_bytes remain (0: completely full).
+  void fill_leaving(std::size_t free_bytes) { small_.fill_leaving(free_bytes); }
   /// Exit 2, one line naming the output and saying the disk may be full,
   /// and no temporary or partial file left but what resume needs.
-  void expect_refused(const test::RunResult& r, const std::string& name) {
+  void expect_refused(const test::RunResult& r, const std::string& name, const std::string& folder = "") {
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_EQ(r.err.rfind("shearlab: error: ", 0), 0u) << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_NE(r.err.find(name), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("disk"), std::string::npos) << r.err;
-    for (const auto& e : fs::directory_iterator(disk_))
+    EXPECT_EQ(r.err.find(".tmp-"), std::string::npos) << "names a temporary: " << r.err;
+    for (const auto& e : fs::directory_iterator(folder.empty() ? disk_ : folder))
       EXPECT_NE(e.path().filename().string().rfind(".tmp-", 0), 0u) << "left behind: " << e.path();
   }
   std::string frame(int k) const { return q(tmp_ / ("frames/frame_00" + std::to_string(k) + ".png")); }
 
   test::TempDir tmp_;
-  std::string disk_;
-  bool mounted_ = false;
+  test::SmallDisk small_;
+  const std::string disk_ = small_.path();
 };
 
 TEST_F(FullDisk, PivPairFailsWithOneLineAndKeepsTheEarlierOutput) {
@@ -99,6 +80,86 @@ TEST_F(FullDisk, DemRunFailsWithOneLineAndPublishesNothing) {
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_NE(r.err.find("disk"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(disk_ + "/d.h5"));
+}
+
+// CSV and PIVlab .mat: an earlier result of another configuration survives.
+TEST_F(FullDisk, PivPairCsvAndMatFailWithOneLineAndKeepTheEarlierOutputs) {
+  for (const char* name : {"p.csv", "p.mat"})
+    ASSERT_EQ(run_cli("piv " + frame(0) + " " + frame(1) + " -o " + q(disk_ + "/" + name) + " -q").exit_code,
+              0);
+  const std::string csv = test::slurp(disk_ + "/p.csv"), mat = test::slurp(disk_ + "/p.mat");
+  fill_leaving(0);
+  for (const char* name : {"p.csv", "p.mat"})
+    expect_refused(run_cli("piv " + frame(0) + " " + frame(1) + " -o " + q(disk_ + "/" + name) +
+                           " --windows 64,32 -q --force"),
+                   name);
+  EXPECT_EQ(test::slurp(disk_ + "/p.csv"), csv) << "the earlier CSV changed";
+  EXPECT_EQ(test::slurp(disk_ + "/p.mat"), mat) << "the earlier .mat changed";
+}
+
+// The figures are drawn in memory and written by shearlab: libpng says
+// nothing of its own, and no picture is published.
+TEST_F(FullDisk, PivPicturesFailWithOneLineAndNothingFromLibpng) {
+  fill_leaving(0);
+  const auto r = run_cli("piv " + frame(0) + " " + frame(1) + " -o " + q(tmp_ / "p.csv") + " --png " +
+                         q(disk_ + "/png") + " -q");
+  expect_refused(r, "frame_000_quiver.png", disk_ + "/png");
+  EXPECT_EQ(r.err.find("libpng"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("Write Error"), std::string::npos) << r.err;
+  for (const auto& e : fs::directory_iterator(disk_ + "/png")) ADD_FAILURE() << "published: " << e.path();
+}
+
+// One CSV per pair: the pair that did not fit is not published, the ones
+// before it are complete, and the same command resumes once there is room.
+TEST_F(FullDisk, PivCsvFolderFailsWithOneLineAndResumesOnceThereIsSpace) {
+  const std::string args = " --windows 64,32 -q";
+  ASSERT_EQ(run_cli("piv " + q(tmp_ / "frames") + " -o " + q(tmp_ / "ref/") + args).exit_code, 0);
+  const std::string a = "frame_000__frame_001.csv", b = "frame_001__frame_002.csv";
+  auto pages = [&](const std::string& name) { return (fs::file_size(tmp_ / ("ref/" + name)) + 4095) / 4096; };
+  // Room for the manifest, the first CSV and half of the second.
+  fill_leaving(4096 * (pages("shearlab_piv.json") + pages(a) + pages(b) / 2));
+  const std::string out = disk_ + "/csv/";
+  const std::string cmd = "piv " + q(tmp_ / "frames") + " -o " + q(out) + args;
+  expect_refused(run_cli(cmd), b, out);
+  EXPECT_EQ(test::slurp(out + a), test::slurp(tmp_ / ("ref/" + a)));
+  EXPECT_FALSE(fs::exists(out + b));
+  small_.free_space();
+  const auto r = run_cli(cmd);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::slurp(out + b), test::slurp(tmp_ / ("ref/" + b)));
+}
+
+TEST_F(FullDisk, StrainCsvFailsWithOneLineAndKeepsTheEarlierOutput) {
+  const std::string field = tmp_ / "field.csv", out = disk_ + "/s.csv";
+  ASSERT_EQ(run_cli("piv " + frame(0) + " " + frame(1) + " -o " + q(field) + " --windows 64,32 -q").exit_code,
+            0);
+  ASSERT_EQ(run_cli("strain " + q(field) + " -o " + q(out) + " -q").exit_code, 0);
+  const std::string before = test::slurp(out);
+  fill_leaving(0);
+  expect_refused(run_cli("strain " + q(field) + " -o " + q(out) +
+                         " --set strain.gradient.method=central_difference -q --force"),
+                 "s.csv");
+  EXPECT_EQ(test::slurp(out), before) << "the earlier output changed";
+}
+
+// Frames, truth.h5 and truth.json are published together at the end: a
+// full disk on the second frame leaves the earlier sequence as it was.
+TEST_F(FullDisk, SynthFailsWithOneLineAndKeepsTheEarlierSequence) {
+  const std::string out = disk_ + "/f", args = " --field uniform -n 3 --width 128 --height 128 -q";
+  ASSERT_EQ(run_cli("synth -o " + q(out) + args).exit_code, 0);
+  std::vector<std::pair<std::string, std::string>> before;
+  for (const auto& e : fs::directory_iterator(out)) before.emplace_back(e.path(), test::slurp(e.path()));
+  fill_leaving(fs::file_size(out + "/frame_000.png") * 3 / 2);
+  const auto r = run_cli("synth -o " + q(out) + args + " --seed 7 --force");
+  expect_refused(r, "frame_00", out);
+  EXPECT_EQ(r.err.find("libpng"), std::string::npos) << r.err;
+  std::size_t files = 0;
+  for (const auto& e : fs::directory_iterator(out)) {
+    (void)e;
+    ++files;
+  }
+  EXPECT_EQ(files, before.size());
+  for (const auto& [path, bytes] : before) EXPECT_EQ(test::slurp(path), bytes) << path << " changed";
 }
 
 }  // namespace

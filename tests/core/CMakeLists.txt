@@ -4,3 +4,4 @@ shearlab_add_test(core_tests
 target_sources(core_tests PRIVATE piv_file_test.cpp)
 target_sources(core_tests PRIVATE plot_test.cpp)
 target_link_libraries(core_tests PRIVATE ${OpenCV_LIBS})
+target_sources(core_tests PRIVATE full_disk_test.cpp)

@@ -45,8 +45,24 @@ class AtomicPath {
 /// messages, which should name what the user asked for.
 std::string published_path(const std::string& path);
 
-/// Writes text to path atomically.
+/// Writes bytes to a new file at path (usually an AtomicPath's temp()), every
+/// write and the close checked; throws OutputError "cannot write '<published
+/// path>' (<reason>): nothing was published" (write_failure_reason).
+void write_file_checked(const std::string& path, const std::string& bytes);
+
+/// Writes bytes to path atomically: every write and the close of the
+/// temporary are checked, so a full disk is an OutputError "cannot write
+/// '<path>' (<reason>): nothing was published" (write_failure_reason), the
+/// temporary is removed and whatever path held before is untouched.
+void write_bytes_atomic(const std::string& path, const std::string& bytes);
+
+/// Writes text to path atomically (write_bytes_atomic).
 void write_text_atomic(const std::string& path, const std::string& text);
+
+/// Why a write failed, for a message, from an errno value: "disk full",
+/// "read-only file system", "no permission", "file name too long", else
+/// "disk full or no permission?".
+std::string write_failure_reason(int err);
 
 /// "frame2" < "frame10": digit runs compare by value.
 bool natural_less(const std::string& a, const std::string& b);

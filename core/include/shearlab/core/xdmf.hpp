@@ -56,14 +56,20 @@ struct XdmfRectSpec {
 };
 
 /// Writes the sidecar of the (closed) HDF5 file h5_path to xdmf_path
-/// atomically. Only datasets of shape [ny, nx] become attributes.
-void write_rect_xdmf(const std::string& h5_path, const std::string& xdmf_path, const XdmfRectSpec& spec);
+/// atomically. Only datasets of shape [ny, nx] become attributes. The XML
+/// references the file as h5_name ("" = h5_path's own file name): a sidecar
+/// can be written from a temporary before the file is published under its
+/// name, so a failure publishes neither.
+void write_rect_xdmf(const std::string& h5_path, const std::string& xdmf_path, const XdmfRectSpec& spec,
+                     const std::string& h5_name = "");
 
 /// The sidecar of a PIV file (schema shearlab.piv): one grid per complete
 /// pair in a temporal collection (time = frame_a x frame_interval_s, or
 /// frame_a when the interval is not given), every per-pair channel as a node
 /// attribute and the vector `displacement` = (u, v) (and `velocity_mm_per_s`
-/// when calibrated). Written to xdmf_sidecar_path(h5_path).
-void write_piv_xdmf(const std::string& h5_path);
+/// when calibrated). Read from h5_path, written to
+/// xdmf_sidecar_path(published) referencing published's file name, where
+/// published ("" = h5_path) is the name h5_path is about to be renamed to.
+void write_piv_xdmf(const std::string& h5_path, const std::string& published = "");
 
 }  // namespace shearlab::core

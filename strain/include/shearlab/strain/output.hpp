@@ -65,7 +65,9 @@ class StrainFileWriter {
 /// or its frame_a index without a frame interval) with every map and `valid`
 /// as node attributes, and a grid "mean" with /mean, /shear_zone/abs_dvxdy
 /// and the level masks (attributes `pPP_mask`).
-void write_strain_xdmf(const std::string& h5_path);
+/// Read from h5_path; published ("" = h5_path) is the name the file is
+/// published under, which the sidecar is named after and references.
+void write_strain_xdmf(const std::string& h5_path, const std::string& published = "");
 
 /// Zone width of one level in every unit known: grid unit, mm, b_d.
 struct WidthReport {

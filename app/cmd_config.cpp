@@ -4,6 +4,7 @@
 
 #include "commands.hpp"
 #include "shearlab/core/error.hpp"
+#include "shearlab/core/fs.hpp"
 #include "shearlab/dem/direct_shear.hpp"
 #include "shearlab/dem/scene.hpp"
 #include "shearlab/piv/options.hpp"
@@ -40,6 +41,7 @@ core::Json load_config(const std::string& config_path, const std::vector<std::st
   core::Json j = default_config(module);
   if (!preset.is_null()) j.merge_patch(preset);
   if (!config_path.empty()) {
+    core::require_input_file(config_path, "a JSON config file");
     core::Json user = core::load_json_file(config_path);
     if (!user.is_object()) throw ConfigError("config file '" + config_path + "' must hold a JSON object");
     // merge_patch keeps unknown keys, so the module's reader still rejects them.

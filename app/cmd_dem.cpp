@@ -128,8 +128,12 @@ void register_dem(CLI::App& root) {
                   "Testing aid: stop after this step as if killed (leaves OUTPUT.partial and OUTPUT.ckpt)")
       ->group("");
   run->callback([a] {
-    // Before reading the scene: an output over the scene file destroys it.
+    // Before reading the scene: an output over the scene file destroys it,
+    // and a simulation must not fail at its end for want of a place to write.
+    core::check_outputs(
+        {{a->output, core::OutputKind::File, "-o"}, {a->csv, core::OutputKind::File, "--csv"}});
     core::guard_not_input(a->output, {a->scene});
+    core::require_input_file(a->scene, "a scene .json file");
     if (!a->csv.empty()) core::guard_not_input(a->csv, {a->scene, a->output}, "--csv");
     if (core::extension_lower(a->output) != ".h5")
       throw ConfigError("-o '" + a->output + "': a DEM run is written as HDF5, name it .h5");
@@ -169,6 +173,7 @@ void register_dem(CLI::App& root) {
   check->add_option("--set", a->sets, "Override a scene key, as for 'dem run' (repeatable)");
   check->add_option("--threads", a->threads, "OpenMP threads");
   check->callback([a] {
+    core::require_input_file(a->scene, "a scene .json file");
     core::Json config;
     if (is_direct_shear_file(a->scene)) {
       const auto o = load_direct_shear(*a, config);

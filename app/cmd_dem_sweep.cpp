@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/fs.hpp"
+#include "shearlab/dem/direct_shear.hpp"
 #include "shearlab/dem/sweep.hpp"
 
 namespace shearlab::app {
@@ -66,6 +67,17 @@ void register_dem_sweep(CLI::App* dem_cmd) {
                 "Only redraw the figures and summary.csv from the CSVs in the output folder");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress lines");
   cmd->callback([a] {
+    core::check_outputs({{a->output, core::OutputKind::Folder, "-o"}});
+    if (!a->plot_only && !a->base.empty()) {
+      // Said plainly, before the direct shear reader lists the scene's keys
+      // as unknown ones.
+      core::require_input_file(a->base, "a direct shear config .json file");
+      if (!dem::is_direct_shear(core::load_json_file(a->base)))
+        throw ConfigError(
+            "'" + a->base +
+            "' is not a direct shear scene (no \"scene\": \"direct_shear\"): dem sweep runs direct "
+            "shear tests; run other scenes with 'shearlab dem run'");
+    }
     if (a->plot_only) {
       if (!a->base.empty())
         throw ConfigError("--plot-only reads the CSVs in -o DIR: drop the config '" + a->base + "'");

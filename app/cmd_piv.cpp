@@ -53,6 +53,11 @@ std::vector<int> parse_windows(const std::string& text) {
 }
 
 void run(const PivArgs& a) {
+  // Where the results go is checked first: a run must not fail at its end.
+  // A folder of frames may go to a folder of CSVs; a pair always to a file.
+  const bool to_folder = a.inputs.size() == 1 && piv::is_folder_output(a.output);
+  core::check_outputs({{a.output, to_folder ? core::OutputKind::Folder : core::OutputKind::File, "-o"},
+                       {a.png, core::OutputKind::Folder, "--png"}});
   // Defaults, then the preset, then the config file, then --set, then flags.
   core::Json j =
       load_config(a.config, a.sets, "piv", a.preset.empty() ? core::Json() : piv::preset_json(a.preset));

@@ -83,6 +83,9 @@ void keep_freed_memory() {
 }
 
 void run_strain(const StrainArgs& a) {
+  // Where the results go is checked first: a run must not fail at its end.
+  core::check_outputs(
+      {{a.output, core::OutputKind::File, "-o"}, {a.png_dir, core::OutputKind::Folder, "--png"}});
   keep_freed_memory();
   core::Json j = load_config(a.config, a.sets, "strain");
   if (!a.window.empty()) apply_window_flag(j, a.window);

@@ -23,6 +23,7 @@ struct SynthArgs {
 };
 
 void run_synth(const SynthArgs& a) {
+  core::check_outputs({{a.output, core::OutputKind::Folder, "-o"}});
   core::Json j = load_config(a.config, a.sets, "synth");
   // Flags win over the file and --set: they are the common settings.
   if (!a.field.empty()) j["field"]["kind"] = a.field;

@@ -1,11 +1,13 @@
 #include "shearlab/core/fs.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <climits>
 #include <filesystem>
 
 #include "shearlab/core/error.hpp"
@@ -146,6 +148,80 @@ void write_bytes_atomic(const std::string& path, const std::string& bytes) {
 }
 
 void write_text_atomic(const std::string& path, const std::string& text) { write_bytes_atomic(path, text); }
+
+namespace {
+
+// Room a file name needs beyond its own length: AtomicPath's ".tmp-<pid>-"
+// prefix, or the ".partial"/".ckpt" suffix of a resumable output.
+constexpr std::size_t kTempNameRoom = 24;
+
+std::string shorten(const std::string& name) {
+  return name.size() <= 40 ? name : name.substr(0, 20) + "..." + name.substr(name.size() - 12);
+}
+
+bool stat_path(const fs::path& p, struct stat& st) { return ::stat(p.c_str(), &st) == 0; }
+
+void check_output(const PlannedOutput& o) {
+  const std::string shown = o.option + " '" + o.path + "'";
+  std::string trimmed = o.path;
+  while (trimmed.size() > 1 && trimmed.back() == '/') trimmed.pop_back();
+  if (trimmed.size() >= PATH_MAX)
+    throw OutputError(shown + ": the path is too long (" + std::to_string(trimmed.size()) +
+                      " characters, at most " + std::to_string(PATH_MAX - 1) + ")");
+  const fs::path target(trimmed);
+  struct stat st {};
+  const bool exists = stat_path(target, st);
+  if (exists && o.kind == OutputKind::File && S_ISDIR(st.st_mode))
+    throw OutputError(shown +
+                      " is a folder: give the name of the file to write (not even --force replaces a "
+                      "folder)");
+  if (exists && o.kind == OutputKind::Folder && !S_ISDIR(st.st_mode))
+    throw OutputError(shown + " is a file: give a folder (the outputs go inside it)");
+
+  // The folder written in: the output's own folder, or the nearest existing
+  // one above it (where the missing folders will be created).
+  fs::path dir = (exists && o.kind == OutputKind::Folder) ? target : target.parent_path();
+  std::vector<std::string> missing;  // names to create, innermost first
+  if (!(exists && o.kind == OutputKind::Folder)) missing.push_back(target.filename().string());
+  if (!exists) {
+    while (!dir.empty() && !stat_path(dir, st)) {
+      missing.push_back(dir.filename().string());
+      dir = dir.parent_path();
+    }
+  }
+  if (dir.empty()) dir = target.is_absolute() ? fs::path("/") : fs::path(".");
+  if (!stat_path(dir, st))
+    throw OutputError(shown + ": cannot look at folder '" + dir.string() + "' (" +
+                      write_failure_reason(errno) + ")");
+  if (!S_ISDIR(st.st_mode))
+    throw OutputError(shown + ": '" + dir.string() + "' is a file, so no folder can be made there");
+  if (::faccessat(AT_FDCWD, dir.c_str(), W_OK | X_OK, AT_EACCESS) != 0)
+    throw OutputError(shown + ": cannot write in folder '" + dir.string() + "' (" +
+                      write_failure_reason(errno) + "): choose another output");
+  long name_max = ::pathconf(dir.c_str(), _PC_NAME_MAX);
+  if (name_max <= 0) name_max = NAME_MAX;
+  for (std::size_t k = 0; k < missing.size(); ++k) {
+    // The file itself is first written under a longer temporary name.
+    const std::size_t room = (k == 0 && o.kind == OutputKind::File) ? kTempNameRoom : 0;
+    const std::size_t limit = static_cast<std::size_t>(name_max) - room;
+    if (missing[k].size() > limit)
+      throw OutputError(shown + ": the name '" + shorten(missing[k]) + "' is too long (" +
+                        std::to_string(missing[k].size()) + " characters, at most " + std::to_string(limit) +
+                        (room ? " here, leaving room for the temporary name written first)" : " here)"));
+  }
+}
+
+}  // namespace
+
+void check_outputs(const std::vector<PlannedOutput>& outputs) {
+  for (const auto& o : outputs)
+    if (!o.path.empty()) check_output(o);
+}
+
+void require_input_file(const std::string& path, const std::string& what) {
+  if (is_directory(path)) throw InputError("'" + path + "' is a folder: expected " + what);
+  if (!file_exists(path)) throw InputError("'" + path + "' does not exist: expected " + what);
+}
 
 bool natural_less(const std::string& a, const std::string& b) {
   std::size_t i = 0, j = 0;

@@ -388,7 +388,7 @@ TEST(DemSweepCli, BadInputIsAOneLineErrorWithExitCode2) {
   const Case cases[] = {
       {base + " -o " + (tmp / "o") + " --N 4,0", "--N = 0 is invalid"},
       {base + " -o " + (tmp / "o") + " --sigma-kpa 30,0", "--sigma-kpa = 0 is invalid"},
-      {base + " -o " + (tmp / "file") + "/sub", "cannot create folder"},
+      {base + " -o " + (tmp / "file") + "/sub", "is a file, so no folder can be made there"},
       {"--plot-only -o " + (tmp / "o"), "run the sweep first"},
       {"-o " + (tmp / "o"), "needs the direct-shear config"},
       {base + " -o " + (tmp / "o") + " --N 1 --sigma-kpa 30 --set shear.no_such_key=1", "no_such_key"},

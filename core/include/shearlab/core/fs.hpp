@@ -64,6 +64,30 @@ void write_text_atomic(const std::string& path, const std::string& text);
 /// "disk full or no permission?".
 std::string write_failure_reason(int err);
 
+/// What an output path must be.
+enum class OutputKind { File, Folder };
+
+/// One output of a command, as check_outputs() checks it.
+struct PlannedOutput {
+  std::string path;  ///< "" = not requested (skipped)
+  OutputKind kind = OutputKind::File;
+  std::string option = "-o";  ///< the flag that named it, for the message
+};
+
+/// Checks, before any work, that every output can be written where it is
+/// meant to go, so a run never fails after its work is done: a file is not an
+/// existing folder and a folder not an existing file; the nearest existing
+/// folder on the path is a folder that this process may write (a read-only
+/// mount, missing permission, an immutable folder); no name is too long for
+/// the file system (with room for the temporary name written first). Throws
+/// OutputError, one line naming the option and the path. Creates and touches
+/// nothing.
+void check_outputs(const std::vector<PlannedOutput>& outputs);
+
+/// Throws InputError unless path is an existing file (not a folder): what
+/// names what was expected, e.g. "a scene .json file".
+void require_input_file(const std::string& path, const std::string& what);
+
 /// "frame2" < "frame10": digit runs compare by value.
 bool natural_less(const std::string& a, const std::string& b);
 

@@ -35,14 +35,20 @@ PivFileWriter PivFileWriter::create(const std::string& path, const PivHeader& h)
   return w;
 }
 
-PivFileWriter PivFileWriter::resume(const std::string& path, const std::string& expected_config_json) {
-  PivFileWriter w(H5File::open(path, true));
-  auto& f = w.file_;
+void PivFileWriter::check_resumable(const std::string& path, const std::string& expected_config_json) {
+  const H5File f = H5File::open(path);
   f.require_schema(kPivSchema, kPivSchemaVersion);
   if (f.attr_string("/", "config_json") != expected_config_json)
     throw InputError("'" + path +
                      "' was written with a different configuration: pass --force to start it over, "
                      "or choose another output");
+}
+
+PivFileWriter PivFileWriter::resume(const std::string& path, const std::string& expected_config_json) {
+  // Opening for writing stamps the file: refuse before that.
+  check_resumable(path, expected_config_json);
+  PivFileWriter w(H5File::open(path, true));
+  auto& f = w.file_;
   w.calibration_.mm_per_px = f.attr_double("/", "mm_per_px");
   w.calibration_.frame_interval_s = f.attr_double("/", "frame_interval_s");
   if (f.has_attr("/", "shear_speed_mm_per_s"))

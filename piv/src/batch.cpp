@@ -190,19 +190,22 @@ class H5Store : public SequenceStore {
             "' was written for other frames of this folder (files added, removed or renamed): pass "
             "--force to start it over, or choose another output");
     };
+    // Checked read-only before the file is opened for writing: a refused
+    // resume leaves it as it was, modification time included.
+    auto resume_from = [&](const std::string& path) {
+      core::PivFileWriter::check_resumable(path, batch.config_json);
+      check_frames(path);
+      writer_.emplace(core::PivFileWriter::resume(path, batch.config_json));
+      writing_ = path;
+      resumed = true;
+    };
     if (to_mat) core::guard_output(output_, batch.force);  // a finished .mat cannot be resumed
     if (!batch.force && core::file_exists(partial_)) {
-      writer_.emplace(core::PivFileWriter::resume(partial_, batch.config_json));
-      check_frames(partial_);
-      writing_ = partial_;
-      resumed = true;
+      resume_from(partial_);
     } else if (!to_mat && !batch.force && core::file_exists(output_)) {
       // A finished file of this configuration (or one completed in place by an
       // older version): add what is missing in place.
-      writer_.emplace(core::PivFileWriter::resume(output_, batch.config_json));
-      check_frames(output_);
-      writing_ = output_;
-      resumed = true;
+      resume_from(output_);
     } else {
       // A sidecar without its .h5 is someone else's file.
       if (!to_mat && !core::file_exists(output_))

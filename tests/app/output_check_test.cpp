@@ -3,7 +3,9 @@
 // a file is expected, a read-only folder or a name too long is one line,
 // exit 2, and nothing is written; a run never fails at its end for want of a
 // place to put its result. Plus the smaller messages of issue 15 item 9.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <chrono>
@@ -144,6 +146,25 @@ TEST(DemSweepCli, AGenericSceneIsSaidNotToBeADirectShearScene) {
   expect_one_line(r, {"not a direct shear scene", "dem run"}, "dem sweep bounce.json");
   EXPECT_EQ(r.err.find("unknown"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(t / "sweep"));
+}
+
+// A resume that is refused (another configuration) opens nothing for
+// writing: the file keeps its bytes and its modification time.
+TEST(PivCliResume, ARefusedResumeLeavesTheFileAndItsModificationTimeAsTheyWere) {
+  test::TempDir t;
+  ASSERT_EQ(run_cli("synth --field uniform -n 3 --width 128 --height 128 -o " + q(t / "f") + " -q").exit_code,
+            0);
+  const std::string out = t / "seq.h5";
+  ASSERT_EQ(run_cli("piv " + q(t / "f") + " -o " + q(out) + " --windows 32,16 -q").exit_code, 0);
+  const timespec old_times[2] = {{1000000000, 0}, {1000000000, 0}};  // 2001: far from now
+  ASSERT_EQ(utimensat(AT_FDCWD, out.c_str(), old_times, 0), 0);
+  const std::string bytes = test::slurp(out);
+  const auto r = run_cli("piv " + q(t / "f") + " -o " + q(out) + " --windows 64,32 -q");
+  expect_one_line(r, {"different configuration"}, "resume with other windows");
+  struct stat st {};
+  ASSERT_EQ(stat(out.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mtim.tv_sec, 1000000000) << "the refused resume touched the file";
+  EXPECT_EQ(test::slurp(out), bytes);
 }
 
 }  // namespace

@@ -60,6 +60,10 @@ class PivFileWriter {
   /// message tells to pass --force to start over).
   static PivFileWriter resume(const std::string& path, const std::string& expected_config_json);
 
+  /// The checks of resume(), on the file opened read-only: a refusal leaves
+  /// the file untouched (opening for writing would change its mtime).
+  static void check_resumable(const std::string& path, const std::string& expected_config_json);
+
   /// Pair indices already stored (group names under /pairs).
   const std::set<std::int64_t>& done() const { return done_; }
   /// Stores pair number `index` (its position in the list of pairs).

@@ -117,8 +117,10 @@ BatchSummary run_pair(const std::string& path_a, const std::string& path_b, cons
   if (ext != ".csv" && ext != ".mat" && !is_h5(ext))
     throw ConfigError("output '" + batch.output + "' must end in .csv, .h5 (HDF5) or .mat (PIVlab)");
   options.validate();
-  const core::ImageF a = load_image(path_a);
-  const core::ImageF b = load_image(path_b);
+  std::string format_a, format_b;
+  const core::ImageF a = load_image(path_a, &format_a);
+  const core::ImageF b = load_image(path_b, &format_b);
+  check_same_format(format_a, path_a, format_b, path_b);
   check_same_size(a, path_a, b, path_b);
   Analyzer an(options, a.width, a.height);
   core::guard_output(batch.output, batch.force);
@@ -338,7 +340,8 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
                       "CSV per pair)");
   options.validate();
   const std::string& first_path = plan.frame_paths[plan.pairs.front().first];
-  const core::ImageF first = load_image(first_path);
+  std::string first_format;
+  const core::ImageF first = load_image(first_path, &first_format);
   Analyzer an(options, first.width, first.height);
   std::vector<std::string> names;
   for (const auto& p : plan.frame_paths) names.push_back(core::file_name(p));
@@ -370,7 +373,9 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
 
   auto load_checked = [&](int frame) {
     const std::string& path = plan.frame_paths[frame];
-    core::ImageF im = load_image(path);
+    std::string format;
+    core::ImageF im = load_image(path, &format);
+    check_same_format(first_format, first_path, format, path);
     check_same_size(first, first_path, im, path);
     return im;
   };
@@ -391,7 +396,10 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
   try {
     if (across_pairs) {
       // One pair per thread; HDF5 and the pictures are written one at a time.
+      // Of several failures the earliest pair's is reported (pairs start in
+      // order), so a bad frame is named as the sequential run names it.
       std::exception_ptr error;
+      std::size_t error_at = todo.size();
       std::atomic<bool> failed{false};
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
       for (std::size_t t = 0; t < todo.size(); ++t) {
@@ -406,7 +414,10 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
           progress.advance();
         } catch (...) {
 #pragma omp critical(shearlab_piv_error)
-          if (!error) error = std::current_exception();
+          if (t < error_at) {
+            error = std::current_exception();
+            error_at = t;
+          }
           failed = true;
         }
       }

@@ -38,7 +38,55 @@ cv::Mat to_mat(const core::ImageF& img) {
 }
 }  // namespace
 
-core::ImageF load_image(const std::string& path) {
+namespace {
+
+std::string describe_format(const cv::Mat& m) {
+  const int depth = m.depth();
+  const bool is_float = depth == CV_32F || depth == CV_64F || depth == CV_16F;
+  const bool is_signed = depth == CV_8S || depth == CV_16S || depth == CV_32S;
+  const int bits = static_cast<int>(8 * m.elemSize1());
+  const int ch = m.channels();
+  return std::to_string(bits) + "-bit " +
+         (is_float    ? "float "
+          : is_signed ? "signed "
+                      : "") +
+         (ch == 1   ? "grey"
+          : ch == 3 ? "RGB"
+          : ch == 4 ? "RGBA"
+                    : std::to_string(ch) + "-channel");
+}
+
+// Float pixels in [0, 1] on the 8-bit scale; anything else refused, since a
+// float image has no agreed full scale.
+void scale_float(cv::Mat& m, const std::string& path, const std::string& format) {
+  const int depth = m.depth();
+  if (depth != CV_32F && depth != CV_64F && depth != CV_16F) return;
+  cv::Mat f;
+  m.convertTo(f, CV_32F);
+  double lo = 0, hi = 0;
+  const bool finite = cv::checkRange(f, true, nullptr, -1e30, 1e30);
+  if (finite) cv::minMaxLoc(f.reshape(1), &lo, &hi);
+  if (!finite || lo < 0.0 || hi > 1.0) {
+    char range[64];
+    std::snprintf(range, sizeof range, "[%.4g, %.4g]", lo, hi);
+    throw InputError(
+        "image '" + path + "' is " + format + " with " +
+        (finite ? "values in " + std::string(range) : std::string("NaN or infinite values")) +
+        ": shearlab reads float images in [0, 1] (0 black, 1 white); convert it to 8 or 16 bits");
+  }
+  f.convertTo(m, CV_32F, 255.0);
+}
+
+}  // namespace
+
+void check_same_format(const std::string& ref_format, const std::string& ref_path, const std::string& format,
+                       const std::string& path) {
+  if (format == ref_format) return;
+  throw InputError("image '" + path + "' is " + format + " but '" + ref_path + "' is " + ref_format +
+                   ": all frames must have one bit depth and type (convert them alike)");
+}
+
+core::ImageF load_image(const std::string& path, std::string* format) {
   if (!core::file_exists(path)) throw InputError("image '" + path + "' does not exist: check the path");
   if (core::is_directory(path)) throw InputError("'" + path + "' is a folder, not an image");
   cv::Mat m;
@@ -69,6 +117,9 @@ core::ImageF load_image(const std::string& path) {
   if (m.empty())
     throw InputError("cannot read image '" + path +
                      "': not a readable TIFF/PNG/BMP/JPEG or the file is truncated");
+  const std::string fmt = describe_format(m);
+  if (format) *format = fmt;
+  scale_float(m, path, fmt);
   if (m.channels() == 3) {
     cv::Mat g;
     cv::cvtColor(m, g, cv::COLOR_BGR2GRAY);

@@ -39,9 +39,19 @@ namespace shearlab::piv {
 
 /// Reads an image as grey levels in float, keeping the file's scale (8-bit:
 /// 0-255, 16-bit: 0-65535). Colour is converted to grey (ITU-R BT.601
-/// weights, OpenCV's COLOR_BGR2GRAY). TIFF, PNG, BMP, JPEG. Throws InputError
-/// if the file is missing or cannot be decoded (unreadable, truncated).
-core::ImageF load_image(const std::string& path);
+/// weights, OpenCV's COLOR_BGR2GRAY). A floating-point image must hold values
+/// in [0, 1] (0 black, 1 white) and is read on the 8-bit scale (x 255), so
+/// grey-level thresholds keep their meaning; other floats (NaN, < 0, > 1) are
+/// refused. TIFF, PNG, BMP, JPEG. Throws InputError if the file is missing or
+/// cannot be decoded (unreadable, truncated). format, if given, receives how
+/// the file stores its pixels ("8-bit grey", "16-bit RGB", "32-bit float
+/// grey"): the frames of one sequence must agree (check_same_format).
+core::ImageF load_image(const std::string& path, std::string* format = nullptr);
+
+/// Throws InputError unless the frame at path has the format of the first
+/// frame ref_path: one bit depth and type per sequence.
+void check_same_format(const std::string& ref_format, const std::string& ref_path, const std::string& format,
+                       const std::string& path);
 
 /// Excluded pixels (1 = excluded), built from MaskOptions for one image size.
 struct Mask {

@@ -36,7 +36,13 @@ struct DemArgs {
 /// A direct-shear configuration ("scene": "direct_shear") rather than a
 /// plain engine scene.
 bool is_direct_shear_file(const std::string& path) {
-  return dem::is_direct_shear(core::load_json_file(path));
+  const core::Json j = core::load_json_file(path);
+  // Another "scene" would be read as an engine scene whose every direct
+  // shear key is unknown: say what is wrong instead.
+  if (j.is_object() && j.contains("scene") && !dem::is_direct_shear(j))
+    throw ConfigError("'" + path + "': \"scene\" = " + j["scene"].dump() +
+                      " is not known: use \"direct_shear\", or leave \"scene\" out for a plain engine scene");
+  return dem::is_direct_shear(j);
 }
 
 dem::DirectShearOptions load_direct_shear(const DemArgs& a, core::Json& config) {

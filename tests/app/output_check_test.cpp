@@ -139,6 +139,14 @@ TEST(DemCli, AFolderGivenAsTheSceneIsSaidToBeAFolder) {
                   {"is a folder", "JSON config file"}, "piv --config DIR");
 }
 
+TEST(DemCli, ASceneNamedOtherThanDirectShearIsSaidToBeUnknown) {
+  test::TempDir t;
+  std::ofstream(t / "s.json") << R"({"scene": "direct-shear", "box": {"length_m": 0.02}})";
+  const auto r = run_cli("dem check " + q(t / "s.json"));
+  expect_one_line(r, {"\"scene\" = \"direct-shear\" is not known", "\"direct_shear\""}, "dem check");
+  EXPECT_EQ(r.err.find("unknown configuration key"), std::string::npos) << r.err;
+}
+
 TEST(DemSweepCli, AGenericSceneIsSaidNotToBeADirectShearScene) {
   test::TempDir t;
   const auto r =

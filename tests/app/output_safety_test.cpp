@@ -162,6 +162,86 @@ TEST_F(FullDisk, SynthFailsWithOneLineAndKeepsTheEarlierSequence) {
   for (const auto& [path, bytes] : before) EXPECT_EQ(test::slurp(path), bytes) << path << " changed";
 }
 
+// The same without root: writes under the output folder fail as on a full
+// disk through a preloaded write(2) (tests/fault/fail_writes.c), so these
+// run everywhere. Each CLI writer that goes through write(2): CSV, JSON,
+// HDF5, XDMF, figures, synth's frames.
+class InjectedFullDisk : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    fs::create_directories(out_);
+    ASSERT_EQ(run_cli("synth --field uniform --set synth.field.u0_px=0.3 -n 2 --width 128 --height 128 -o " +
+                      q(tmp_ / "frames") + " -q")
+                  .exit_code,
+              0);
+  }
+  /// The command with every write under out_ failing after `after` bytes.
+  test::RunResult run_full(const std::string& args, std::size_t after = 0) {
+    // A preloaded library before an ASan runtime is fine here.
+    return test::run_shell("SHEARLAB_FAIL_WRITES_UNDER=" + q(fs::canonical(out_).string()) +
+                           " SHEARLAB_FAIL_WRITES_AFTER=" + std::to_string(after) +
+                           " LD_PRELOAD=" + q(SHEARLAB_FAIL_WRITES_LIB) +
+                           " ASAN_OPTIONS=\"$ASAN_OPTIONS:verify_asan_link_order=0\" " + test::cli() + " " +
+                           args);
+  }
+  std::string pair() const {
+    return q(tmp_ / "frames/frame_000.png") + " " + q(tmp_ / "frames/frame_001.png");
+  }
+  test::TempDir tmp_;
+  const std::string out_ = tmp_ / "out";
+};
+
+TEST_F(InjectedFullDisk, EveryWriterFailsWithOneLineAndKeepsTheEarlierOutput) {
+  ASSERT_EQ(run_cli("piv " + pair() + " -o " + q(tmp_ / "field.csv") + " -q").exit_code, 0);
+  const std::string o = out_ + "/";
+  struct Case {
+    std::string args, name;  ///< command (run once normally, then on the full disk), what the error names
+    std::vector<std::string> kept;  ///< earlier outputs that must stay as they were
+  };
+  const std::vector<Case> cases = {
+      {"piv " + pair() + " -o " + q(o + "p.csv"), "p.csv", {"p.csv"}},
+      {"piv " + pair() + " -o " + q(o + "p.h5"), "p.h5", {"p.h5", "p.xdmf"}},
+      {"piv " + q(tmp_ / "frames") + " -o " + q(o + "csv/"), "shearlab_piv.json", {"csv/shearlab_piv.json"}},
+      {"strain " + q(tmp_ / "field.csv") + " -o " + q(o + "s.csv"), "s.csv", {"s.csv"}},
+      {"strain " + q(tmp_ / "field.csv") + " -o " + q(o + "s.h5"), "s.h5", {"s.h5", "s.xdmf"}},
+      {"piv " + pair() + " -o " + q(tmp_ / "other.csv") + " --png " + q(o + "png"),
+       "frame_000_quiver.png",
+       {"png/frame_000_quiver.png", "png/frame_000_quiver.svg"}},
+      {"synth --field uniform -n 2 --width 64 --height 64 -o " + q(o + "f"),
+       "frame_000.png",
+       {"f/frame_000.png", "f/truth.json"}},
+  };
+  for (const auto& c : cases) {
+    ASSERT_EQ(run_cli(c.args + " -q").exit_code, 0) << c.args;
+    std::vector<std::string> before;
+    for (const auto& k : c.kept) before.push_back(test::slurp(o + k));
+    const auto r = run_full(c.args + " -q --force");
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.name), std::string::npos) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find("disk full"), std::string::npos) << c.args << "\n" << r.err;
+    EXPECT_EQ(r.err.find(".tmp-"), std::string::npos) << c.args << "\n" << r.err;
+    for (std::size_t k = 0; k < c.kept.size(); ++k)
+      EXPECT_EQ(test::slurp(o + c.kept[k]), before[k]) << c.kept[k] << " changed: " << c.args;
+    for (const auto& e : fs::recursive_directory_iterator(out_))
+      EXPECT_NE(e.path().filename().string().rfind(".tmp-", 0), 0u) << "left behind: " << e.path();
+  }
+}
+
+// HDF5 failing late (after its first writes) is one line as well, and
+// publishes nothing.
+TEST_F(InjectedFullDisk, Hdf5FailingAfterItsFirstWritesPublishesNothing) {
+  ASSERT_EQ(run_cli("piv " + pair() + " -o " + q(tmp_ / "ref.h5") + " -q").exit_code, 0);
+  const std::size_t size = fs::file_size(tmp_ / "ref.h5");
+  for (std::size_t after : {size / 10, size / 2, size * 9 / 10}) {
+    const auto r = run_full("piv " + pair() + " -o " + q(out_ + "/p.h5") + " -q --force", after);
+    EXPECT_EQ(r.exit_code, 2) << after << "\n" << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << after << "\n" << r.err;
+    EXPECT_FALSE(fs::exists(out_ + "/p.h5")) << after;
+    EXPECT_FALSE(fs::exists(out_ + "/p.xdmf")) << after;
+  }
+}
+
 }  // namespace
 
 namespace {

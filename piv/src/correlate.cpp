@@ -10,28 +10,48 @@
 namespace shearlab::piv::detail {
 
 namespace {
-std::mutex& plan_mutex() {
-  static std::mutex m;
-  return m;
-}
 
-// Plans per window size, for the life of the process (a handful of sizes).
+// Plans per window size, for the life of the process (a handful of sizes),
+// made under a lock (FFTW's planner is not thread-safe). The cache owns them:
+// at exit it destroys every plan and FFTW's planner state, so LeakSanitizer
+// finds nothing left (the plans are used only while a run is going on).
+class PlanCache {
+ public:
+  PlanCache() = default;
+  PlanCache(const PlanCache&) = delete;
+  PlanCache& operator=(const PlanCache&) = delete;
+  ~PlanCache() {
+    for (auto& [n, p] : plans_) {
+      fftwf_destroy_plan(p.first);
+      fftwf_destroy_plan(p.second);
+    }
+    fftwf_cleanup();
+  }
+  std::pair<fftwf_plan, fftwf_plan> get(int n) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = plans_.find(n);
+    if (it != plans_.end()) return it->second;
+    const int nc = n * (n / 2 + 1);
+    float* r = fftwf_alloc_real(static_cast<std::size_t>(n) * n);
+    fftwf_complex* c = fftwf_alloc_complex(nc);
+    // ESTIMATE: on 16-64 px windows its plans run as fast as MEASURE's
+    // (bench_fft) without MEASURE's first-call planning time per size.
+    fftwf_plan f = fftwf_plan_dft_r2c_2d(n, n, r, c, FFTW_ESTIMATE);
+    fftwf_plan i = fftwf_plan_dft_c2r_2d(n, n, c, r, FFTW_ESTIMATE);
+    fftwf_free(r);
+    fftwf_free(c);
+    plans_[n] = {f, i};
+    return {f, i};
+  }
+
+ private:
+  std::mutex mutex_;
+  std::map<int, std::pair<fftwf_plan, fftwf_plan>> plans_;
+};
+
 std::pair<fftwf_plan, fftwf_plan> plans_for(int n) {
-  static std::map<int, std::pair<fftwf_plan, fftwf_plan>> cache;
-  std::lock_guard<std::mutex> lock(plan_mutex());
-  auto it = cache.find(n);
-  if (it != cache.end()) return it->second;
-  const int nc = n * (n / 2 + 1);
-  float* r = fftwf_alloc_real(static_cast<std::size_t>(n) * n);
-  fftwf_complex* c = fftwf_alloc_complex(nc);
-  // ESTIMATE: on 16-64 px windows its plans run as fast as MEASURE's
-  // (bench_fft) without MEASURE's first-call planning time per size.
-  fftwf_plan f = fftwf_plan_dft_r2c_2d(n, n, r, c, FFTW_ESTIMATE);
-  fftwf_plan i = fftwf_plan_dft_c2r_2d(n, n, c, r, FFTW_ESTIMATE);
-  fftwf_free(r);
-  fftwf_free(c);
-  cache[n] = {f, i};
-  return {f, i};
+  static PlanCache cache;
+  return cache.get(n);
 }
 
 // Removes the mean; returns the energy sum (x - mean)^2. The simd

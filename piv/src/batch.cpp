@@ -117,8 +117,10 @@ BatchSummary run_pair(const std::string& path_a, const std::string& path_b, cons
   if (ext != ".csv" && ext != ".mat" && !is_h5(ext))
     throw ConfigError("output '" + batch.output + "' must end in .csv, .h5 (HDF5) or .mat (PIVlab)");
   options.validate();
-  const core::ImageF a = load_image(path_a);
-  const core::ImageF b = load_image(path_b);
+  std::string format_a, format_b;
+  const core::ImageF a = load_image(path_a, &format_a);
+  const core::ImageF b = load_image(path_b, &format_b);
+  check_same_format(format_a, path_a, format_b, path_b);
   check_same_size(a, path_a, b, path_b);
   Analyzer an(options, a.width, a.height);
   core::guard_output(batch.output, batch.force);
@@ -145,8 +147,9 @@ BatchSummary run_pair(const std::string& path_a, const std::string& path_b, cons
       w.write_pair(0, p);
       w.close();
     }
+    // The sidecar first, from the temporary: a failure publishes neither.
+    core::write_piv_xdmf(out.temp(), batch.output);
     out.commit();
-    core::write_piv_xdmf(batch.output);
   }
   if (!batch.png_dir.empty()) write_piv_pngs(batch.png_dir, stem, a, r.field);
   BatchSummary s;
@@ -189,19 +192,22 @@ class H5Store : public SequenceStore {
             "' was written for other frames of this folder (files added, removed or renamed): pass "
             "--force to start it over, or choose another output");
     };
+    // Checked read-only before the file is opened for writing: a refused
+    // resume leaves it as it was, modification time included.
+    auto resume_from = [&](const std::string& path) {
+      core::PivFileWriter::check_resumable(path, batch.config_json);
+      check_frames(path);
+      writer_.emplace(core::PivFileWriter::resume(path, batch.config_json));
+      writing_ = path;
+      resumed = true;
+    };
     if (to_mat) core::guard_output(output_, batch.force);  // a finished .mat cannot be resumed
     if (!batch.force && core::file_exists(partial_)) {
-      writer_.emplace(core::PivFileWriter::resume(partial_, batch.config_json));
-      check_frames(partial_);
-      writing_ = partial_;
-      resumed = true;
+      resume_from(partial_);
     } else if (!to_mat && !batch.force && core::file_exists(output_)) {
       // A finished file of this configuration (or one completed in place by an
       // older version): add what is missing in place.
-      writer_.emplace(core::PivFileWriter::resume(output_, batch.config_json));
-      check_frames(output_);
-      writing_ = output_;
-      resumed = true;
+      resume_from(output_);
     } else {
       // A sidecar without its .h5 is someone else's file.
       if (!to_mat && !core::file_exists(output_))
@@ -230,12 +236,17 @@ class H5Store : public SequenceStore {
       std::remove(partial_.c_str());
       return;
     }
+    // The sidecar before the rename: a failure leaves the partial file to
+    // resume from and the previous output as it was. Also after a resume
+    // that had nothing to do.
+    core::write_piv_xdmf(writing_, output_);
     if (writing_ == partial_) {
       std::error_code ec;
       std::filesystem::rename(partial_, output_, ec);
-      if (ec) throw OutputError("cannot move '" + partial_ + "' to '" + output_ + "': " + ec.message());
+      if (ec)
+        throw OutputError("cannot publish '" + output_ + "' (" + core::write_failure_reason(ec.value()) +
+                          "): the finished pairs stay in '" + partial_ + "' for a resume");
     }
-    core::write_piv_xdmf(output_);  // also after a resume that had nothing to do
   }
 
  private:
@@ -329,7 +340,8 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
                       "CSV per pair)");
   options.validate();
   const std::string& first_path = plan.frame_paths[plan.pairs.front().first];
-  const core::ImageF first = load_image(first_path);
+  std::string first_format;
+  const core::ImageF first = load_image(first_path, &first_format);
   Analyzer an(options, first.width, first.height);
   std::vector<std::string> names;
   for (const auto& p : plan.frame_paths) names.push_back(core::file_name(p));
@@ -361,7 +373,9 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
 
   auto load_checked = [&](int frame) {
     const std::string& path = plan.frame_paths[frame];
-    core::ImageF im = load_image(path);
+    std::string format;
+    core::ImageF im = load_image(path, &format);
+    check_same_format(first_format, first_path, format, path);
     check_same_size(first, first_path, im, path);
     return im;
   };
@@ -382,7 +396,10 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
   try {
     if (across_pairs) {
       // One pair per thread; HDF5 and the pictures are written one at a time.
+      // Of several failures the earliest pair's is reported (pairs start in
+      // order), so a bad frame is named as the sequential run names it.
       std::exception_ptr error;
+      std::size_t error_at = todo.size();
       std::atomic<bool> failed{false};
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
       for (std::size_t t = 0; t < todo.size(); ++t) {
@@ -397,7 +414,10 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
           progress.advance();
         } catch (...) {
 #pragma omp critical(shearlab_piv_error)
-          if (!error) error = std::current_exception();
+          if (t < error_at) {
+            error = std::current_exception();
+            error_at = t;
+          }
           failed = true;
         }
       }

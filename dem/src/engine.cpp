@@ -474,6 +474,23 @@ void Engine::Impl::check_initial_overlaps() {
       throw InputError(os.str());
     }
   }
+  // A bead inside a wall (or behind a one-sided plane) would be shot out by
+  // the wall's spring at the first step.
+  for (std::int64_t i = 0; i < N; ++i)
+    for (std::int64_t c = wcand_off[i]; c < wcand_off[i + 1]; ++c) {
+      const std::int32_t w = wcand[static_cast<std::size_t>(c)];
+      double n[3];
+      const double ov = rad[i] - wall_geometry(walls[w], i, n);
+      if (ov > tol) {
+        std::ostringstream os;
+        os << "bead " << id[i] << " overlaps dem.walls[" << w << "] by " << ov
+           << " m at the start (its centre is " << rad[i] - ov << " m from the wall"
+           << (walls[w].type == WallType::Plane ? ", measured along the normal towards the beads" : "")
+           << "), more than dem.particles.overlap_tolerance_m = " << tol
+           << " m: move the bead or the wall, or check the wall's normal";
+        throw InputError(os.str());
+      }
+    }
 }
 
 void Engine::Impl::init() {

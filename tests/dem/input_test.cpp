@@ -54,6 +54,23 @@ TEST(DemInput, OverlappingInitialBeadsBeyondTheToleranceAreAnInputError) {
   EXPECT_NO_THROW(Engine{s});
 }
 
+TEST(DemInput, BeadInsideAWallOrBehindAPlaneAtTheStartIsAnInputError) {
+  auto floor_at = [](double z) {
+    Wall w;
+    w.point_m = {0, 0, z};
+    w.normal = {0, 0, 1};
+    return w;
+  };
+  // bead 0 (centre z = 0, r = 1 mm) sunk 0.5 mm into a floor at z = -0.5 mm
+  expect_error<InputError>([&](Scene& s) { s.walls = {floor_at(-0.5e-3)}; },
+                           "bead 0 overlaps dem.walls[0] by 0.0005 m");
+  // both beads behind the floor: the first one found is named
+  expect_error<InputError>([&](Scene& s) { s.walls = {floor_at(0.01)}; }, "overlaps dem.walls[0]");
+  Scene s = two_beads();
+  s.walls = {floor_at(-1e-3 + 1e-7)};  // touching within the 1 um tolerance
+  EXPECT_NO_THROW(Engine{s});
+}
+
 TEST(DemInput, BadLinksAreErrors) {
   expect_error<ConfigError>(
       [](Scene& s) {

@@ -1,6 +1,8 @@
 add_library(shearlab_core
   src/error.cpp
   src/json_options.cpp
+  src/fields.cpp
+  src/memory.cpp
   src/hdf5.cpp
   src/progress.cpp
   src/fs.cpp

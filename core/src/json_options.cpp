@@ -7,6 +7,85 @@
 
 namespace shearlab::core {
 
+namespace {
+
+/// Follows the SAX events to the value a parse error stops at, so that a
+/// message can name its key ("time.dt_s", "walls[2].normal[0]"); builds no
+/// document.
+class ErrorLocator {
+ public:
+  bool null() { return value(); }
+  bool boolean(bool) { return value(); }
+  bool number_integer(Json::number_integer_t) { return value(); }
+  bool number_unsigned(Json::number_unsigned_t) { return value(); }
+  bool number_float(Json::number_float_t, const Json::string_t&) { return value(); }
+  bool string(Json::string_t&) { return value(); }
+  bool binary(Json::binary_t&) { return value(); }
+  bool start_object(std::size_t) {
+    stack_.push_back({false, "", 0});
+    return true;
+  }
+  bool key(Json::string_t& k) {
+    stack_.back().key = k;
+    return true;
+  }
+  bool end_object() {
+    stack_.pop_back();
+    return value();
+  }
+  bool start_array(std::size_t) {
+    stack_.push_back({true, "", 0});
+    return true;
+  }
+  bool end_array() {
+    stack_.pop_back();
+    return value();
+  }
+  bool parse_error(std::size_t position, const std::string& token, const nlohmann::json::exception&) {
+    position_ = position;
+    token_ = token;
+    for (const Frame& f : stack_)
+      path_ += f.array ? "[" + std::to_string(f.index) + "]" : (path_.empty() ? "" : ".") + f.key;
+    return false;
+  }
+
+  std::size_t position() const { return position_; }
+  const std::string& token() const { return token_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  struct Frame {
+    bool array;
+    std::string key;
+    std::size_t index;
+  };
+  bool value() {
+    if (!stack_.empty() && stack_.back().array) ++stack_.back().index;
+    return true;
+  }
+  std::vector<Frame> stack_;
+  std::size_t position_ = 0;
+  std::string token_, path_;
+};
+
+/// "line L, column C" of a byte offset.
+std::string line_and_column(const std::string& text, std::size_t byte) {
+  std::size_t line = 1, col = 1;
+  for (std::size_t k = 0; k < byte && k < text.size(); ++k) {
+    if (text[k] == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+  }
+  return "line " + std::to_string(line) + ", column " + std::to_string(col);
+}
+
+constexpr const char* kBeyondDouble = "is beyond the largest number a double holds (about 1.8e308)";
+
+}  // namespace
+
 Json load_json_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError("cannot open config file '" + path + "': check the path");
@@ -16,18 +95,18 @@ Json load_json_file(const std::string& path) {
   try {
     return Json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
-    // Convert the byte offset into line:column for the user.
-    std::size_t line = 1, col = 1;
-    for (std::size_t k = 0; k < e.byte && k < text.size(); ++k) {
-      if (text[k] == '\n') {
-        ++line;
-        col = 1;
-      } else {
-        ++col;
-      }
-    }
-    throw ConfigError("invalid JSON in '" + path + "' at line " + std::to_string(line) + ", column " +
-                      std::to_string(col) + ": fix the syntax (" + e.what() + ")");
+    throw ConfigError("invalid JSON in '" + path + "' at " + line_and_column(text, e.byte) +
+                      ": fix the syntax (" + e.what() + ")");
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number too large for a double (1e999): the DOM parser's exception
+    // has no position, so parse again to find it and its key.
+    ErrorLocator where;
+    Json::sax_parse(text, &where);
+    const std::size_t start =
+        where.position() >= where.token().size() ? where.position() - where.token().size() : 0;
+    throw ConfigError("number out of range in '" + path + "' at " + line_and_column(text, start) +
+                      (where.path().empty() ? "" : " (key " + where.path() + ")") + ": " + where.token() +
+                      " " + kBeyondDouble + ": write a smaller number");
   }
 }
 
@@ -172,6 +251,8 @@ void apply_override(Json& j, const std::string& assignment, const std::string& r
   Json value;
   try {
     value = Json::parse(text);
+  } catch (const nlohmann::json::out_of_range&) {
+    throw ConfigError("--set " + assignment + ": " + text + " " + kBeyondDouble + ": write a smaller number");
   } catch (const std::exception&) {
     value = text;
   }
@@ -218,7 +299,13 @@ std::string wrong_type_message(const std::string& name, const Json& value, const
          (fix.empty() ? "" : " (write " + fix + ")");
 }
 
-std::string to_message(const Json& value) { return value.dump(); }
+std::string to_message(const Json& value) {
+  // A long list (149 coordinates) would bury the message: its start and its length.
+  std::string text = value.dump();
+  if (text.size() <= 80) return text;
+  if (value.is_array()) return text.substr(0, 60) + "... (" + std::to_string(value.size()) + " entries)";
+  return text.substr(0, 77) + "...";
+}
 
 JsonReader::JsonReader(const Json& object, std::string path)
     : object_(object.is_null() ? Json::object() : object), path_(std::move(path)) {

@@ -1,5 +1,5 @@
 shearlab_add_test(core_tests
-  SOURCES json_options_test.cpp hdf5_test.cpp fs_test.cpp csv_test.cpp
+  SOURCES json_options_test.cpp fields_test.cpp hdf5_test.cpp fs_test.cpp csv_test.cpp
   LIBS shearlab::core)
 target_sources(core_tests PRIVATE piv_file_test.cpp)
 target_sources(core_tests PRIVATE plot_test.cpp)

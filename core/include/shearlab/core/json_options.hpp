@@ -14,6 +14,8 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -73,6 +75,131 @@ std::string wrong_type_message(const std::string& name, const Json& value, const
 /// Formats a value for messages ("1.2", "\"bicubic\"", "[64,32]").
 std::string to_message(const Json& value);
 
+namespace detail {
+
+template <class T>
+struct List {
+  static constexpr bool is = false;
+};
+template <class U, class A>
+struct List<std::vector<U, A>> {
+  static constexpr bool is = true;
+  static constexpr std::size_t size = 0;  // any length
+  using element = U;
+};
+template <class U, std::size_t N>
+struct List<std::array<U, N>> {
+  static constexpr bool is = true;
+  static constexpr std::size_t size = N;
+  using element = U;
+};
+
+/// "an integer", "a list of 3 numbers"; plural: "integers", "lists of ...".
+template <class T>
+std::string type_name(bool plural = false) {
+  if constexpr (std::is_same_v<T, bool>) {
+    return plural ? "true/false values" : "true or false";
+  } else if constexpr (std::is_integral_v<T>) {
+    return plural ? "integers" : "an integer";
+  } else if constexpr (std::is_floating_point_v<T>) {
+    return plural ? "numbers" : "a number";
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    return plural ? "strings" : "a string";
+  } else if constexpr (List<T>::is) {
+    const std::string count = List<T>::size ? std::to_string(List<T>::size) + " " : "";
+    return (plural ? "lists of " : "a list of ") + count + type_name<typename List<T>::element>(true);
+  } else {
+    return "";  // expected_form() reads the kind off the default
+  }
+}
+
+/// A whole number that T holds without wrapping.
+template <class T>
+bool fits_integer(const Json& v) {
+  if (!is_whole_number(v)) return false;
+  if (v.is_number_unsigned()) return v.get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<T>::max());
+  if (v.is_number_integer()) {
+    const auto i = v.get<std::int64_t>();
+    if (i < 0) return std::is_signed_v<T> && i >= std::int64_t(std::numeric_limits<T>::min());
+    return std::uint64_t(i) <= std::uint64_t(std::numeric_limits<T>::max());
+  }
+  // A whole float (1e5): compare in long double, which holds every bound exactly enough.
+  const long double d = v.get<double>();
+  return d >= static_cast<long double>(std::numeric_limits<T>::min()) &&
+         d <= static_cast<long double>(std::numeric_limits<T>::max());
+}
+
+/// nlohmann converts true to 1, 2.5 to 2, 1e10 to a wrapped int and a list
+/// of any length to a std::array silently; a config never means that. Lists
+/// are checked element by element.
+template <class T>
+bool kind_matches(const Json& v) {
+  if constexpr (std::is_same_v<T, bool>) {
+    return v.is_boolean();
+  } else if constexpr (std::is_integral_v<T>) {
+    return fits_integer<T>(v);
+  } else if constexpr (std::is_floating_point_v<T>) {
+    return v.is_number();
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    return v.is_string();
+  } else if constexpr (List<T>::is) {
+    if (!v.is_array() || (List<T>::size && v.size() != List<T>::size)) return false;
+    for (const Json& e : v)
+      if (!kind_matches<typename List<T>::element>(e)) return false;
+    return true;
+  } else {
+    return true;
+  }
+}
+
+template <class T>
+Json example_of(const T& value) {
+  if constexpr (std::is_constructible_v<Json, const T&>) {
+    return Json(value);
+  } else {
+    return Json();
+  }
+}
+
+/// For a string holding a valid value ("0.5", "32,16" for a list of
+/// integers), that value as JSON; else "".
+template <class T>
+std::string fix_for(const Json& v) {
+  if (!v.is_string()) return "";
+  const std::string text = v.get<std::string>();
+  for (const std::string& candidate : {text, "[" + text + "]"}) {
+    try {
+      const Json c = Json::parse(candidate);
+      if (!c.is_string() && kind_matches<T>(c)) {
+        (void)c.get<T>();
+        return c.dump();
+      }
+    } catch (const std::exception&) {
+      // not this form
+    }
+  }
+  return "";
+}
+
+/// Reads v into value if it has T's kind; else the one-line message naming
+/// name, the expected form (the current value as example, or expect if not
+/// empty) and, for a string that holds the right value, the fix.
+template <class T>
+std::string read_value(const Json& v, T& value, const std::string& name, const std::string& expect = "") {
+  if (kind_matches<T>(v)) {
+    try {
+      value = v.template get<T>();
+      return "";
+    } catch (const std::exception&) {
+      // reported below
+    }
+  }
+  return wrong_type_message(
+      name, v, expect.empty() ? expected_form(example_of(value), type_name<T>()) : expect, fix_for<T>(v));
+}
+
+}  // namespace detail
+
 class JsonReader {
  public:
   /// path is the dotted location of this object, used in messages.
@@ -81,25 +208,17 @@ class JsonReader {
   bool has(const std::string& key) const;
 
   /// Reads key into value if present; leaves the default otherwise. Throws
-  /// ConfigError on a type mismatch (a fraction for an integer and true/false
-  /// for a number included), naming the key, the expected form with the
-  /// default as example and, for a string that holds the right value ("32,16"
-  /// for a list), the fix.
+  /// ConfigError on a type mismatch (a fraction for an integer, true/false
+  /// for a number, a list of another length than a std::array's included),
+  /// naming the key, the expected form with the default as example and, for
+  /// a string that holds the right value ("32,16" for a list), the fix.
   template <class T>
   void get(const std::string& key, T& value) {
     used_.insert(key);
     auto it = object_.find(key);
     if (it == object_.end()) return;
-    if (kind_matches<T>(*it)) {
-      try {
-        value = it->template get<T>();
-        return;
-      } catch (const std::exception&) {
-        // reported below
-      }
-    }
-    throw ConfigError(wrong_type_message(qualified(key), *it,
-                                         expected_form(example_of(value), type_name<T>()), fix_for<T>(*it)));
+    const std::string error = detail::read_value(*it, value, qualified(key));
+    if (!error.empty()) throw ConfigError(error);
   }
 
   /// Reads an enum through a parse(string, where) function. A value that is
@@ -123,115 +242,49 @@ class JsonReader {
   void finish() const;
 
   const Json& object() const { return object_; }
+  /// The dotted location of this object ("direct_shear.contact").
+  const std::string& path() const { return path_; }
 
  private:
-  template <class T>
-  struct List {
-    static constexpr bool is = false;
-  };
-  template <class U, class A>
-  struct List<std::vector<U, A>> {
-    static constexpr bool is = true;
-    static constexpr std::size_t size = 0;  // any length
-    using element = U;
-  };
-  template <class U, std::size_t N>
-  struct List<std::array<U, N>> {
-    static constexpr bool is = true;
-    static constexpr std::size_t size = N;
-    using element = U;
-  };
-
-  /// "an integer", "a list of 3 numbers"; plural: "integers", "lists of ...".
-  template <class T>
-  static std::string type_name(bool plural = false) {
-    if constexpr (std::is_same_v<T, bool>) {
-      return plural ? "true/false values" : "true or false";
-    } else if constexpr (std::is_integral_v<T>) {
-      return plural ? "integers" : "an integer";
-    } else if constexpr (std::is_floating_point_v<T>) {
-      return plural ? "numbers" : "a number";
-    } else if constexpr (std::is_same_v<T, std::string>) {
-      return plural ? "strings" : "a string";
-    } else if constexpr (List<T>::is) {
-      const std::string count = List<T>::size ? std::to_string(List<T>::size) + " " : "";
-      return (plural ? "lists of " : "a list of ") + count + type_name<typename List<T>::element>(true);
-    } else {
-      return "";  // expected_form() reads the kind off the default
-    }
-  }
-
-  /// nlohmann converts true to 1 and 2.5 to 2 silently; a config never means that.
-  template <class T>
-  static bool kind_matches(const Json& v) {
-    if constexpr (std::is_same_v<T, bool>) {
-      return v.is_boolean();
-    } else if constexpr (std::is_integral_v<T>) {
-      return is_whole_number(v) && (std::is_signed_v<T> || v.get<double>() >= 0);
-    } else if constexpr (std::is_floating_point_v<T>) {
-      return v.is_number();
-    } else if constexpr (std::is_same_v<T, std::string>) {
-      return v.is_string();
-    } else {
-      return true;
-    }
-  }
-
-  template <class T>
-  static Json example_of(const T& value) {
-    if constexpr (std::is_constructible_v<Json, const T&>) {
-      return Json(value);
-    } else {
-      return Json();
-    }
-  }
-
-  /// For a string holding a valid value ("0.5", "32,16" for a list of
-  /// integers), that value as JSON; else "".
-  template <class T>
-  static std::string fix_for(const Json& v) {
-    if (!v.is_string()) return "";
-    const std::string text = v.get<std::string>();
-    for (const std::string& candidate : {text, "[" + text + "]"}) {
-      try {
-        const Json c = Json::parse(candidate);
-        if (!c.is_string() && kind_matches<T>(c)) {
-          (void)c.get<T>();
-          return c.dump();
-        }
-      } catch (const std::exception&) {
-        // not this form
-      }
-    }
-    return "";
-  }
-
   Json object_;
   std::string path_;
   std::set<std::string> used_;
 };
 
-/// Throws ConfigError "<name> = <value> is out of range: must be in <lo, hi>"
-/// with brackets showing inclusiveness, plus an optional hint.
+/// "<name> = <value> is out of range: must be in <lo, hi>" with brackets
+/// showing inclusiveness, plus "; <hint>" if hint is not empty.
+template <class T>
+std::string range_message(const std::string& name, T value, T lo, T hi, bool lo_inclusive = true,
+                          bool hi_inclusive = true, const std::string& hint = "") {
+  std::ostringstream os;
+  os << name << " = " << value << " is out of range: must be in " << (lo_inclusive ? "[" : "(") << lo << ", "
+     << hi << (hi_inclusive ? "]" : ")");
+  if (!hint.empty()) os << "; " << hint;
+  return os.str();
+}
+
+/// "<name> = <value> is invalid: must be <constraint>".
+template <class T>
+std::string invalid_message(const std::string& name, const T& value, const std::string& constraint) {
+  std::ostringstream os;
+  os << name << " = " << value << " is invalid: must be " << constraint;
+  return os.str();
+}
+
+/// Throws ConfigError range_message(...) unless value is in the range (NaN never is).
 template <class T>
 void check_range(const std::string& name, T value, T lo, T hi, bool lo_inclusive = true,
                  bool hi_inclusive = true, const std::string& hint = "") {
   bool ok = (lo_inclusive ? value >= lo : value > lo) && (hi_inclusive ? value <= hi : value < hi);
   if (ok) return;
-  std::ostringstream os;
-  os << name << " = " << value << " is out of range: must be in " << (lo_inclusive ? "[" : "(") << lo << ", "
-     << hi << (hi_inclusive ? "]" : ")");
-  if (!hint.empty()) os << "; " << hint;
-  throw ConfigError(os.str());
+  throw ConfigError(range_message(name, value, lo, hi, lo_inclusive, hi_inclusive, hint));
 }
 
-/// Throws ConfigError "<name> = <value>: must be <constraint>" unless ok.
+/// Throws ConfigError "<name> = <value> is invalid: must be <constraint>" unless ok.
 template <class T>
 void check(bool ok, const std::string& name, const T& value, const std::string& constraint) {
   if (ok) return;
-  std::ostringstream os;
-  os << name << " = " << value << " is invalid: must be " << constraint;
-  throw ConfigError(os.str());
+  throw ConfigError(invalid_message(name, value, constraint));
 }
 
 /// Parses the text of an enum against its list of names; the error lists them.

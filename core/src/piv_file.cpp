@@ -13,6 +13,20 @@ std::string piv_pair_group(std::int64_t index) {
   return buf;
 }
 
+const Fields<Calibration>& calibration_fields() {
+  static const Fields<Calibration> table = [] {
+    Fields<Calibration> f;
+    f.add("mm_per_px", &Calibration::mm_per_px, "mm/px", "Image scale; 0 = not given").range(closed(0, 1e6));
+    f.add("frame_interval_s", &Calibration::frame_interval_s, "s", "Time between frames; 0 = not given")
+        .range(closed(0, 1e9));
+    f.add("shear_speed_mm_per_s", &Calibration::shear_speed_mm_per_s, "mm/s",
+          "Speed of the moving half of the shear box; 0 = not given")
+        .range(closed(0, 1e6));
+    return f;
+  }();
+  return table;
+}
+
 PivFileWriter::PivFileWriter(H5File file) : file_(std::move(file)) {}
 
 PivFileWriter PivFileWriter::create(const std::string& path, const PivHeader& h) {
@@ -110,6 +124,15 @@ PivHeader read_piv_header(const std::string& path) {
   h.calibration.frame_interval_s = f.attr_double("/", "frame_interval_s");
   if (f.has_attr("/", "shear_speed_mm_per_s"))
     h.calibration.shear_speed_mm_per_s = f.attr_double("/", "shear_speed_mm_per_s");
+  // An infinite scale would turn every length into inf and every width into NaN downstream.
+  Violations bad;
+  calibration_fields().check(h.calibration, "calibration", bad);
+  if (!bad.empty()) {
+    std::string what;
+    for (const auto& m : bad.messages()) what += (what.empty() ? "" : "; ") + m;
+    throw InputError("'" + path + "' holds an invalid calibration (" + what +
+                     "): run shearlab piv again with valid --mm-per-px / --frame-interval-s");
+  }
   h.config_json = f.attr_string("/", "config_json");
   return h;
 }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 
 #include "field_util.hpp"
 #include "shearlab/core/csv.hpp"
@@ -150,6 +151,19 @@ TEST(StrainCli, BadInputsAreOneLineErrors) {
       "strain.gradient.fit_radius_nodes = 0");
   // Wrong output kind.
   expect_one_line_error(run_cli("strain " + piv + " -o " + (tmp / "s.csv")), ".h5");
+}
+
+// A PIV file with an infinite scale (written before piv checked
+// --mm-per-px) made strain print "-nan mm" and exit 0.
+TEST(StrainCli, PivFileWithANonFiniteCalibrationIsAOneLineInputError) {
+  test::TempDir tmp;
+  for (double scale : {std::numeric_limits<double>::infinity(), std::nan("")}) {
+    const std::string piv = write_piv(tmp, scale, 0.5);
+    const auto r = run_cli("strain " + piv + " -o " + (tmp / "s.h5") + " --quiet --force");
+    expect_one_line_error(r, "holds an invalid calibration (calibration.mm_per_px = ");
+    EXPECT_EQ(r.out.find("nan"), std::string::npos) << r.out;
+  }
+  EXPECT_FALSE(test::exists(tmp / "s.h5"));
 }
 
 TEST(StrainCli, ConfigDefaultsPrintTheStrainOptions) {

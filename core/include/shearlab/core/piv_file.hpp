@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "shearlab/core/field.hpp"
+#include "shearlab/core/fields.hpp"
 #include "shearlab/core/hdf5.hpp"
 
 namespace shearlab::core {
@@ -30,6 +31,11 @@ struct Calibration {
   bool has_time() const { return frame_interval_s > 0.0; }
   bool has_shear_speed() const { return shear_speed_mm_per_s > 0.0 && has_length() && has_time(); }
 };
+
+/// Its keys and ranges (core/fields.hpp): what `shearlab piv` accepts for
+/// --mm-per-px, --frame-interval-s and --shear-speed-mm-per-s and what a PIV
+/// file may hold (read_piv_header refuses anything else).
+const Fields<Calibration>& calibration_fields();
 
 /// One analysed pair. field positions are window centres in frame A (px),
 /// u, v the displacement from A to B (px); extra channels as PIV wrote them.
@@ -74,7 +80,8 @@ class PivFileWriter {
   std::set<std::int64_t> done_;
 };
 
-/// Reads the header only.
+/// Reads the header only. Throws InputError if its calibration is not one
+/// calibration_fields() allows (a NaN or infinite scale, say).
 PivHeader read_piv_header(const std::string& path);
 /// Reads every pair in index order. Fields carry length_unit "px" and
 /// time_unit "pair" (u, v are displacements over one pair).

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "shearlab/core/error.hpp"
+#include "shearlab/core/fields.hpp"
 
 namespace shearlab::piv {
 
@@ -29,10 +30,81 @@ std::string list_text(const std::vector<int>& v) {
   return os.str();
 }
 
-void check_off_or_range(const std::string& name, double value, double lo, double hi) {
-  if (value == 0.0) return;
-  core::check_range(name, value, lo, hi, true, true, "or 0 to switch it off");
+using core::closed;
+using core::closed_open;
+using core::open_closed;
+
+const core::Fields<PreprocessOptions>& preprocess_fields() {
+  static const core::Fields<PreprocessOptions> table = [] {
+    using P = PreprocessOptions;
+    core::Fields<P> f;
+    f.add("clahe", &P::clahe, "", "Contrast-limited adaptive histogram equalisation (uneven illumination)");
+    f.add("clahe_clip_limit", &P::clahe_clip_limit, "", "CLAHE clip limit (OpenCV's relative histogram clip)")
+        .range(open_closed(0, 1000));
+    f.add("clahe_tile_px", &P::clahe_tile_px, "px", "CLAHE tile size").range(closed(8, 4096));
+    f.add("highpass_sigma_px", &P::highpass_sigma_px, "px",
+          "High-pass: subtract a Gaussian blur of this sigma (background glow); 0 = off")
+        .range(closed(0.5, 100).or_off(0));
+    f.add("intensity_cap_sigma", &P::intensity_cap_sigma, "",
+          "Clip grey levels above mean + this * std (Shavit et al. 2007); 0 = off")
+        .range(closed(1e-3, 100).or_off(0));
+    return f;
+  }();
+  return table;
 }
+
+const core::Fields<ValidationOptions>& validation_fields() {
+  static const core::Fields<ValidationOptions> table = [] {
+    using V = ValidationOptions;
+    core::Fields<V> f;
+    f.add("median_test", &V::median_test, "", "Normalised median test (Westerweel & Scarano 2005)");
+    f.add("median_eps_px", &V::median_eps_px, "px", "eps of the median test: the expected noise level")
+        .range(open_closed(0, 10));
+    f.add("median_threshold", &V::median_threshold, "", "Threshold of the median test")
+        .range(open_closed(0, 100));
+    f.add("min_peak_ratio", &V::min_peak_ratio, "",
+          "Reject vectors whose correlation peak ratio is lower; 1 = off")
+        .range(closed(1, 100));
+    f.add("min_correlation", &V::min_correlation, "",
+          "Reject vectors whose normalised correlation peak is lower; 0 = off")
+        .range(closed_open(0, 1));
+    f.add("max_displacement_px", &V::max_displacement_px, "px", "Reject longer vectors; 0 = off")
+        .range(closed(0, 1e6));
+    f.add("min_window_std", &V::min_window_std, "grey levels",
+          "Windows with a lower grey-level std are blank or saturated: no vector")
+        .range(closed(0, 1e6));
+    return f;
+  }();
+  return table;
+}
+
+const core::Fields<MaskOptions>& mask_fields() {
+  static const core::Fields<MaskOptions> table = [] {
+    using M = MaskOptions;
+    core::Fields<M> f;
+    f.add("roi_px", &M::roi_px, "px", "Region analysed [x0, y0, x1, y1] (x1, y1 one past the end); [] = all")
+        .sizes({0, 4}, "be [x0, y0, x1, y1] (4 integers, px) or [] for the whole image")
+        .range(closed(0, 1e6));
+    f.add("image", &M::image, "", "Mask image: black (0) pixels are excluded; \"\" = none");
+    f.add("polygons", &M::polygons, "px", "Excluded polygons [[[x, y], ...], ...], each of >= 3 vertices")
+        .range(closed(-1e6, 1e6));
+    f.add("max_masked_fraction", &M::max_masked_fraction, "",
+          "Largest masked fraction of a window that is still computed")
+        .range(closed(0, 1));
+    f.cross_check([](const M& m, const std::string& path, core::Violations& v) {
+      if (m.roi_px.size() == 4)
+        v.check(m.roi_px[2] > m.roi_px[0] && m.roi_px[3] > m.roi_px[1], path + ".roi_px", list_text(m.roi_px),
+                "[x0, y0, x1, y1] with 0 <= x0 < x1 and 0 <= y0 < y1");
+      for (std::size_t i = 0; i < m.polygons.size(); ++i)
+        v.check(m.polygons[i].size() >= 3, path + ".polygons[" + std::to_string(i) + "]",
+                std::to_string(m.polygons[i].size()) + " vertices",
+                "a polygon of at least 3 [x, y] vertices");
+    });
+    return f;
+  }();
+  return table;
+}
+
 }  // namespace
 
 const char* to_string(Interpolation v) { return core::enum_name(v, kInterp); }
@@ -55,140 +127,57 @@ int PivOptions::step_px(std::size_t pass) const {
   return std::max(1, static_cast<int>(std::lround(ws * (1.0 - overlap))));
 }
 
-void PivOptions::validate() const {
-  if (windows_px.empty())
-    throw ConfigError("piv.windows_px = [] is invalid: must list at least one window size, e.g. [64,32,16]");
-  for (std::size_t i = 0; i < windows_px.size(); ++i) {
-    core::check_range("piv.windows_px[" + std::to_string(i) + "]", windows_px[i], 8, 512);
-    if (i > 0)
-      core::check(windows_px[i] <= windows_px[i - 1], "piv.windows_px", list_text(windows_px),
+const core::Fields<PivOptions>& piv_fields() {
+  static const core::Fields<PivOptions> table = [] {
+    using O = PivOptions;
+    core::Fields<O> f;
+    f.add("windows_px", &O::windows_px, "px", "Interrogation window sizes of the passes, non-increasing")
+        .range(closed(8, 512))
+        .min_size(1, "list at least one window size, e.g. [64,32,16]");
+    f.add("overlap", &O::overlap, "", "Window overlap of every pass").range(closed_open(0, 1));
+    f.add("final_iterations", &O::final_iterations, "", "Extra passes at the final window size")
+        .range(closed(0, 20));
+    f.add("convergence_px", &O::convergence_px, "px",
+          "Stop the extra passes once the rms change is below this; 0 = run all")
+        .range(closed(0, 1));
+    f.add("deform", &O::deform, "",
+          "Deform the images by the previous pass (symmetric); false = integer offset");
+    f.add_enum("interpolation", &O::interpolation, kInterp, "Image interpolation of the deformation");
+    f.add_enum("subpixel", &O::subpixel, kSub, "Sub-pixel estimator of the correlation peak");
+    f.add_enum("unbiased_correlation", &O::unbiased_correlation, kUnbiased,
+               "Passes that divide the correlation by the overlapping fraction");
+    f.add_enum("replacement", &O::replacement, kRepl, "What replaces a rejected vector");
+    f.add("predictor_smoothing", &O::predictor_smoothing, "grid spacings",
+          "Gaussian smoothing sigma of the predictor between passes; 0 = off")
+        .range(closed(0.3, 10).or_off(0));
+    f.add("final_smoothing", &O::final_smoothing, "grid spacings",
+          "Gaussian smoothing sigma of the final field; 0 = off")
+        .range(closed(0.3, 10).or_off(0));
+    f.add("threads", &O::threads, "", "OpenMP threads; 0 = as many as OpenMP offers").range(closed(0, 1024));
+    f.group("preprocess", &O::preprocess, preprocess_fields());
+    f.group("validation", &O::validation, validation_fields());
+    f.group("mask", &O::mask, mask_fields());
+    f.cross_check([](const O& o, const std::string& path, core::Violations& v) {
+      for (std::size_t i = 1; i < o.windows_px.size(); ++i)
+        if (o.windows_px[i] > o.windows_px[i - 1]) {
+          v.check(false, path + ".windows_px", list_text(o.windows_px),
                   "non-increasing (each pass uses a window no larger than the previous one)");
-  }
-  core::check_range("piv.overlap", overlap, 0.0, 1.0, true, false);
-  core::check_range("piv.final_iterations", final_iterations, 0, 20);
-  core::check_range("piv.convergence_px", convergence_px, 0.0, 1.0);
-  check_off_or_range("piv.predictor_smoothing", predictor_smoothing, 0.3, 10.0);
-  check_off_or_range("piv.final_smoothing", final_smoothing, 0.3, 10.0);
-  core::check_range("piv.threads", threads, 0, 1024);
-  const auto& p = preprocess;
-  core::check_range("piv.preprocess.clahe_clip_limit", p.clahe_clip_limit, 0.0, 1000.0, false, true);
-  core::check_range("piv.preprocess.clahe_tile_px", p.clahe_tile_px, 8, 4096);
-  check_off_or_range("piv.preprocess.highpass_sigma_px", p.highpass_sigma_px, 0.5, 100.0);
-  check_off_or_range("piv.preprocess.intensity_cap_sigma", p.intensity_cap_sigma, 1e-3, 100.0);
-  const auto& v = validation;
-  core::check_range("piv.validation.median_eps_px", v.median_eps_px, 0.0, 10.0, false, true);
-  core::check_range("piv.validation.median_threshold", v.median_threshold, 0.0, 100.0, false, true);
-  core::check_range("piv.validation.min_peak_ratio", v.min_peak_ratio, 1.0, 100.0);
-  core::check_range("piv.validation.min_correlation", v.min_correlation, 0.0, 1.0, true, false);
-  core::check_range("piv.validation.max_displacement_px", v.max_displacement_px, 0.0, 1e6);
-  core::check_range("piv.validation.min_window_std", v.min_window_std, 0.0, 1e6);
-  const auto& m = mask;
-  if (!m.roi_px.empty()) {
-    core::check(m.roi_px.size() == 4, "piv.mask.roi_px", list_text(m.roi_px),
-                "[x0, y0, x1, y1] (4 integers, px) or [] for the whole image");
-    core::check(
-        m.roi_px[0] >= 0 && m.roi_px[1] >= 0 && m.roi_px[2] > m.roi_px[0] && m.roi_px[3] > m.roi_px[1],
-        "piv.mask.roi_px", list_text(m.roi_px), "[x0, y0, x1, y1] with 0 <= x0 < x1 and 0 <= y0 < y1");
-  }
-  for (std::size_t i = 0; i < m.polygons.size(); ++i)
-    core::check(m.polygons[i].size() >= 3, "piv.mask.polygons[" + std::to_string(i) + "]",
-                std::to_string(m.polygons[i].size()) + " vertices",
-                "a polygon of at least 3 [x, y] vertices");
-  core::check_range("piv.mask.max_masked_fraction", m.max_masked_fraction, 0.0, 1.0);
+          break;
+        }
+    });
+    return f;
+  }();
+  return table;
 }
 
-core::Json to_json(const PivOptions& o) {
-  core::Json j;
-  j["windows_px"] = o.windows_px;
-  j["overlap"] = o.overlap;
-  j["final_iterations"] = o.final_iterations;
-  j["convergence_px"] = o.convergence_px;
-  j["deform"] = o.deform;
-  j["interpolation"] = to_string(o.interpolation);
-  j["subpixel"] = to_string(o.subpixel);
-  j["unbiased_correlation"] = to_string(o.unbiased_correlation);
-  j["replacement"] = to_string(o.replacement);
-  j["predictor_smoothing"] = o.predictor_smoothing;
-  j["final_smoothing"] = o.final_smoothing;
-  j["threads"] = o.threads;
-  auto& p = j["preprocess"];
-  p["clahe"] = o.preprocess.clahe;
-  p["clahe_clip_limit"] = o.preprocess.clahe_clip_limit;
-  p["clahe_tile_px"] = o.preprocess.clahe_tile_px;
-  p["highpass_sigma_px"] = o.preprocess.highpass_sigma_px;
-  p["intensity_cap_sigma"] = o.preprocess.intensity_cap_sigma;
-  auto& v = j["validation"];
-  v["median_test"] = o.validation.median_test;
-  v["median_eps_px"] = o.validation.median_eps_px;
-  v["median_threshold"] = o.validation.median_threshold;
-  v["min_peak_ratio"] = o.validation.min_peak_ratio;
-  v["min_correlation"] = o.validation.min_correlation;
-  v["max_displacement_px"] = o.validation.max_displacement_px;
-  v["min_window_std"] = o.validation.min_window_std;
-  auto& m = j["mask"];
-  m["roi_px"] = o.mask.roi_px;
-  m["image"] = o.mask.image;
-  m["polygons"] = core::Json::array();
-  for (const auto& poly : o.mask.polygons) {
-    core::Json pj = core::Json::array();
-    for (const auto& pt : poly) pj.push_back({pt[0], pt[1]});
-    m["polygons"].push_back(pj);
-  }
-  m["max_masked_fraction"] = o.mask.max_masked_fraction;
-  return j;
-}
+void PivOptions::validate() const { piv_fields().validate(*this, "piv"); }
 
-void from_json(const core::Json& j, PivOptions& o, const std::string& path) {
-  if (!j.is_object()) throw ConfigError(path + " must be a JSON object");
-  core::JsonReader r(j, path);
-  r.get("windows_px", o.windows_px);
-  r.get("overlap", o.overlap);
-  r.get("final_iterations", o.final_iterations);
-  r.get("convergence_px", o.convergence_px);
-  r.get("deform", o.deform);
-  r.get_enum("interpolation", o.interpolation, parse_interpolation);
-  r.get_enum("subpixel", o.subpixel, parse_subpixel);
-  r.get_enum("unbiased_correlation", o.unbiased_correlation, parse_unbiased);
-  r.get_enum("replacement", o.replacement, parse_replacement);
-  r.get("predictor_smoothing", o.predictor_smoothing);
-  r.get("final_smoothing", o.final_smoothing);
-  r.get("threads", o.threads);
-  {
-    auto p = r.child("preprocess");
-    p.get("clahe", o.preprocess.clahe);
-    p.get("clahe_clip_limit", o.preprocess.clahe_clip_limit);
-    p.get("clahe_tile_px", o.preprocess.clahe_tile_px);
-    p.get("highpass_sigma_px", o.preprocess.highpass_sigma_px);
-    p.get("intensity_cap_sigma", o.preprocess.intensity_cap_sigma);
-    p.finish();
-  }
-  {
-    auto v = r.child("validation");
-    v.get("median_test", o.validation.median_test);
-    v.get("median_eps_px", o.validation.median_eps_px);
-    v.get("median_threshold", o.validation.median_threshold);
-    v.get("min_peak_ratio", o.validation.min_peak_ratio);
-    v.get("min_correlation", o.validation.min_correlation);
-    v.get("max_displacement_px", o.validation.max_displacement_px);
-    v.get("min_window_std", o.validation.min_window_std);
-    v.finish();
-  }
-  {
-    auto m = r.child("mask");
-    m.get("roi_px", o.mask.roi_px);
-    m.get("image", o.mask.image);
-    m.get("polygons", o.mask.polygons);
-    m.get("max_masked_fraction", o.mask.max_masked_fraction);
-    m.finish();
-  }
-  r.finish();
-}
+core::Json to_json(const PivOptions& o) { return piv_fields().to_json(o); }
+
+void from_json(const core::Json& j, PivOptions& o, const std::string& path) { piv_fields().read(j, o, path); }
 
 PivOptions options_from_json(const core::Json& j, const std::string& path) {
-  PivOptions o;
-  from_json(j, o, path);
-  o.validate();
-  return o;
+  return piv_fields().load(j, path);
 }
 
 std::vector<std::string> preset_names() { return {"beads"}; }

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "shearlab/core/json_options.hpp"
+#include "shearlab/core/fields.hpp"
 
 namespace shearlab::piv {
 
@@ -180,15 +180,19 @@ struct PivOptions {
 
   /// Grid step (px) of pass p.
   int step_px(std::size_t pass) const;
-  /// Throws ConfigError naming the first invalid key ("piv.overlap = 1 ...").
+  /// Throws one ConfigError naming every invalid key ("piv.overlap = 1 ...").
   void validate() const;
 };
 
+/// The keys of PivOptions (core/fields.hpp): JSON form, reader, ranges, docs.
+const core::Fields<PivOptions>& piv_fields();
+
 core::Json to_json(const PivOptions& o);
 /// Reads the keys present in j onto o (path names the object in messages,
-/// e.g. "piv"); unknown keys are ConfigErrors. Does not call validate().
+/// e.g. "piv"); unknown keys and wrong types are one ConfigError. Does not
+/// call validate().
 void from_json(const core::Json& j, PivOptions& o, const std::string& path = "piv");
-/// Defaults, then j, then validate().
+/// Defaults, then j, then validate(); one ConfigError for all that is wrong.
 PivOptions options_from_json(const core::Json& j, const std::string& path = "piv");
 
 /// Names of the presets ("beads").

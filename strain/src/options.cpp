@@ -1,6 +1,5 @@
 #include "shearlab/strain/options.hpp"
 
-#include <cmath>
 #include <utility>
 
 namespace shearlab::strain {
@@ -29,113 +28,142 @@ WindowMode parse_window_mode(const std::string& text, const std::string& where) 
   return core::parse_enum(text, where, kModes);
 }
 
-void StrainOptions::validate() const {
-  using core::check;
-  using core::check_range;
-  check_range("strain.gradient.fit_radius_nodes", gradient.fit_radius_nodes, 1, 50);
-  check_range("strain.gradient.fit_window_bd", gradient.fit_window_bd, 0.0, 100.0);
-  check_range("strain.gradient.min_valid_fraction", gradient.min_valid_fraction, 0.0, 1.0, false, true);
-  check(!(gradient.fill_invalid && gradient.method == GradientMethod::CentralDifference),
-        "strain.gradient.fill_invalid", "true", "false with method \"central_difference\" (use plane_fit)");
-  check_range("strain.calibration.mm_per_px", calibration.mm_per_px, 0.0, 1e6);
-  check_range("strain.calibration.bead_diameter_mm", calibration.bead_diameter_mm, 0.0, 1e6, false, true);
-  check_range("strain.calibration.frame_interval_s", calibration.frame_interval_s, 0.0, 1e9);
-  check_range("strain.zel.noise_floor", zel.noise_floor, 0.0, 1.0);
-  check_range("strain.zel.window_bd", zel.window_bd, 0.0, 1000.0, false, true);
-  check_range("strain.zel.radius_nodes", zel.radius_nodes, 0, 500);
-  check_range("strain.zel.draw_scale", zel.draw_scale, 0.0, 1e9);
-  check(!shear_zone.levels.empty(), "strain.shear_zone.levels", "[]",
-        "a non-empty list of fractions in (0, 1)");
-  for (std::size_t k = 0; k < shear_zone.levels.size(); ++k) {
-    const std::string name = "strain.shear_zone.levels[" + std::to_string(k) + "]";
-    check_range(name, shear_zone.levels[k], 0.0, 1.0, false, false);
-    if (k > 0)
-      check(shear_zone.levels[k] > shear_zone.levels[k - 1], name, shear_zone.levels[k],
-            "greater than the previous level (levels strictly increasing)");
-  }
-  if (window.mode == WindowMode::All) {
-    check(window.range.empty(), "strain.window.range", core::to_message(core::Json(window.range)),
-          "empty with window.mode \"all\" (set window.mode to frames, time_s or shear_strain)");
-  } else {
-    check(window.range.size() == 2 && std::isfinite(window.range[0]) && std::isfinite(window.range[1]) &&
-              window.range[0] < window.range[1],
-          "strain.window.range", core::to_message(core::Json(window.range)),
-          "[lo, hi] with lo < hi for window.mode \"" + std::string(to_string(window.mode)) + "\"");
-  }
-  check_range("strain.window.shear_strain_per_frame", window.shear_strain_per_frame, 0.0, 1.0);
-  check_range("strain.output.threads", output.threads, 0, 1024);
+namespace {
+
+using core::closed;
+using core::open;
+using core::open_closed;
+
+const core::Fields<GradientOptions>& gradient_fields() {
+  static const core::Fields<GradientOptions> table = [] {
+    using G = GradientOptions;
+    core::Fields<G> f;
+    f.add_enum("method", &G::method, kMethods, "Gradient estimate: plane fit or central differences");
+    f.add("fit_radius_nodes", &G::fit_radius_nodes, "nodes", "Half-size of the plane-fit window (2 = 5 x 5)")
+        .range(closed(1, 50));
+    f.add("fit_window_bd", &G::fit_window_bd, "b_d", "Side of the plane-fit window; 0 = use fit_radius_nodes")
+        .range(closed(0, 100));
+    f.add("min_valid_fraction", &G::min_valid_fraction, "",
+          "Fraction of the fit window that must be valid, else NaN")
+        .range(open_closed(0, 1));
+    f.add("fill_invalid", &G::fill_invalid, "", "Give invalid nodes the plane fit of their neighbours");
+    f.cross_check([](const G& g, const std::string& path, core::Violations& v) {
+      v.check(!(g.fill_invalid && g.method == GradientMethod::CentralDifference), path + ".fill_invalid",
+              "true", "false with method \"central_difference\" (use plane_fit)");
+    });
+    return f;
+  }();
+  return table;
 }
 
-core::Json to_json(const StrainOptions& o) {
-  core::Json j;
-  j["gradient"] = {{"method", to_string(o.gradient.method)},
-                   {"fit_radius_nodes", o.gradient.fit_radius_nodes},
-                   {"fit_window_bd", o.gradient.fit_window_bd},
-                   {"min_valid_fraction", o.gradient.min_valid_fraction},
-                   {"fill_invalid", o.gradient.fill_invalid}};
-  j["calibration"] = {{"mm_per_px", o.calibration.mm_per_px},
-                      {"bead_diameter_mm", o.calibration.bead_diameter_mm},
-                      {"frame_interval_s", o.calibration.frame_interval_s}};
-  j["zel"] = {{"noise_floor", o.zel.noise_floor},
-              {"window_bd", o.zel.window_bd},
-              {"radius_nodes", o.zel.radius_nodes},
-              {"draw_scale", o.zel.draw_scale}};
-  j["shear_zone"] = {{"levels", o.shear_zone.levels}, {"threshold", to_string(o.shear_zone.threshold)}};
-  j["window"] = {{"mode", to_string(o.window.mode)},
-                 {"range", o.window.range},
-                 {"shear_strain_per_frame", o.window.shear_strain_per_frame}};
-  j["output"] = {{"write_pairs", o.output.write_pairs}, {"threads", o.output.threads}};
-  return j;
+const core::Fields<CalibrationOptions>& calibration_fields() {
+  static const core::Fields<CalibrationOptions> table = [] {
+    using C = CalibrationOptions;
+    core::Fields<C> f;
+    f.add("mm_per_px", &C::mm_per_px, "mm/px", "Scale of the input positions; 0 = from the PIV file")
+        .range(closed(0, 1e6));
+    f.add("bead_diameter_mm", &C::bead_diameter_mm, "mm", "Bead diameter b_d").range(open_closed(0, 1e6));
+    f.add("frame_interval_s", &C::frame_interval_s, "s", "Time between frames; 0 = from the PIV file")
+        .range(closed(0, 1e9));
+    return f;
+  }();
+  return table;
 }
+
+const core::Fields<ZelOptions>& zel_fields() {
+  static const core::Fields<ZelOptions> table = [] {
+    using Z = ZelOptions;
+    core::Fields<Z> f;
+    f.add("noise_floor", &Z::noise_floor, "", "ZELs only where e1 > this and e2 < -this").range(closed(0, 1));
+    f.add("window_bd", &Z::window_bd, "b_d", "Side of the dominant-ZEL neighbourhood (paper: 5)")
+        .range(open_closed(0, 1000));
+    f.add("radius_nodes", &Z::radius_nodes, "nodes", "Dominant-ZEL half-size without a calibration")
+        .range(closed(0, 500));
+    f.add("draw_scale", &Z::draw_scale, "", "Drawn ZEL length per |gamma_zel| * window side; 0 = automatic")
+        .range(closed(0, 1e9));
+    return f;
+  }();
+  return table;
+}
+
+const core::Fields<ShearZoneOptions>& shear_zone_fields() {
+  static const core::Fields<ShearZoneOptions> table = [] {
+    using Z = ShearZoneOptions;
+    core::Fields<Z> f;
+    f.add("levels", &Z::levels, "", "Fractions of the maximum |dVx/dy| delimiting the zones, increasing")
+        .range(open(0, 1))
+        .min_size(1, "be a non-empty list of fractions in (0, 1)");
+    f.add_enum("threshold", &Z::threshold, kThresholds, "How a level is read: p * max or (1 - p) * max");
+    f.cross_check([](const Z& z, const std::string& path, core::Violations& v) {
+      for (std::size_t k = 1; k < z.levels.size(); ++k)
+        v.check(z.levels[k] > z.levels[k - 1], path + ".levels[" + std::to_string(k) + "]", z.levels[k],
+                "greater than the previous level (levels strictly increasing)");
+    });
+    return f;
+  }();
+  return table;
+}
+
+const core::Fields<WindowOptions>& window_fields() {
+  static const core::Fields<WindowOptions> table = [] {
+    using W = WindowOptions;
+    core::Fields<W> f;
+    f.add_enum("mode", &W::mode, kModes, "Which pairs are averaged: all, or a range of frames, s or strain");
+    f.add("range", &W::range, "", "[lo, hi] in the unit of the mode; [] for mode all")
+        .range(core::any_finite());
+    f.add("shear_strain_per_frame", &W::shear_strain_per_frame, "",
+          "Nominal shear strain per frame for mode shear_strain; 0 = measure it")
+        .range(closed(0, 1));
+    f.cross_check([](const W& w, const std::string& path, core::Violations& v) {
+      if (w.mode == WindowMode::All) {
+        v.check(w.range.empty(), path + ".range", core::to_message(core::Json(w.range)),
+                "empty with window.mode \"all\" (set window.mode to frames, time_s or shear_strain)");
+      } else {
+        v.check(w.range.size() == 2 && w.range[0] < w.range[1], path + ".range",
+                core::to_message(core::Json(w.range)),
+                "[lo, hi] with lo < hi for window.mode \"" + std::string(to_string(w.mode)) + "\"");
+      }
+    });
+    return f;
+  }();
+  return table;
+}
+
+const core::Fields<OutputOptions>& output_fields() {
+  static const core::Fields<OutputOptions> table = [] {
+    using O = OutputOptions;
+    core::Fields<O> f;
+    f.add("write_pairs", &O::write_pairs, "", "Write every pair's strain maps, not only the average");
+    f.add("threads", &O::threads, "", "OpenMP threads; 0 = the OpenMP default").range(closed(0, 1024));
+    return f;
+  }();
+  return table;
+}
+
+}  // namespace
+
+const core::Fields<StrainOptions>& strain_fields() {
+  static const core::Fields<StrainOptions> table = [] {
+    using S = StrainOptions;
+    core::Fields<S> f;
+    f.group("gradient", &S::gradient, gradient_fields());
+    f.group("calibration", &S::calibration, calibration_fields());
+    f.group("zel", &S::zel, zel_fields());
+    f.group("shear_zone", &S::shear_zone, shear_zone_fields());
+    f.group("window", &S::window, window_fields());
+    f.group("output", &S::output, output_fields());
+    return f;
+  }();
+  return table;
+}
+
+void StrainOptions::validate() const { strain_fields().validate(*this, "strain"); }
+
+core::Json to_json(const StrainOptions& o) { return strain_fields().to_json(o); }
 
 StrainOptions strain_options_from_json(const core::Json& j) {
-  if (!j.is_object()) throw ConfigError("strain configuration must be a JSON object");
   StrainOptions o;
-  core::JsonReader r(j, "strain");
-  {
-    auto g = r.child("gradient");
-    g.get_enum("method", o.gradient.method, parse_gradient_method);
-    g.get("fit_radius_nodes", o.gradient.fit_radius_nodes);
-    g.get("fit_window_bd", o.gradient.fit_window_bd);
-    g.get("min_valid_fraction", o.gradient.min_valid_fraction);
-    g.get("fill_invalid", o.gradient.fill_invalid);
-    g.finish();
-  }
-  {
-    auto c = r.child("calibration");
-    c.get("mm_per_px", o.calibration.mm_per_px);
-    c.get("bead_diameter_mm", o.calibration.bead_diameter_mm);
-    c.get("frame_interval_s", o.calibration.frame_interval_s);
-    c.finish();
-  }
-  {
-    auto z = r.child("zel");
-    z.get("noise_floor", o.zel.noise_floor);
-    z.get("window_bd", o.zel.window_bd);
-    z.get("radius_nodes", o.zel.radius_nodes);
-    z.get("draw_scale", o.zel.draw_scale);
-    z.finish();
-  }
-  {
-    auto s = r.child("shear_zone");
-    s.get("levels", o.shear_zone.levels);
-    s.get_enum("threshold", o.shear_zone.threshold, parse_zone_threshold);
-    s.finish();
-  }
-  {
-    auto w = r.child("window");
-    w.get_enum("mode", o.window.mode, parse_window_mode);
-    w.get("range", o.window.range);
-    w.get("shear_strain_per_frame", o.window.shear_strain_per_frame);
-    w.finish();
-  }
-  {
-    auto out = r.child("output");
-    out.get("write_pairs", o.output.write_pairs);
-    out.get("threads", o.output.threads);
-    out.finish();
-  }
-  r.finish();
+  strain_fields().read(j, o, "strain");
   return o;
 }
 

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "shearlab/core/error.hpp"
 
 using namespace shearlab;
@@ -48,4 +50,29 @@ TEST(StrainOptions, UnknownKeysAndBadValuesNameTheKey) {
             std::string::npos);
   EXPECT_NE(config_error({{"calibration", {{"bead_diameter_mm", -2}}}}).find("bead_diameter_mm"),
             std::string::npos);
+}
+
+TEST(StrainOptions, EveryViolationIsReportedNotJustTheFirst) {
+  const std::string m = config_error(
+      {{"gradient", {{"fit_radius_nodes", 0}, {"fill_invalid", true}, {"method", "central_difference"}}},
+       {"zel", {{"window_bd", 0}}},
+       {"window", {{"mode", "frames"}}}});
+  EXPECT_EQ(m.rfind("4 invalid values in strain: (1) ", 0), 0u) << m;
+  for (const char* part :
+       {"strain.gradient.fit_radius_nodes = 0 is out of range: must be in [1, 50]",
+        "strain.gradient.fill_invalid = true is invalid: must be false with method \"central_difference\"",
+        "strain.zel.window_bd = 0 is out of range: must be in (0, 1000]",
+        "strain.window.range = [] is invalid: must be [lo, hi] with lo < hi for window.mode \"frames\""})
+    EXPECT_NE(m.find(part), std::string::npos) << part << "\n" << m;
+}
+
+TEST(StrainOptions, NonFiniteCalibrationIsOutOfRange) {
+  strain::StrainOptions o;
+  o.calibration.mm_per_px = std::numeric_limits<double>::infinity();
+  try {
+    o.validate();
+    FAIL() << "inf accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_STREQ(e.what(), "strain.calibration.mm_per_px = inf is out of range: must be in [0, 1e+06]");
+  }
 }

@@ -3,7 +3,8 @@
 // Every field has its default in class, with meaning, unit and range; the
 // JSON form (`shearlab config --defaults strain`) nests them in the groups
 // below, key for key, and unknown keys are errors. validate() checks every
-// range before any work starts and names key, value and constraint.
+// range before any work starts and names key, value and constraint of
+// each violation (strain_fields(), the one table of the keys).
 //
 // Length units: the input field's positions are in its own unit (px for a
 // PIV file; whatever the CSV used). A calibration (calibration.mm_per_px > 0,
@@ -16,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "shearlab/core/json_options.hpp"
+#include "shearlab/core/fields.hpp"
 
 namespace shearlab::strain {
 
@@ -151,12 +152,16 @@ struct StrainOptions {
   WindowOptions window;
   OutputOptions output;
 
-  /// Throws ConfigError naming the first key out of range.
+  /// Throws one ConfigError naming every key out of range.
   void validate() const;
 };
 
+/// The keys of StrainOptions (core/fields.hpp): JSON form, reader, ranges, docs.
+const core::Fields<StrainOptions>& strain_fields();
+
 core::Json to_json(const StrainOptions& o);
-/// Reads the keys present in j over the defaults; unknown keys are errors.
+/// Reads the keys present in j over the defaults; unknown keys and wrong
+/// types are one ConfigError. Does not call validate().
 StrainOptions strain_options_from_json(const core::Json& j);
 
 }  // namespace shearlab::strain

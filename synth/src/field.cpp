@@ -21,27 +21,18 @@ const std::vector<std::pair<FieldKind, const char*>>& field_names() {
   return names;
 }
 
-void check_finite(const std::string& name, double value) {
-  core::check(std::isfinite(value), name, value, "a finite number");
-}
-
-// Reads a reference coordinate: a number or "centre" (the image centre).
-void read_centre(core::JsonReader& r, const std::string& key, double& value, double centre) {
-  core::Json raw;
-  bool present = r.has(key);
-  r.get(key, raw);
-  if (!present) return;
-  if (raw.is_string() && (raw.get<std::string>() == "centre" || raw.get<std::string>() == "center")) {
-    value = centre;
-  } else if (raw.is_number()) {
-    value = raw.get<double>();
-  } else {
-    throw ConfigError(r.qualified(key) + " = " + core::to_message(raw) +
-                      " has the wrong type: expected a number (px) or \"centre\"");
-  }
-}
-
 }  // namespace
+
+// Reference coordinates may be "centre": the image centre, known to the caller.
+core::Json resolve_centre(const core::Json& j, int image_width, int image_height) {
+  core::Json out = j;
+  for (const auto& [key, centre] : {std::pair<const char*, double>{"x0_px", 0.5 * (image_width - 1)},
+                                    {"y0_px", 0.5 * (image_height - 1)}}) {
+    auto it = out.find(key);
+    if (it != out.end() && it->is_string() && (*it == "centre" || *it == "center")) *it = centre;
+  }
+  return out;
+}
 
 const char* to_string(FieldKind kind) { return core::enum_name(kind, field_names()); }
 
@@ -49,25 +40,41 @@ FieldKind parse_field_kind(const std::string& text, const std::string& where) {
   return core::parse_enum(text, where, field_names());
 }
 
-void FieldSpec::validate(const std::string& where) const {
-  const std::string p = where + ".";
-  for (auto [name, value] :
-       std::vector<std::pair<const char*, double>>{{"u0_px", u0_px},
-                                                   {"v0_px", v0_px},
-                                                   {"x0_px", x0_px},
-                                                   {"y0_px", y0_px},
-                                                   {"shear_rate", shear_rate},
-                                                   {"U_px", U_px},
-                                                   {"dilation_px", dilation_px},
-                                                   {"amplitude_px", amplitude_px},
-                                                   {"wave_angle_deg", wave_angle_deg},
-                                                   {"polarisation_deg", polarisation_deg}})
-    check_finite(p + name, value);
-  core::check_range(p + "w_px", w_px, 0.0, 1e9, false, true, "the band half-width must be positive");
-  core::check_range(p + "angle_deg", angle_deg, -45.0, 45.0);
-  core::check_range(p + "wavelength_px", wavelength_px, 0.0, 1e9, false, true,
-                    "the wavelength must be positive");
+const core::Fields<FieldSpec>& field_spec_fields() {
+  static const core::Fields<FieldSpec> table = [] {
+    using F = FieldSpec;
+    using core::any_finite;
+    core::Fields<F> f;
+    const std::string centre = "a number (px) or \"centre\"";
+    f.add_enum("kind", &F::kind, field_names(), "Displacement field: uniform, linear shear, tanh band, ...");
+    f.add("u0_px", &F::u0_px, "px/frame", "Uniform displacement added to every kind, x").range(any_finite());
+    f.add("v0_px", &F::v0_px, "px/frame", "Uniform displacement added to every kind, y").range(any_finite());
+    f.add("x0_px", &F::x0_px, "px", "Reference point x (rotation centre, phase origin) or \"centre\"")
+        .range(any_finite())
+        .expect(centre);
+    f.add("y0_px", &F::y0_px, "px", "Reference point y (band centre row, shear zero row) or \"centre\"")
+        .range(any_finite())
+        .expect(centre);
+    f.add("shear_rate", &F::shear_rate, "1/frame", "linear_shear: du/dy").range(any_finite());
+    f.add("U_px", &F::U_px, "px/frame", "tanh_band: horizontal offset across the band").range(any_finite());
+    f.add("w_px", &F::w_px, "px", "tanh_band: half-width")
+        .range(core::open_closed(0, 1e9).hint("the band half-width must be positive"));
+    f.add("dilation_px", &F::dilation_px, "px/frame", "tanh_band: rise of the upper part")
+        .range(any_finite());
+    f.add("angle_deg", &F::angle_deg, "deg/frame", "rotation: angle per frame").range(core::closed(-45, 45));
+    f.add("amplitude_px", &F::amplitude_px, "px", "sinusoid: amplitude").range(any_finite());
+    f.add("wavelength_px", &F::wavelength_px, "px", "sinusoid: wavelength")
+        .range(core::open_closed(0, 1e9).hint("the wavelength must be positive"));
+    f.add("wave_angle_deg", &F::wave_angle_deg, "deg", "sinusoid: direction of the wave vector from +x")
+        .range(any_finite());
+    f.add("polarisation_deg", &F::polarisation_deg, "deg", "sinusoid: direction of the displacement from +x")
+        .range(any_finite());
+    return f;
+  }();
+  return table;
 }
+
+void FieldSpec::validate(const std::string& where) const { field_spec_fields().validate(*this, where); }
 
 std::string FieldSpec::formula() const {
   std::ostringstream os;
@@ -105,45 +112,11 @@ std::string FieldSpec::formula() const {
   return os.str();
 }
 
-core::Json to_json(const FieldSpec& f) {
-  core::Json j;
-  j["kind"] = to_string(f.kind);
-  j["u0_px"] = f.u0_px;
-  j["v0_px"] = f.v0_px;
-  j["x0_px"] = f.x0_px;
-  j["y0_px"] = f.y0_px;
-  j["shear_rate"] = f.shear_rate;
-  j["U_px"] = f.U_px;
-  j["w_px"] = f.w_px;
-  j["dilation_px"] = f.dilation_px;
-  j["angle_deg"] = f.angle_deg;
-  j["amplitude_px"] = f.amplitude_px;
-  j["wavelength_px"] = f.wavelength_px;
-  j["wave_angle_deg"] = f.wave_angle_deg;
-  j["polarisation_deg"] = f.polarisation_deg;
-  return j;
-}
+core::Json to_json(const FieldSpec& f) { return field_spec_fields().to_json(f); }
 
 void from_json(const core::Json& j, FieldSpec& f, const std::string& where, int image_width,
                int image_height) {
-  if (!j.is_object()) throw ConfigError(where + " must be a JSON object, got " + core::to_message(j));
-  core::JsonReader r(j, where);
-  r.get_enum("kind", f.kind,
-             [](const std::string& t, const std::string& w) { return parse_field_kind(t, w); });
-  r.get("u0_px", f.u0_px);
-  r.get("v0_px", f.v0_px);
-  read_centre(r, "x0_px", f.x0_px, 0.5 * (image_width - 1));
-  read_centre(r, "y0_px", f.y0_px, 0.5 * (image_height - 1));
-  r.get("shear_rate", f.shear_rate);
-  r.get("U_px", f.U_px);
-  r.get("w_px", f.w_px);
-  r.get("dilation_px", f.dilation_px);
-  r.get("angle_deg", f.angle_deg);
-  r.get("amplitude_px", f.amplitude_px);
-  r.get("wavelength_px", f.wavelength_px);
-  r.get("wave_angle_deg", f.wave_angle_deg);
-  r.get("polarisation_deg", f.polarisation_deg);
-  r.finish();
+  field_spec_fields().read(j.is_object() ? resolve_centre(j, image_width, image_height) : j, f, where);
 }
 
 std::pair<double, double> displacement(const FieldSpec& f, double x, double y) {

@@ -41,7 +41,7 @@
 #include <vector>
 
 #include "shearlab/core/field.hpp"
-#include "shearlab/core/json_options.hpp"
+#include "shearlab/core/fields.hpp"
 
 namespace shearlab::synth {
 
@@ -103,12 +103,17 @@ struct FieldSpec {
   double wave_angle_deg = 0.0;
   double polarisation_deg = 0.0;
 
-  /// Throws ConfigError naming the key (prefix where, e.g. "field").
+  /// Throws one ConfigError naming every invalid key (prefix where, e.g. "field").
   void validate(const std::string& where = "field") const;
   /// A one-line formula with the numbers filled in, for truth.json and logs.
   std::string formula() const;
 };
 
+/// The keys of FieldSpec (core/fields.hpp): JSON form, reader, ranges, docs.
+const core::Fields<FieldSpec>& field_spec_fields();
+/// A copy of j (a field's keys) with x0_px/y0_px "centre" replaced by the
+/// image centre ((width-1)/2, (height-1)/2).
+core::Json resolve_centre(const core::Json& j, int image_width, int image_height);
 core::Json to_json(const FieldSpec& f);
 /// Reads keys present in j onto f (others keep their values); unknown keys
 /// are errors. x0_px/y0_px may be "centre": then image_width/height set them.
@@ -197,12 +202,14 @@ struct SynthOptions {
   /// Seed of every random choice (positions, intensities, loss, noise).
   std::uint64_t seed = 1;
 
-  /// Throws ConfigError naming the key (prefix where, e.g. "image").
+  /// Throws one ConfigError naming every invalid key (prefix where, e.g. "image").
   void validate(const std::string& where = "image") const;
   /// Full scale of render_frame() values: 255 or 65535.
   double full_scale() const { return bit_depth == 16 ? 65535.0 : 255.0; }
 };
 
+/// The keys of SynthOptions (core/fields.hpp).
+const core::Fields<SynthOptions>& synth_options_fields();
 core::Json to_json(const SynthOptions& o);
 void from_json(const core::Json& j, SynthOptions& o, const std::string& where = "image");
 
@@ -282,9 +289,12 @@ struct SynthConfig {
   /// centres 0, step, 2 step, ... (1: every pixel).
   int truth_step_px = 1;
 
+  /// Throws one ConfigError naming every invalid key ("synth.image.width_px").
   void validate() const;
 };
 
+/// The keys of SynthConfig (core/fields.hpp): what `shearlab synth` reads.
+const core::Fields<SynthConfig>& synth_config_fields();
 core::Json to_json(const SynthConfig& c);
 /// Defaults then the keys of j; "centre" reference points become numbers.
 SynthConfig synth_config_from_json(const core::Json& j);

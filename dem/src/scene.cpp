@@ -3,10 +3,10 @@
 #include <cmath>
 #include <set>
 
+#include "shearlab/core/memory.hpp"
+
 namespace shearlab::dem {
 
-using core::check;
-using core::check_range;
 using core::Json;
 using core::JsonReader;
 
@@ -27,36 +27,325 @@ const std::vector<std::pair<ContactModel, const char*>>& contact_model_names() {
   return n;
 }
 
-Json to_json(const ContactLaw& c) {
-  return Json{{"model", core::enum_name(c.model, contact_model_names())},
-              {"kn_N_m", c.kn_N_m},
-              {"kt_over_kn", c.kt_over_kn},
-              {"restitution", c.restitution},
-              {"tangential_damping_ratio", c.tangential_damping_ratio},
-              {"mu_s", c.mu_s},
-              {"mu_r", c.mu_r},
-              {"kr_Nm_rad", c.kr_Nm_rad},
-              {"rolling_damping_ratio", c.rolling_damping_ratio},
-              {"youngs_modulus_Pa", c.youngs_modulus_Pa},
-              {"poisson_ratio", c.poisson_ratio}};
+namespace {
+
+using core::above;
+using core::at_least;
+using core::closed;
+using core::closed_open;
+using core::open_closed;
+using core::Violations;
+
+double norm(const Vec3& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
+/// The box every coordinate stays in (bead positions, walls, the domain).
+const core::Range kCoordinate = closed(-kMaxCoordinate_m, kMaxCoordinate_m)
+                                    .hint("positions must lie within 1 km of the origin (docs/dem.md)");
+const core::Range kVelocity =
+    closed(-kMaxSpeed_m_s, kMaxSpeed_m_s).hint("velocity components must be within 1 km/s (docs/dem.md)");
+
+void check_non_zero(const Vec3& v, const std::string& name, Violations& out) {
+  out.check(norm(v) > 0 || !std::isfinite(norm(v)), name, core::to_message(Json(v)), "a non-zero vector");
 }
 
-void read_contact_law(JsonReader r, ContactLaw& c) {
-  r.get_enum("model", c.model, [](const std::string& t, const std::string& where) {
-    return core::parse_enum(t, where, contact_model_names());
-  });
-  r.get("youngs_modulus_Pa", c.youngs_modulus_Pa);
-  r.get("poisson_ratio", c.poisson_ratio);
-  r.get("kn_N_m", c.kn_N_m);
-  r.get("kt_over_kn", c.kt_over_kn);
-  r.get("restitution", c.restitution);
-  r.get("tangential_damping_ratio", c.tangential_damping_ratio);
-  r.get("mu_s", c.mu_s);
-  r.get("mu_r", c.mu_r);
-  r.get("kr_Nm_rad", c.kr_Nm_rad);
-  r.get("rolling_damping_ratio", c.rolling_damping_ratio);
-  r.finish();
+}  // namespace
+
+const core::Fields<ContactLaw>& contact_law_fields() {
+  static const core::Fields<ContactLaw> table = [] {
+    using C = ContactLaw;
+    core::Fields<C> f;
+    f.add_enum("model", &C::model, contact_model_names(),
+               "linear (spring-dashpot) or hertz_mindlin; contact and wall_contact use one model");
+    f.add("kn_N_m", &C::kn_N_m, "N/m", "linear: normal spring stiffness")
+        .range(open_closed(0, 1e12).hint("the normal stiffness must be positive"));
+    f.add("kt_over_kn", &C::kt_over_kn, "", "linear: tangential over normal stiffness").range(closed(0, 10));
+    f.add("restitution", &C::restitution, "", "Normal coefficient of restitution (1 = no damping)")
+        .range(open_closed(0, 1));
+    f.add("tangential_damping_ratio", &C::tangential_damping_ratio, "", "Tangential over normal damping")
+        .range(closed(0, 1));
+    f.add("mu_s", &C::mu_s, "", "Sliding friction coefficient").range(closed(0, 100));
+    f.add("mu_r", &C::mu_r, "", "Rolling friction coefficient; 0 = no rolling resistance")
+        .range(closed(0, 100));
+    f.add("kr_Nm_rad", &C::kr_Nm_rad, "N m/rad", "Rolling stiffness; 0 = 2.25 k_n mu_r^2 R*^2 (Ai et al.)")
+        .range(closed(0, 1e12));
+    f.add("rolling_damping_ratio", &C::rolling_damping_ratio, "", "Rolling damping as a fraction of critical")
+        .range(closed(0, 1));
+    f.add("youngs_modulus_Pa", &C::youngs_modulus_Pa, "Pa", "hertz_mindlin: Young's modulus of the beads")
+        .range(open_closed(0, 1e13).hint("Young's modulus must be positive"));
+    f.add("poisson_ratio", &C::poisson_ratio, "", "hertz_mindlin: Poisson's ratio")
+        .range(closed_open(0, 0.5));
+    return f;
+  }();
+  return table;
 }
+
+const core::Fields<LinkLaw>& link_law_fields() {
+  static const core::Fields<LinkLaw> table = [] {
+    using L = LinkLaw;
+    core::Fields<L> f;
+    f.add("gap_max_m", &L::gap_max_m, "m", "Free extension of a link beyond touching").range(closed(0, 1));
+    f.add("k_link_N_m", &L::k_link_N_m, "N/m", "Tensile spring stiffness beyond the free extension")
+        .range(open_closed(0, 1e12).hint("the link stiffness must be positive"));
+    f.add("link_damping_ratio", &L::link_damping_ratio, "",
+          "Damping of the tensile spring (fraction of critical)")
+        .range(closed(0, 1));
+    f.add("theta_max_deg", &L::theta_max_deg, "deg", "Bending angle below which bending is free")
+        .range(closed_open(0, 180));
+    f.add("k_theta_Nm_rad", &L::k_theta_Nm_rad, "N m/rad", "Angular spring beyond theta_max (0: free)")
+        .range(closed(0, 1e9));
+    return f;
+  }();
+  return table;
+}
+
+const core::Fields<NeighborOptions>& neighbor_fields() {
+  static const core::Fields<NeighborOptions> table = [] {
+    using N = NeighborOptions;
+    core::Fields<N> f;
+    f.add("skin_m", &N::skin_m, "m", "Verlet skin: pairs closer than r_i + r_j + skin are listed")
+        .range(open_closed(0, 1));
+    f.add("sort_every_rebuilds", &N::sort_every_rebuilds, "",
+          "Reorder beads by cell every this many rebuilds")
+        .range(closed(0, 1000000));
+    return f;
+  }();
+  return table;
+}
+
+namespace {
+
+const core::Fields<Wall>& wall_fields() {
+  static const core::Fields<Wall> table = [] {
+    core::Fields<Wall> f;
+    f.add_enum("type", &Wall::type, wall_type_names(), "plane (infinite, one-sided) or rect (finite plate)");
+    f.add("point_m", &Wall::point_m, "m", "Plane: a point on it; rect: its centre").range(kCoordinate);
+    f.add("normal", &Wall::normal, "", "Plane: normal into the particle side (normalised on read)")
+        .range(core::any_finite());
+    f.add("half_u_m", &Wall::half_u_m, "m", "Rect: half-edge vector").range(kCoordinate);
+    f.add("half_v_m", &Wall::half_v_m, "m", "Rect: half-edge vector, orthogonal to half_u_m")
+        .range(kCoordinate);
+    f.add("group", &Wall::group, "", "The group (rigid body) of the wall; \"\" = fixed");
+    f.cross_check([](const Wall& w, const std::string& p, Violations& v) {
+      if (w.type == WallType::Plane) {
+        check_non_zero(w.normal, p + ".normal", v);
+        return;
+      }
+      const double nu = norm(w.half_u_m), nv = norm(w.half_v_m);
+      v.check(nu > 0 && nv > 0, p + ".half_u_m", core::to_message(Json(w.half_u_m)),
+              "non-zero, as must half_v_m, for a rectangle");
+      const double dot =
+          w.half_u_m[0] * w.half_v_m[0] + w.half_u_m[1] * w.half_v_m[1] + w.half_u_m[2] * w.half_v_m[2];
+      v.check(std::abs(dot) <= 1e-9 * nu * nv, p + ".half_v_m", core::to_message(Json(w.half_v_m)),
+              "orthogonal to half_u_m");
+    });
+    return f;
+  }();
+  return table;
+}
+
+const core::Fields<WallGroup>& group_fields() {
+  static const core::Fields<WallGroup> table = [] {
+    using G = WallGroup;
+    core::Fields<G> f;
+    f.add("name", &G::name, "", "Name the walls refer to (\"fixed\" is reserved)");
+    f.add_enum("mode", &G::mode, group_mode_names(), "fixed, velocity (prescribed) or servo (force target)");
+    f.add("velocity_m_s", &G::velocity_m_s, "m/s", "velocity: constant velocity").range(kVelocity);
+    f.add("oscillation_amplitude_m", &G::oscillation_amplitude_m, "m",
+          "velocity: amplitude vector of an added A sin(2 pi f t)")
+        .range(kCoordinate);
+    f.add("oscillation_frequency_hz", &G::oscillation_frequency_hz, "Hz", "velocity: oscillation frequency")
+        .range(closed(0, 1e9));
+    f.add("servo_axis", &G::servo_axis, "", "servo: direction that pushes harder (normalised on read)")
+        .range(core::any_finite());
+    f.add("servo_target_force_N", &G::servo_target_force_N, "N", "servo: target force on the particles")
+        .range(closed(0, 1e12));
+    f.add("servo_gain_m_s_N", &G::servo_gain_m_s_N, "m/(s N)", "servo: speed per unit force error")
+        .range(closed(0, 1e12));
+    f.add("servo_max_speed_m_s", &G::servo_max_speed_m_s, "m/s", "servo: speed limit")
+        .range(open_closed(0, 1e6));
+    f.add("servo_integral_time_s", &G::servo_integral_time_s, "s",
+          "servo: integral time; 0 = proportional only")
+        .range(closed(0, 1e6));
+    f.cross_check([](const G& g, const std::string& p, Violations& v) {
+      check_non_zero(g.servo_axis, p + ".servo_axis", v);
+    });
+    return f;
+  }();
+  return table;
+}
+
+const core::Fields<ParticleInput>& particle_fields() {
+  static const core::Fields<ParticleInput> table = [] {
+    using P = ParticleInput;
+    core::Fields<P> f;
+    f.add("file", &P::file, "",
+          "Text file of beads \"x y z r [vx vy vz]\", relative to the scene; \"\" = none");
+    f.add("positions_m", &P::positions_m, "m", "Inline bead centres [[x, y, z], ...]").range(kCoordinate);
+    f.add("radius_m", &P::radius_m, "m", "Inline radii: one per position, one for all, or [] for 1 mm")
+        .range(open_closed(0, 1).hint("radii must be positive"));
+    f.add("velocities_m_s", &P::velocities_m_s, "m/s", "Inline velocities, one per position or none")
+        .range(kVelocity);
+    f.add("angular_velocities_rad_s", &P::angular_velocities_rad_s, "rad/s",
+          "Inline angular velocities, one per position or none")
+        .range(closed(-kMaxAngularSpeed_rad_s, kMaxAngularSpeed_rad_s));
+    f.add("initial_velocity_m_s", &P::initial_velocity_m_s, "m/s", "Added to every bead's velocity")
+        .range(kVelocity);
+    f.add("density_kg_m3", &P::density_kg_m3, "kg/m^3", "Bead material density")
+        .range(open_closed(0, 1e6).hint("the density (and so the mass) must be positive"));
+    f.add("density_scale", &P::density_scale, "", "Density scaling of mass and inertia (reported)")
+        .range(open_closed(0, 1e12));
+    f.add("fixed", &P::fixed, "", "Beads (input order) held fixed").range(at_least(0));
+    f.add("overlap_tolerance_m", &P::overlap_tolerance_m, "m", "Larger initial overlaps are input errors")
+        .range(closed(0, 1));
+    f.cross_check([](const P& p, const std::string& path, Violations& v) {
+      const std::size_t np = p.positions_m.size();
+      if (np == 0) return;
+      v.check(p.radius_m.size() <= 1 || p.radius_m.size() == np, path + ".radius_m",
+              std::to_string(p.radius_m.size()) + " values",
+              "empty (1 mm), one value or one per position (" + std::to_string(np) + ")");
+      v.check(p.velocities_m_s.empty() || p.velocities_m_s.size() == np, path + ".velocities_m_s",
+              std::to_string(p.velocities_m_s.size()) + " values",
+              "empty or one per position (" + std::to_string(np) + ")");
+      v.check(p.angular_velocities_rad_s.empty() || p.angular_velocities_rad_s.size() == np,
+              path + ".angular_velocities_rad_s",
+              std::to_string(p.angular_velocities_rad_s.size()) + " values",
+              "empty or one per position (" + std::to_string(np) + ")");
+    });
+    return f;
+  }();
+  return table;
+}
+
+const core::Fields<ChainInput>& chain_fields() {
+  static const core::Fields<ChainInput> table = [] {
+    core::Fields<ChainInput> f;
+    f.add("chain_length", &ChainInput::chain_length, "beads",
+          "Consecutive groups of this many beads form chains; 0 = lists only, 1 = none")
+        .range(closed(0, 1000000));
+    f.add("lists", &ChainInput::lists, "", "Explicit chains, each a list of bead indices").range(at_least(0));
+    return f;
+  }();
+  return table;
+}
+
+const core::Fields<DomainOptions>& domain_fields() {
+  static const core::Fields<DomainOptions> table = [] {
+    using D = DomainOptions;
+    core::Fields<D> f;
+    f.add("min_m", &D::min_m, "m", "Corner of the cell grid's box; min == max = the beads' bounding box")
+        .range(kCoordinate);
+    f.add("max_m", &D::max_m, "m", "Opposite corner of the box").range(kCoordinate);
+    f.add("periodic_x", &D::periodic_x, "", "Wrap at the box bounds along x");
+    f.add("periodic_y", &D::periodic_y, "", "Wrap at the box bounds along y");
+    f.cross_check([](const D& d, const std::string& p, Violations& v) {
+      const std::string max = core::to_message(Json(d.max_m));
+      bool ordered = true;
+      for (int a = 0; a < 3; ++a) ordered = ordered && d.max_m[a] >= d.min_m[a];
+      v.check(ordered, p + ".max_m", max, "component-wise >= " + p + ".min_m");
+      if (d.periodic_x)
+        v.check(d.max_m[0] > d.min_m[0], p + ".max_m", max,
+                "larger than min_m along x when periodic_x is set");
+      if (d.periodic_y)
+        v.check(d.max_m[1] > d.min_m[1], p + ".max_m", max,
+                "larger than min_m along y when periodic_y is set");
+    });
+    return f;
+  }();
+  return table;
+}
+
+const core::Fields<TimeOptions>& time_fields() {
+  static const core::Fields<TimeOptions> table = [] {
+    using T = TimeOptions;
+    core::Fields<T> f;
+    f.add("dt_s", &T::dt_s, "s", "Time step; 0 = dt_safety * the stability limit").range(closed(0, 1));
+    f.add("dt_safety", &T::dt_safety, "", "Fraction of the stability limit when dt_s = 0")
+        .range(open_closed(0, 1));
+    f.add("steps", &T::steps, "", "Steps that 'shearlab dem run' takes")
+        .range(closed(0, std::ldexp(1.0, 50)));
+    return f;
+  }();
+  return table;
+}
+
+const core::Fields<OutputOptions>& output_fields() {
+  static const core::Fields<OutputOptions> table = [] {
+    using O = OutputOptions;
+    const core::Range every = closed(0, std::ldexp(1.0, 50));
+    core::Fields<O> f;
+    f.add("series_every", &O::series_every, "steps", "Time-series row every this many steps; 0 = none")
+        .range(every);
+    f.add("snapshot_every", &O::snapshot_every, "steps",
+          "Snapshot every this many steps; 0 = the final state only")
+        .range(every);
+    f.add("contacts", &O::contacts, "", "Write contact lists with snapshots");
+    f.add("checkpoint_every", &O::checkpoint_every, "steps", "Checkpoint every this many steps; 0 = none")
+        .range(every);
+    return f;
+  }();
+  return table;
+}
+
+/// Bytes the engine holds per bead (state, forces, neighbour list with
+/// contact history at a dense packing), measured on the direct shear scene
+/// (docs/dem.md): what a scene of n beads needs before it is allocated.
+double bytes_for_beads(double n) { return n * kEngineBytesPerBead; }
+
+}  // namespace
+
+const core::Fields<Scene>& scene_fields() {
+  static const core::Fields<Scene> table = [] {
+    core::Fields<Scene> f;
+    f.add("gravity_m_s2", &Scene::gravity_m_s2, "m/s^2", "Gravity").range(closed(-1e4, 1e4));
+    f.add("local_damping", &Scene::local_damping, "", "Local non-viscous damping alpha (PFC); 0 = off")
+        .range(closed_open(0, 1));
+    f.add("threads", &Scene::threads, "", "OpenMP threads; 0 = OpenMP's default").range(closed(0, 4096));
+    f.group("contact", &Scene::contact, contact_law_fields());
+    f.group("wall_contact", &Scene::wall_contact, contact_law_fields());
+    f.group("links", &Scene::links, link_law_fields());
+    f.group("particles", &Scene::particles, particle_fields());
+    f.group("chains", &Scene::chains, chain_fields());
+    f.list("walls", &Scene::walls, wall_fields(), "Walls: planes and rectangles");
+    f.list("groups", &Scene::groups, group_fields(), "Rigid bodies of walls and their motion");
+    f.group("neighbor", &Scene::neighbor, neighbor_fields());
+    f.group("domain", &Scene::domain, domain_fields());
+    f.group("time", &Scene::time, time_fields());
+    f.group("output", &Scene::output, output_fields());
+    f.cross_check([](const Scene& s, const std::string& p, Violations& v) {
+      v.collect([&] { validate_same_contact_model(p, s.contact, s.wall_contact); });
+      std::set<std::string> names{"fixed"};
+      for (std::size_t k = 0; k < s.groups.size(); ++k) {
+        const auto& g = s.groups[k];
+        v.check(!g.name.empty() && names.insert(g.name).second, p + ".groups[" + std::to_string(k) + "].name",
+                "\"" + g.name + "\"", "a non-empty name used by no other group (\"fixed\" is reserved)");
+      }
+      for (std::size_t k = 0; k < s.walls.size(); ++k) {
+        const auto& w = s.walls[k];
+        v.check(w.group.empty() || names.count(w.group) > 0, p + ".walls[" + std::to_string(k) + "].group",
+                "\"" + w.group + "\"", "the name of a group in " + p + ".groups (or empty for fixed)");
+      }
+      // Refuse what cannot be allocated here, before the engine tries.
+      const double need = bytes_for_beads(static_cast<double>(s.particles.positions_m.size()));
+      const double have = core::physical_memory_bytes();
+      if (have > 0 && need > have)
+        v.add(p + ".particles.positions_m holds " + std::to_string(s.particles.positions_m.size()) +
+              " beads, which need about " + core::format_bytes(need) +
+              " to simulate, more than this machine's " + core::format_bytes(have) + ": use fewer beads");
+    });
+    return f;
+  }();
+  return table;
+}
+
+Json to_json(const ContactLaw& c) { return contact_law_fields().to_json(c); }
+Json to_json(const LinkLaw& l) { return link_law_fields().to_json(l); }
+Json to_json(const Scene& s) { return scene_fields().to_json(s); }
+
+void read_contact_law(JsonReader r, ContactLaw& law) { contact_law_fields().read(r.object(), law, r.path()); }
+void read_link_law(JsonReader r, LinkLaw& law) { link_law_fields().read(r.object(), law, r.path()); }
+
+void validate_contact_law(const std::string& p, const ContactLaw& c) { contact_law_fields().validate(c, p); }
+void validate_link_law(const std::string& p, const LinkLaw& l) { link_law_fields().validate(l, p); }
 
 void validate_same_contact_model(const std::string& p, const ContactLaw& c, const ContactLaw& w) {
   if (c.model == w.model) return;
@@ -66,311 +355,29 @@ void validate_same_contact_model(const std::string& p, const ContactLaw& c, cons
                     "\": use one contact model for beads and walls");
 }
 
-void validate_contact_law(const std::string& p, const ContactLaw& c) {
-  check_range(p + ".kn_N_m", c.kn_N_m, 0.0, 1e12, false, true, "the normal stiffness must be positive");
-  check_range(p + ".kt_over_kn", c.kt_over_kn, 0.0, 10.0);
-  check_range(p + ".restitution", c.restitution, 0.0, 1.0, false, true);
-  check_range(p + ".tangential_damping_ratio", c.tangential_damping_ratio, 0.0, 1.0);
-  check_range(p + ".mu_s", c.mu_s, 0.0, 100.0);
-  check_range(p + ".mu_r", c.mu_r, 0.0, 100.0);
-  check_range(p + ".kr_Nm_rad", c.kr_Nm_rad, 0.0, 1e12);
-  check_range(p + ".rolling_damping_ratio", c.rolling_damping_ratio, 0.0, 1.0);
-  check_range(p + ".youngs_modulus_Pa", c.youngs_modulus_Pa, 0.0, 1e13, false, true,
-              "Young's modulus must be positive");
-  check_range(p + ".poisson_ratio", c.poisson_ratio, 0.0, 0.5, true, false);
-}
-
-Json to_json(const LinkLaw& l) {
-  return Json{{"gap_max_m", l.gap_max_m},
-              {"k_link_N_m", l.k_link_N_m},
-              {"link_damping_ratio", l.link_damping_ratio},
-              {"theta_max_deg", l.theta_max_deg},
-              {"k_theta_Nm_rad", l.k_theta_Nm_rad}};
-}
-
-void read_link_law(JsonReader c, LinkLaw& l) {
-  c.get("gap_max_m", l.gap_max_m);
-  c.get("k_link_N_m", l.k_link_N_m);
-  c.get("link_damping_ratio", l.link_damping_ratio);
-  c.get("theta_max_deg", l.theta_max_deg);
-  c.get("k_theta_Nm_rad", l.k_theta_Nm_rad);
-  c.finish();
-}
-
-void validate_link_law(const std::string& p, const LinkLaw& l) {
-  check_range(p + ".gap_max_m", l.gap_max_m, 0.0, 1.0);
-  check_range(p + ".k_link_N_m", l.k_link_N_m, 0.0, 1e12, false, true, "the link stiffness must be positive");
-  check_range(p + ".link_damping_ratio", l.link_damping_ratio, 0.0, 1.0);
-  check_range(p + ".theta_max_deg", l.theta_max_deg, 0.0, 180.0, true, false);
-  check_range(p + ".k_theta_Nm_rad", l.k_theta_Nm_rad, 0.0, 1e9);
-}
-
-namespace {
-
-double norm(const Vec3& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
-
-}  // namespace
-
-Json to_json(const Scene& s) {
-  Json j;
-  j["gravity_m_s2"] = s.gravity_m_s2;
-  j["local_damping"] = s.local_damping;
-  j["threads"] = s.threads;
-  j["contact"] = to_json(s.contact);
-  j["wall_contact"] = to_json(s.wall_contact);
-  j["links"] = to_json(s.links);
-  const auto& p = s.particles;
-  j["particles"] = Json{{"file", p.file},
-                        {"positions_m", p.positions_m},
-                        {"radius_m", p.radius_m},
-                        {"velocities_m_s", p.velocities_m_s},
-                        {"angular_velocities_rad_s", p.angular_velocities_rad_s},
-                        {"initial_velocity_m_s", p.initial_velocity_m_s},
-                        {"density_kg_m3", p.density_kg_m3},
-                        {"density_scale", p.density_scale},
-                        {"fixed", p.fixed},
-                        {"overlap_tolerance_m", p.overlap_tolerance_m}};
-  j["chains"] = Json{{"chain_length", s.chains.chain_length}, {"lists", s.chains.lists}};
-  Json walls = Json::array();
-  for (const auto& w : s.walls) {
-    Json jw{{"type", core::enum_name(w.type, wall_type_names())}, {"point_m", w.point_m}};
-    if (w.type == WallType::Plane) {
-      jw["normal"] = w.normal;
-    } else {
-      jw["half_u_m"] = w.half_u_m;
-      jw["half_v_m"] = w.half_v_m;
-    }
-    jw["group"] = w.group;
-    walls.push_back(jw);
-  }
-  j["walls"] = walls;
-  Json groups = Json::array();
-  for (const auto& g : s.groups) {
-    groups.push_back(Json{{"name", g.name},
-                          {"mode", core::enum_name(g.mode, group_mode_names())},
-                          {"velocity_m_s", g.velocity_m_s},
-                          {"oscillation_amplitude_m", g.oscillation_amplitude_m},
-                          {"oscillation_frequency_hz", g.oscillation_frequency_hz},
-                          {"servo_axis", g.servo_axis},
-                          {"servo_target_force_N", g.servo_target_force_N},
-                          {"servo_gain_m_s_N", g.servo_gain_m_s_N},
-                          {"servo_max_speed_m_s", g.servo_max_speed_m_s},
-                          {"servo_integral_time_s", g.servo_integral_time_s}});
-  }
-  j["groups"] = groups;
-  j["neighbor"] =
-      Json{{"skin_m", s.neighbor.skin_m}, {"sort_every_rebuilds", s.neighbor.sort_every_rebuilds}};
-  j["domain"] = Json{{"min_m", s.domain.min_m},
-                     {"max_m", s.domain.max_m},
-                     {"periodic_x", s.domain.periodic_x},
-                     {"periodic_y", s.domain.periodic_y}};
-  j["time"] = Json{{"dt_s", s.time.dt_s}, {"dt_safety", s.time.dt_safety}, {"steps", s.time.steps}};
-  j["output"] = Json{{"series_every", s.output.series_every},
-                     {"snapshot_every", s.output.snapshot_every},
-                     {"contacts", s.output.contacts},
-                     {"checkpoint_every", s.output.checkpoint_every}};
-  return j;
-}
-
 Scene scene_from_json(const Json& j, const std::string& base_dir) {
-  Scene s;
-  s.base_dir = base_dir;
   if (!j.is_object()) throw ConfigError("dem scene must be a JSON object");
-  JsonReader r(j, "dem");
-  r.get("gravity_m_s2", s.gravity_m_s2);
-  r.get("local_damping", s.local_damping);
-  r.get("threads", s.threads);
-  read_contact_law(r.child("contact"), s.contact);
-  read_contact_law(r.child("wall_contact"), s.wall_contact);
-  read_link_law(r.child("links"), s.links);
-  {
-    auto c = r.child("particles");
-    auto& p = s.particles;
-    c.get("file", p.file);
-    c.get("positions_m", p.positions_m);
-    c.get("radius_m", p.radius_m);
-    c.get("velocities_m_s", p.velocities_m_s);
-    c.get("angular_velocities_rad_s", p.angular_velocities_rad_s);
-    c.get("initial_velocity_m_s", p.initial_velocity_m_s);
-    c.get("density_kg_m3", p.density_kg_m3);
-    c.get("density_scale", p.density_scale);
-    c.get("fixed", p.fixed);
-    c.get("overlap_tolerance_m", p.overlap_tolerance_m);
-    c.finish();
-  }
-  {
-    auto c = r.child("chains");
-    c.get("chain_length", s.chains.chain_length);
-    c.get("lists", s.chains.lists);
-    c.finish();
-  }
-  if (r.has("walls")) {
-    Json arr;
-    r.get("walls", arr);
-    if (!arr.is_array()) throw ConfigError("dem.walls must be an array of wall objects");
-    for (std::size_t k = 0; k < arr.size(); ++k) {
-      JsonReader w(arr[k], "dem.walls." + std::to_string(k));
-      Wall wall;
-      w.get_enum("type", wall.type, [](const std::string& t, const std::string& where) {
-        return core::parse_enum(t, where, wall_type_names());
-      });
-      w.get("point_m", wall.point_m);
-      w.get("normal", wall.normal);
-      w.get("half_u_m", wall.half_u_m);
-      w.get("half_v_m", wall.half_v_m);
-      w.get("group", wall.group);
-      w.finish();
-      s.walls.push_back(wall);
-    }
-  }
-  if (r.has("groups")) {
-    Json arr;
-    r.get("groups", arr);
-    if (!arr.is_array()) throw ConfigError("dem.groups must be an array of group objects");
-    for (std::size_t k = 0; k < arr.size(); ++k) {
-      JsonReader g(arr[k], "dem.groups." + std::to_string(k));
-      WallGroup grp;
-      g.get("name", grp.name);
-      g.get_enum("mode", grp.mode, [](const std::string& t, const std::string& where) {
-        return core::parse_enum(t, where, group_mode_names());
-      });
-      g.get("velocity_m_s", grp.velocity_m_s);
-      g.get("oscillation_amplitude_m", grp.oscillation_amplitude_m);
-      g.get("oscillation_frequency_hz", grp.oscillation_frequency_hz);
-      g.get("servo_axis", grp.servo_axis);
-      g.get("servo_target_force_N", grp.servo_target_force_N);
-      g.get("servo_gain_m_s_N", grp.servo_gain_m_s_N);
-      g.get("servo_max_speed_m_s", grp.servo_max_speed_m_s);
-      g.get("servo_integral_time_s", grp.servo_integral_time_s);
-      g.finish();
-      s.groups.push_back(grp);
-    }
-  }
-  {
-    auto c = r.child("neighbor");
-    c.get("skin_m", s.neighbor.skin_m);
-    c.get("sort_every_rebuilds", s.neighbor.sort_every_rebuilds);
-    c.finish();
-  }
-  {
-    auto c = r.child("domain");
-    c.get("min_m", s.domain.min_m);
-    c.get("max_m", s.domain.max_m);
-    c.get("periodic_x", s.domain.periodic_x);
-    c.get("periodic_y", s.domain.periodic_y);
-    c.finish();
-  }
-  {
-    auto c = r.child("time");
-    c.get("dt_s", s.time.dt_s);
-    c.get("dt_safety", s.time.dt_safety);
-    c.get("steps", s.time.steps);
-    c.finish();
-  }
-  {
-    auto c = r.child("output");
-    c.get("series_every", s.output.series_every);
-    c.get("snapshot_every", s.output.snapshot_every);
-    c.get("contacts", s.output.contacts);
-    c.get("checkpoint_every", s.output.checkpoint_every);
-    c.finish();
-  }
-  r.finish();
-  // Normalise directions once so the engine can trust them.
-  for (std::size_t k = 0; k < s.walls.size(); ++k) {
-    auto& w = s.walls[k];
-    if (w.type == WallType::Plane) {
-      double n = norm(w.normal);
-      check(n > 0, "dem.walls." + std::to_string(k) + ".normal", core::to_message(Json(w.normal)),
-            "a non-zero vector");
+  Scene s;
+  Violations v;
+  scene_fields().read(j, s, "dem", v);
+  s.base_dir = base_dir;
+  // Normalise directions once so the engine can trust them (zero ones are
+  // reported by the check).
+  for (auto& w : s.walls) {
+    const double n = norm(w.normal);
+    if (w.type == WallType::Plane && n > 0 && std::isfinite(n))
       for (auto& c : w.normal) c /= n;
-    }
   }
-  for (std::size_t k = 0; k < s.groups.size(); ++k) {
-    auto& g = s.groups[k];
-    double n = norm(g.servo_axis);
-    check(n > 0, "dem.groups." + std::to_string(k) + ".servo_axis", core::to_message(Json(g.servo_axis)),
-          "a non-zero vector");
-    for (auto& c : g.servo_axis) c /= n;
+  for (auto& g : s.groups) {
+    const double n = norm(g.servo_axis);
+    if (n > 0 && std::isfinite(n))
+      for (auto& c : g.servo_axis) c /= n;
   }
-  s.validate();
+  scene_fields().check(s, "dem", v);
+  v.throw_if_any("dem");
   return s;
 }
 
-void Scene::validate() const {
-  for (int a = 0; a < 3; ++a)
-    check(std::isfinite(gravity_m_s2[a]), "dem.gravity_m_s2", core::to_message(Json(gravity_m_s2)), "finite");
-  check_range("dem.local_damping", local_damping, 0.0, 1.0, true, false);
-  check_range("dem.threads", threads, 0, 4096);
-  validate_contact_law("dem.contact", contact);
-  validate_contact_law("dem.wall_contact", wall_contact);
-  validate_same_contact_model("dem", contact, wall_contact);
-  validate_link_law("dem.links", links);
-  check_range("dem.particles.density_kg_m3", particles.density_kg_m3, 0.0, 1e6, false, true,
-              "the density (and so the mass) must be positive");
-  check_range("dem.particles.density_scale", particles.density_scale, 0.0, 1e12, false, true);
-  check_range("dem.particles.overlap_tolerance_m", particles.overlap_tolerance_m, 0.0, 1.0);
-  for (std::size_t k = 0; k < particles.radius_m.size(); ++k)
-    check_range("dem.particles.radius_m." + std::to_string(k), particles.radius_m[k], 0.0, 1.0, false, true,
-                "radii must be positive");
-  const std::size_t np = particles.positions_m.size();
-  if (np > 0) {
-    check(particles.radius_m.size() <= 1 || particles.radius_m.size() == np, "dem.particles.radius_m",
-          std::to_string(particles.radius_m.size()) + " values",
-          "empty (1 mm), one value or one per position (" + std::to_string(np) + ")");
-    check(particles.velocities_m_s.empty() || particles.velocities_m_s.size() == np,
-          "dem.particles.velocities_m_s", std::to_string(particles.velocities_m_s.size()) + " values",
-          "empty or one per position (" + std::to_string(np) + ")");
-    check(particles.angular_velocities_rad_s.empty() || particles.angular_velocities_rad_s.size() == np,
-          "dem.particles.angular_velocities_rad_s",
-          std::to_string(particles.angular_velocities_rad_s.size()) + " values",
-          "empty or one per position (" + std::to_string(np) + ")");
-  }
-  check_range("dem.chains.chain_length", chains.chain_length, 0, 1000000);
-  check_range("dem.neighbor.skin_m", neighbor.skin_m, 0.0, 1.0, false, true);
-  check_range("dem.neighbor.sort_every_rebuilds", neighbor.sort_every_rebuilds, 0, 1000000);
-  for (int a = 0; a < 3; ++a)
-    check(domain.max_m[a] >= domain.min_m[a], "dem.domain.max_m", core::to_message(Json(domain.max_m)),
-          "component-wise >= dem.domain.min_m");
-  if (domain.periodic_x)
-    check(domain.max_m[0] > domain.min_m[0], "dem.domain.max_m", core::to_message(Json(domain.max_m)),
-          "larger than min_m along x when periodic_x is set");
-  if (domain.periodic_y)
-    check(domain.max_m[1] > domain.min_m[1], "dem.domain.max_m", core::to_message(Json(domain.max_m)),
-          "larger than min_m along y when periodic_y is set");
-  check_range("dem.time.dt_s", time.dt_s, 0.0, 1.0);
-  check_range("dem.time.dt_safety", time.dt_safety, 0.0, 1.0, false, true);
-  check_range<std::int64_t>("dem.time.steps", time.steps, 0, std::int64_t(1) << 50);
-  check_range<std::int64_t>("dem.output.series_every", output.series_every, 0, std::int64_t(1) << 50);
-  check_range<std::int64_t>("dem.output.snapshot_every", output.snapshot_every, 0, std::int64_t(1) << 50);
-  check_range<std::int64_t>("dem.output.checkpoint_every", output.checkpoint_every, 0, std::int64_t(1) << 50);
-  std::set<std::string> names{"fixed"};
-  for (std::size_t k = 0; k < groups.size(); ++k) {
-    const auto& g = groups[k];
-    const std::string p = "dem.groups." + std::to_string(k);
-    check(!g.name.empty() && names.insert(g.name).second, p + ".name", "\"" + g.name + "\"",
-          "a non-empty name used by no other group (\"fixed\" is reserved)");
-    check_range(p + ".oscillation_frequency_hz", g.oscillation_frequency_hz, 0.0, 1e9);
-    check_range(p + ".servo_target_force_N", g.servo_target_force_N, 0.0, 1e12);
-    check_range(p + ".servo_gain_m_s_N", g.servo_gain_m_s_N, 0.0, 1e12);
-    check_range(p + ".servo_max_speed_m_s", g.servo_max_speed_m_s, 0.0, 1e6, false, true);
-    check_range(p + ".servo_integral_time_s", g.servo_integral_time_s, 0.0, 1e6);
-  }
-  for (std::size_t k = 0; k < walls.size(); ++k) {
-    const auto& w = walls[k];
-    const std::string p = "dem.walls." + std::to_string(k);
-    check(w.group.empty() || names.count(w.group) > 0, p + ".group", "\"" + w.group + "\"",
-          "the name of a group in dem.groups (or empty for fixed)");
-    if (w.type == WallType::Rect) {
-      double nu = norm(w.half_u_m), nv = norm(w.half_v_m);
-      check(nu > 0 && nv > 0, p + ".half_u_m", core::to_message(Json(w.half_u_m)),
-            "non-zero, as must half_v_m, for a rectangle");
-      double dot =
-          w.half_u_m[0] * w.half_v_m[0] + w.half_u_m[1] * w.half_v_m[1] + w.half_u_m[2] * w.half_v_m[2];
-      check(std::abs(dot) <= 1e-9 * nu * nv, p + ".half_v_m", core::to_message(Json(w.half_v_m)),
-            "orthogonal to half_u_m");
-    }
-  }
-}
+void Scene::validate() const { scene_fields().validate(*this, "dem"); }
 
 }  // namespace shearlab::dem

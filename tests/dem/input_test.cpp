@@ -39,7 +39,7 @@ TEST(DemInput, NonPositiveStiffnessIsAConfigError) {
 
 TEST(DemInput, NonPositiveMassOrRadiusIsAnError) {
   expect_error<ConfigError>([](Scene& s) { s.particles.density_kg_m3 = 0; }, "dem.particles.density_kg_m3");
-  expect_error<ConfigError>([](Scene& s) { s.particles.radius_m = {-1e-3}; }, "dem.particles.radius_m.0");
+  expect_error<ConfigError>([](Scene& s) { s.particles.radius_m = {-1e-3}; }, "dem.particles.radius_m[0]");
   expect_error<ConfigError>([](Scene& s) { s.particles.radius_m = {1e-3, 0.0}; }, "radii must be positive");
 }
 
@@ -94,7 +94,7 @@ TEST(DemInput, UnknownKeysAndBadValuesInJsonAreConfigErrors) {
     scene_from_json(j);
     FAIL();
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("dem.walls.0.group"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("dem.walls[0].group"), std::string::npos) << e.what();
   }
   j = to_json(two_beads());
   j["time"]["dt_safety"] = 0;
@@ -119,6 +119,94 @@ TEST(DemInput, JsonRoundTripKeepsTheScene) {
   const core::Json j = to_json(s);
   const Scene r = scene_from_json(j);
   EXPECT_EQ(to_json(r).dump(), j.dump());
+}
+
+std::string scene_error(const core::Json& j) {
+  try {
+    scene_from_json(j);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+TEST(DemInput, EveryViolationIsReportedNotJustTheFirst) {
+  expect_error<ConfigError>(
+      [](Scene& s) {
+        s.contact.kn_N_m = 0;
+        s.links.k_link_N_m = -1;
+        s.time.dt_safety = 0;
+      },
+      "3 invalid values in dem: (1) dem.contact.kn_N_m = 0 is out of range: must be in (0, 1e+12]; the "
+      "normal "
+      "stiffness must be positive; (2) dem.links.k_link_N_m = -1");
+  core::Json j = to_json(two_beads());
+  j["contact"]["mu_s"] = -1;
+  j["contact"]["mu"] = 0.3;
+  j["time"]["steps"] = 2.5;
+  const std::string m = scene_error(j);
+  EXPECT_EQ(m.rfind("3 invalid values in dem: ", 0), 0u) << m;
+  EXPECT_NE(m.find("dem.contact.mu_s = -1 is out of range"), std::string::npos) << m;
+  EXPECT_NE(m.find("unknown configuration key dem.contact.mu;"), std::string::npos) << m;
+  EXPECT_NE(m.find("dem.time.steps = 2.5 has the wrong type"), std::string::npos) << m;
+}
+
+TEST(DemInput, VectorsMustHaveExactlyThreeEntries) {
+  core::Json j = to_json(two_beads());
+  j["domain"]["min_m"] = core::Json(std::vector<double>(149, 0.0));
+  const std::string m = scene_error(j);
+  EXPECT_NE(m.find("dem.domain.min_m = [0.0,0.0,"), std::string::npos) << m;
+  EXPECT_NE(m.find("(149 entries) has the wrong type: expected a list of 3 numbers"), std::string::npos) << m;
+  j = to_json(two_beads());
+  j["gravity_m_s2"] = {0, -9.81};
+  EXPECT_NE(
+      scene_error(j).find("dem.gravity_m_s2 = [0,-9.81] has the wrong type: expected a list of 3 numbers"),
+      std::string::npos);
+  j = to_json(two_beads());
+  j["particles"]["positions_m"][1] = {0, 0, 0, 1};
+  EXPECT_NE(scene_error(j).find("dem.particles.positions_m = "), std::string::npos);
+}
+
+// A bead at 1e308 m or 9e18 m/s is a unit slip: it would run on as NaN.
+TEST(DemInput, BeadsBeyondTheDocumentedBoundsAreRefused) {
+  expect_error<ConfigError>(
+      [](Scene& s) {
+        s.particles.positions_m[1] = {0, 1e308, 0};
+      },
+      "dem.particles.positions_m[1][1] = 1e+308 is out of range: must be in [-1000, 1000]; "
+      "positions must lie within 1 km of the origin");
+  expect_error<ConfigError>(
+      [](Scene& s) {
+        s.particles.velocities_m_s = {{0, 0, 0}, {9e18, 0, 0}};
+      },
+      "dem.particles.velocities_m_s[1][0] = 9e+18 is out of range: must be in [-1000, 1000]");
+  expect_error<ConfigError>(
+      [](Scene& s) {
+        s.particles.initial_velocity_m_s = {0, 0, 2e3};
+      },
+      "dem.particles.initial_velocity_m_s[2] = 2000 is out of range");
+  core::Json j = to_json(two_beads());
+  j["particles"]["positions_m"][0][1] = 1e308;
+  EXPECT_NE(scene_error(j).find("dem.particles.positions_m[0][1] = 1e+308 is out of range"),
+            std::string::npos);
+  Scene s = two_beads();
+  s.particles.positions_m[1] = {999.0, 0, 0};  // within the bound
+  EXPECT_NO_THROW(s.validate());
+}
+
+TEST(DemInput, WallAndGroupEntriesAreNamedByTheirIndex) {
+  core::Json j = to_json(two_beads());
+  j["walls"] = core::Json::array({core::Json{{"type", "plane"}}, core::Json{{"type", "plane"}},
+                                  core::Json{{"type", "plane"}, {"normal", {0, 0, 0}}}});
+  EXPECT_EQ(scene_error(j), "dem.walls[2].normal = [0.0,0.0,0.0] is invalid: must be a non-zero vector");
+  j["walls"][2] = core::Json{{"type", "plane"}, {"colour", "red"}};
+  EXPECT_EQ(
+      scene_error(j),
+      "unknown configuration key dem.walls[2].colour; allowed keys here: group, half_u_m, half_v_m, normal, "
+      "point_m, type");
+  j = to_json(two_beads());
+  j["groups"] = core::Json::array({core::Json{{"name", "lid"}, {"servo_max_speed_m_s", 0}}});
+  EXPECT_EQ(scene_error(j), "dem.groups[0].servo_max_speed_m_s = 0 is out of range: must be in (0, 1e+06]");
 }
 
 TEST(DemInput, NoBeadsIsAnInputError) {

@@ -11,11 +11,25 @@
 #include <string>
 #include <vector>
 
-#include "shearlab/core/json_options.hpp"
+#include "shearlab/core/fields.hpp"
 
 namespace shearlab::dem {
 
 using Vec3 = std::array<double, 3>;
+
+/// Bounds of every coordinate (bead centres, walls, the domain) and of every
+/// initial velocity component. Beyond them a scene is a unit slip, not an
+/// experiment (a bead at 1e308 m or 9e18 m/s would run on as NaN); within
+/// them doubles resolve the sub-um overlaps of mm beads. docs/dem.md.
+inline constexpr double kMaxCoordinate_m = 1.0e3;
+inline constexpr double kMaxSpeed_m_s = 1.0e3;
+inline constexpr double kMaxAngularSpeed_rad_s = 1.0e6;
+/// Memory the engine needs per bead, bytes: `dem check` of the direct shear
+/// scene measured 1.0 kB per bead (32k to 512k beads, loose or in chains, at
+/// the growth packing 0.16); the contacts of a consolidated packing add
+/// about as much again. Scenes and grown samples beyond the machine's
+/// memory at this rate are refused before anything is allocated.
+inline constexpr double kEngineBytesPerBead = 2048.0;
 
 /// Contact law of a frictional contact (bead-bead or bead-wall): linear
 /// spring-dashpot normal force, tangential spring with Coulomb limit and
@@ -232,10 +246,18 @@ struct Scene {
   /// Folder that relative file names are resolved against (not in JSON).
   std::string base_dir = ".";
 
-  /// Checks ranges and consistency of the options (not the bead data, which
-  /// the engine checks when it loads it). Throws ConfigError.
+  /// Checks ranges and consistency of the options and of the inline beads
+  /// (positions, velocities; a bead file is checked by the engine when it
+  /// loads it). Throws one ConfigError naming every violation.
   void validate() const;
 };
+
+/// The keys of the laws and the neighbour list, shared with the direct shear
+/// protocol, and of the whole scene (core/fields.hpp).
+const core::Fields<ContactLaw>& contact_law_fields();
+const core::Fields<LinkLaw>& link_law_fields();
+const core::Fields<NeighborOptions>& neighbor_fields();
+const core::Fields<Scene>& scene_fields();
 
 core::Json to_json(const Scene& scene);
 core::Json to_json(const ContactLaw& law);
@@ -248,7 +270,8 @@ void validate_contact_law(const std::string& path, const ContactLaw& law);
 /// contact and wall_contact must use one model (one law type per step).
 void validate_same_contact_model(const std::string& path, const ContactLaw& contact, const ContactLaw& wall);
 void validate_link_law(const std::string& path, const LinkLaw& law);
-/// Defaults + the keys present in j; unknown keys are ConfigErrors.
+/// Defaults + the keys present in j, then validate(): one ConfigError for
+/// every unknown key, wrong type and invalid value.
 Scene scene_from_json(const core::Json& j, const std::string& base_dir = ".");
 
 }  // namespace shearlab::dem

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "shearlab/core/error.hpp"
+#include "shearlab/core/memory.hpp"
 
 namespace shearlab::dem {
 namespace {
@@ -115,59 +116,100 @@ double box_volume(const ChainGrowthOptions& o) {
 
 }  // namespace
 
-void ChainGrowthOptions::validate() const {
-  const std::string p = "chain_growth.";
-  core::check(n_chains >= 1, p + "n_chains", n_chains, ">= 1");
-  core::check(beads_per_chain >= 1, p + "beads_per_chain", beads_per_chain, ">= 1 (1 = unlinked beads)");
-  core::check(std::isfinite(radius_m) && radius_m > 0.0, p + "radius_m", radius_m, "> 0 (m)");
-  core::check_range(p + "gap_max_m", gap_max_m, 0.0, 2.0 * radius_m, true, true,
-                    "the link gap may not exceed a bead diameter 2 * radius_m");
-  core::check_range(p + "theta_max_deg", theta_max_deg, 0.0, 180.0);
-  for (int a = 0; a < 3; ++a) {
-    const double w = box_max_m[a] - box_min_m[a];
-    if (!(std::isfinite(w) && w >= 2.0 * radius_m)) {
-      std::ostringstream os;
-      os << p << "box_max_m[" << a << "] - " << p << "box_min_m[" << a << "] = " << w
-         << " m is invalid: the box must be at least a bead diameter 2 * radius_m = " << 2.0 * radius_m
-         << " m wide along " << kAxis[a];
-      throw ConfigError(os.str());
-    }
-  }
-  core::check(max_tries_per_bead >= 1, p + "max_tries_per_bead", max_tries_per_bead, ">= 1");
-  core::check(max_restarts_per_chain >= 0, p + "max_restarts_per_chain", max_restarts_per_chain, ">= 0");
-  const double beads = static_cast<double>(n_chains) * beads_per_chain;
-  core::check(beads <= 2.0e9, p + "n_chains * beads_per_chain", beads, "<= 2e9");
+namespace {
+
+// Where the caller's keys differ: the direct shear scene sets these options
+// from its own keys, and its user must be told which one to change.
+std::string keys(const char* own, const char* direct_shear) {
+  return std::string("chain_growth.") + own + " (" + direct_shear + " in a direct shear scene)";
 }
 
-core::Json to_json(const ChainGrowthOptions& o) {
-  core::Json j;
-  j["n_chains"] = o.n_chains;
-  j["beads_per_chain"] = o.beads_per_chain;
-  j["radius_m"] = o.radius_m;
-  j["gap_max_m"] = o.gap_max_m;
-  j["theta_max_deg"] = o.theta_max_deg;
-  j["box_min_m"] = o.box_min_m;
-  j["box_max_m"] = o.box_max_m;
-  j["seed"] = o.seed;
-  j["max_tries_per_bead"] = o.max_tries_per_bead;
-  j["max_restarts_per_chain"] = o.max_restarts_per_chain;
-  return j;
+// Growth bytes per bead: centres (24), the grid's next list (4), the sample
+// (x, y, z, chain_id, index_in_chain: 32) and the positions handed on (24).
+constexpr double kGrowthBytesPerBead = 84.0;
+
+void check_memory(const ChainGrowthOptions& o, const std::string& p, core::Violations& v) {
+  if (o.n_chains < 1 || o.beads_per_chain < 1) return;  // reported by the table
+  const double beads = static_cast<double>(o.n_chains) * o.beads_per_chain;
+  const double need = beads * (kGrowthBytesPerBead + std::max(0.0, o.simulation_bytes_per_bead));
+  const double have = core::physical_memory_bytes();
+  if (have > 0 && need > have) {
+    std::ostringstream os;
+    os << p << ".n_chains * " << p << ".beads_per_chain = " << static_cast<long long>(beads)
+       << " beads need about " << core::format_bytes(need) << " (" << kGrowthBytesPerBead
+       << " B per bead to grow, " << o.simulation_bytes_per_bead
+       << " B to simulate), more than this machine's " << core::format_bytes(have) << ": lower "
+       << keys("n_chains", "direct_shear.sample.chains") << " or beads_per_chain";
+    v.add(os.str());
+  }
 }
+
+}  // namespace
+
+const core::Fields<ChainGrowthOptions>& chain_growth_fields() {
+  static const core::Fields<ChainGrowthOptions> table = [] {
+    using O = ChainGrowthOptions;
+    using core::closed;
+    core::Fields<O> f;
+    f.add("n_chains", &O::n_chains, "", "Chains to grow").range(closed(1, 1e9));
+    f.add("beads_per_chain", &O::beads_per_chain, "", "Beads per chain (1 = unlinked beads)")
+        .range(closed(1, 100000));
+    f.add("radius_m", &O::radius_m, "m", "Bead radius").range(core::open_closed(0, 1));
+    f.add("gap_max_m", &O::gap_max_m, "m", "Largest extra separation of linked beads, <= 2 radius_m")
+        .range(closed(0, 2));
+    f.add("theta_max_deg", &O::theta_max_deg, "deg", "Largest bend angle between consecutive bonds")
+        .range(closed(0, 180));
+    // The bound of every DEM coordinate; a direct shear scene's growth box is
+    // a column over its shear box, as tall as its bead count needs.
+    const core::Range box = closed(-kMaxCoordinate_m, kMaxCoordinate_m)
+                                .hint(
+                                    "coordinates must lie within 1 km of the origin (a direct shear scene "
+                                    "grows its beads in a column over the box, as tall as "
+                                    "direct_shear.sample.chains and growth_packing need)");
+    f.add("box_min_m", &O::box_min_m, "m", "Box corner").range(box);
+    f.add("box_max_m", &O::box_max_m, "m", "Opposite box corner; every edge >= 2 radius_m").range(box);
+    f.add("seed", &O::seed, "", "Seed of the random walk (std::mt19937_64)");
+    f.add("max_tries_per_bead", &O::max_tries_per_bead, "", "Rejected candidates per bead before a backtrack")
+        .range(closed(1, 1e6));
+    f.add("max_restarts_per_chain", &O::max_restarts_per_chain, "", "Restarts of a chain before giving up")
+        .range(closed(0, 1e6));
+    f.add("max_candidates_per_bead", &O::max_candidates_per_bead, "",
+          "Candidate positions per bead of the sample, on average, before giving up (bounds the time)")
+        .range(closed(1, 1e9));
+    f.add("simulation_bytes_per_bead", &O::simulation_bytes_per_bead, "B",
+          "Memory the caller needs per bead after growth, counted in the memory check")
+        .range(closed(0, 1e9));
+    f.cross_check([](const O& o, const std::string& p, core::Violations& v) {
+      if (o.gap_max_m <= 2 && std::isfinite(o.radius_m))
+        v.check_range(p + ".gap_max_m", o.gap_max_m, 0.0, 2.0 * o.radius_m, true, true,
+                      "the link gap may not exceed a bead diameter 2 * radius_m");
+      for (int a = 0; a < 3; ++a) {
+        const double w = o.box_max_m[a] - o.box_min_m[a];
+        if (!(std::isfinite(w) && w >= 2.0 * o.radius_m)) {
+          std::ostringstream os;
+          os << p << ".box_max_m[" << a << "] - " << p << ".box_min_m[" << a << "] = " << w
+             << " m is invalid: the box must be at least a bead diameter 2 * radius_m = " << 2.0 * o.radius_m
+             << " m wide along " << kAxis[a];
+          v.add(os.str());
+        }
+      }
+      const double beads = static_cast<double>(o.n_chains) * o.beads_per_chain;
+      v.check(beads <= 1e9, p + ".n_chains * " + p + ".beads_per_chain", beads,
+              "<= 1e9 (the engine's limit)");
+      check_memory(o, p, v);
+    });
+    return f;
+  }();
+  return table;
+}
+
+void ChainGrowthOptions::validate() const { chain_growth_fields().validate(*this, "chain_growth"); }
+
+core::Json to_json(const ChainGrowthOptions& o) { return chain_growth_fields().to_json(o); }
 
 ChainGrowthOptions chain_growth_from_json(const core::Json& j, const std::string& path) {
   ChainGrowthOptions o;
-  core::JsonReader r(j, path);
-  r.get("n_chains", o.n_chains);
-  r.get("beads_per_chain", o.beads_per_chain);
-  r.get("radius_m", o.radius_m);
-  r.get("gap_max_m", o.gap_max_m);
-  r.get("theta_max_deg", o.theta_max_deg);
-  r.get("box_min_m", o.box_min_m);
-  r.get("box_max_m", o.box_max_m);
-  r.get("seed", o.seed);
-  r.get("max_tries_per_bead", o.max_tries_per_bead);
-  r.get("max_restarts_per_chain", o.max_restarts_per_chain);
-  r.finish();
+  chain_growth_fields().read(j, o, path);
   return o;
 }
 
@@ -206,6 +248,21 @@ ChainSample grow_chains(const ChainGrowthOptions& o) {
   // at a time, up to this many times per attempt, before the whole chain is
   // regrown elsewhere: long chains rarely survive 60 mm of wall-free walk.
   const int max_backtracks = 4 * n;
+  // Every candidate counts against one budget for the sample: a chain that
+  // cannot fit (100000 beads in a 16 mm box) ends in bounded time, not after
+  // restarts x backtracks x tries.
+  const double budget = o.max_candidates_per_bead * static_cast<double>(total);
+  double candidates = 0;
+  auto give_up = [&](int chain) {
+    std::ostringstream os;
+    os << "chain_growth: gave up after " << candidates << " candidate positions ("
+       << o.max_candidates_per_bead << " per bead of the sample, chain_growth.max_candidates_per_bead) with "
+       << chain << " of " << o.n_chains << " chains of " << n
+       << " beads placed: such chains do not fit the box "
+       << "as random walks; lower " << keys("beads_per_chain", "direct_shear.sample.beads_per_chain")
+       << " or enlarge the box";
+    throw ConfigError(os.str());
+  };
 
   for (int c = 0; c < o.n_chains; ++c) {
     const std::size_t start = pts.size();
@@ -222,6 +279,8 @@ ChainSample grow_chains(const ChainGrowthOptions& o) {
         }
         bool ok = false;
         for (int t = 0; t < o.max_tries_per_bead && !ok; ++t) {
+          if (candidates >= budget) give_up(c);
+          ++candidates;
           Vec3 q;
           if (k == 0) {
             for (int a = 0; a < 3; ++a) q[a] = lo[a] + uniform01(rng) * (hi[a] - lo[a]);

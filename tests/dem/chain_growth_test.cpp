@@ -4,12 +4,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <string>
 
 #include "shearlab/core/error.hpp"
+#include "shearlab/core/memory.hpp"
 #include "shearlab/dem/engine.hpp"
+#include "test_util.hpp"
 
 namespace shearlab::dem {
 namespace {
@@ -173,7 +177,7 @@ void expect_error(const std::function<void(ChainGrowthOptions&)>& edit, const st
 
 TEST(ChainGrowth, BadOptionsAreNamedConfigErrors) {
   expect_error<ConfigError>([](auto& o) { o.beads_per_chain = 0; },
-                            "chain_growth.beads_per_chain = 0 is invalid: must be >= 1");
+                            "chain_growth.beads_per_chain = 0 is out of range: must be in [1, 100000]");
   expect_error<ConfigError>([](auto& o) { o.n_chains = 0; }, "chain_growth.n_chains = 0");
   expect_error<ConfigError>([](auto& o) { o.radius_m = 0; }, "chain_growth.radius_m = 0");
   expect_error<ConfigError>([](auto& o) { o.gap_max_m = 2.5e-3; },
@@ -236,6 +240,67 @@ TEST(ChainGrowth, SampleLoadsIntoTheEngineAndSettlesUnderGravity) {
     }
   }
   EXPECT_LT(z1, z0);  // the sample falls
+}
+
+// A chain far longer than its box used to search for hours: the candidate
+// budget ends it with a message naming the key to change.
+TEST(ChainGrowth, ChainsThatCannotFitGiveUpInBoundedTime) {
+  ChainGrowthOptions o;
+  o.n_chains = 1;
+  o.beads_per_chain = 100000;  // 200 m of chain in a 60 mm box
+  o.max_candidates_per_bead = 5;
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    grow_chains(o);
+    FAIL() << "grew";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("chain_growth: gave up after 500000 candidate positions", 0), 0u) << m;
+    EXPECT_NE(
+        m.find("lower chain_growth.beads_per_chain (direct_shear.sample.beads_per_chain in a direct shear "
+               "scene)"),
+        std::string::npos)
+        << m;
+  }
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0);
+}
+
+TEST(ChainGrowth, SamplesBeyondTheMachinesMemoryAreRefusedBeforeAllocating) {
+  ChainGrowthOptions o;
+  o.n_chains = 400000000;
+  o.beads_per_chain = 1;
+  if (core::physical_memory_bytes() > 853e9) GTEST_SKIP() << "this machine holds 853 GB";
+  try {
+    grow_chains(o);
+    FAIL() << "grew";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(
+        m.find("chain_growth.n_chains * chain_growth.beads_per_chain = 400000000 beads need about 853 GB "
+               "(84 B per bead to grow, 2048 B to simulate), more than this machine's "),
+        std::string::npos)
+        << m;
+    EXPECT_NE(m.find("lower chain_growth.n_chains (direct_shear.sample.chains in a direct shear scene)"),
+              std::string::npos)
+        << m;
+  }
+}
+
+// The reports: `--set sample.beads_per_chain=100000` (the direct shear's
+// documented maximum) hung, `--set sample.chains=100000000` ended in
+// std::bad_alloc. Both are one-line errors, exit 2, in seconds.
+TEST(ChainGrowth, DirectShearSamplesThatCannotBeGrownAreOneLineErrors) {
+  const std::string quick = "'" + test::source_dir() + "/data_samples/dem/quick.json'";
+  for (const auto& [set, needle] :
+       {std::pair<std::string, std::string>{
+            "sample.beads_per_chain=100000",
+            "lower chain_growth.beads_per_chain (direct_shear.sample.beads_per_chain"},
+        {"sample.chains=100000000", "lower chain_growth.n_chains (direct_shear.sample.chains"}}) {
+    const auto r = test::run_cli("dem check " + quick + " --set " + set);
+    EXPECT_EQ(r.exit_code, 2) << set << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << set << ": " << r.err;
+  }
 }
 
 }  // namespace

@@ -29,7 +29,8 @@ struct DemArgs {
   bool force = false;
   bool resume = false;
   bool quiet = false;
-  int threads = -1;
+  int threads = 0;
+  bool threads_given = false;  // a given value, negative too, must reach validation
   long long stop_after = -1;
 };
 
@@ -41,7 +42,7 @@ bool is_direct_shear_file(const std::string& path) {
 
 dem::DirectShearOptions load_direct_shear(const DemArgs& a, core::Json& config) {
   config = load_config(a.scene, a.sets, "direct_shear");
-  if (a.threads >= 0) config["threads"] = a.threads;
+  if (a.threads_given) config["threads"] = a.threads;
   return dem::direct_shear_from_json(config);
 }
 
@@ -83,7 +84,7 @@ void run_direct_shear_cmd(const DemArgs& a) {
 
 dem::Scene load_scene(const DemArgs& a, core::Json& config) {
   config = load_config(a.scene, a.sets, "dem");
-  if (a.threads >= 0) config["threads"] = a.threads;
+  if (a.threads_given) config["threads"] = a.threads;
   std::string base = std::filesystem::path(a.scene).parent_path().string();
   if (base.empty()) base = ".";
   return dem::scene_from_json(config, base);
@@ -122,7 +123,8 @@ void register_dem(CLI::App& root) {
                   "Direct shear scenes: also write the shear series (one row per output interval) as CSV");
   run->add_flag("--force", a->force, "Overwrite an existing output");
   run->add_flag("--resume", a->resume, "Continue from OUTPUT.ckpt if a previous run left one");
-  run->add_option("--threads", a->threads, "OpenMP threads (overrides the scene's 'threads'; 0 = default)");
+  run->add_option("--threads", a->threads, "OpenMP threads (overrides the scene's 'threads'; 0 = default)")
+      ->each([a](const std::string&) { a->threads_given = true; });
   run->add_flag("-q,--quiet", a->quiet, "No progress line");
   run->add_option("--stop-after-step", a->stop_after,
                   "Testing aid: stop after this step as if killed (leaves OUTPUT.partial and OUTPUT.ckpt)")
@@ -167,7 +169,9 @@ void register_dem(CLI::App& root) {
   auto* check = dem_cmd->add_subcommand("check", "Validate a scene and print its set-up (no step runs)");
   check->add_option("scene", a->scene, "Scene JSON")->required();
   check->add_option("--set", a->sets, "Override a scene key, as for 'dem run' (repeatable)");
-  check->add_option("--threads", a->threads, "OpenMP threads");
+  check->add_option("--threads", a->threads, "OpenMP threads")->each([a](const std::string&) {
+    a->threads_given = true;
+  });
   check->callback([a] {
     core::Json config;
     if (is_direct_shear_file(a->scene)) {

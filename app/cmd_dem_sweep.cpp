@@ -22,7 +22,8 @@ struct SweepArgs {
   std::vector<double> normal_stress_kPa = dem::SweepOptions{}.normal_stress_kPa;
   std::vector<std::string> sets;
   double hardening_from_strain = dem::SweepOptions{}.hardening_from_strain;
-  int threads = -1;
+  int threads = 0;
+  bool threads_given = false;  // a given value, negative too, must reach validation
   bool force = false;
   bool quiet = false;
   bool plot_only = false;
@@ -56,8 +57,8 @@ void register_dem_sweep(CLI::App* dem_cmd) {
   cmd->add_option("--set", a->sets,
                   "Override a key of BASE for every run, e.g. --set direct_shear.shear.speed_m_s=0.005 (the "
                   "'direct_shear.' prefix may be left out; repeatable)");
-  cmd->add_option("--threads", a->threads,
-                  "OpenMP threads per run (overrides BASE's 'threads'; 0 = default)");
+  cmd->add_option("--threads", a->threads, "OpenMP threads per run (overrides BASE's 'threads'; 0 = default)")
+      ->each([a](const std::string&) { a->threads_given = true; });
   cmd->add_option("--hardening-from", a->hardening_from_strain,
                   "summary.csv 'hardening' = eta(final) - eta(gamma = this strain)")
       ->capture_default_str();
@@ -90,7 +91,7 @@ void register_dem_sweep(CLI::App* dem_cmd) {
     }
     core::ensure_dir(o.output_dir);
     core::Json config = load_config(a->base, a->sets, "direct_shear");
-    if (a->threads >= 0) config["threads"] = a->threads;
+    if (a->threads_given) config["threads"] = a->threads;
     const dem::SweepSummary s = dem::run_sweep(config, o);
     for (const auto& w : s.warnings) std::fprintf(stderr, "[sweep] warning: %s\n", w.c_str());
     if (!a->quiet)

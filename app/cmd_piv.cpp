@@ -6,6 +6,7 @@
 #include "commands.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/fs.hpp"
+#include "shearlab/core/piv_file.hpp"
 #include "shearlab/piv/batch.hpp"
 #include "shearlab/piv/options.hpp"
 
@@ -31,6 +32,8 @@ struct PivArgs {
   int first = 0;
   int last = -1;
   bool quiet = false;
+  // Which flags were given: a given value, NaN or negative, must reach validation.
+  CLI::Option *o_overlap = nullptr, *o_threads = nullptr;
 };
 
 std::vector<int> parse_windows(const std::string& text) {
@@ -57,24 +60,22 @@ void run(const PivArgs& a) {
   core::Json j =
       load_config(a.config, a.sets, "piv", a.preset.empty() ? core::Json() : piv::preset_json(a.preset));
   if (!a.windows.empty()) j["windows_px"] = parse_windows(a.windows);
-  if (a.overlap >= 0.0) j["overlap"] = a.overlap;
+  if (a.o_overlap->count()) j["overlap"] = a.overlap;
+  if (a.o_threads->count()) j["threads"] = a.threads;
+  // One list of every violation: the options and the calibration flags,
+  // which are the keys of a PIV file's calibration.
+  core::Violations bad;
   piv::PivOptions opt;
-  piv::from_json(j, opt, "piv");
-  // Threads change speed, not results: keep them out of the stored config
-  // so a resumed run with another --threads still matches.
-  if (a.threads >= 0) opt.threads = a.threads;
-  opt.validate();
-  if (a.mm_per_px < 0.0)
-    throw ConfigError("--mm-per-px = " + std::to_string(a.mm_per_px) +
-                      " is invalid: must be > 0 (or omitted)");
-  if (a.frame_interval_s < 0.0)
-    throw ConfigError("--frame-interval-s = " + std::to_string(a.frame_interval_s) +
-                      " is invalid: must be > 0 (or omitted)");
+  piv::piv_fields().read(j, opt, "piv", bad);
+  piv::piv_fields().check(opt, "piv", bad);
+  const core::Calibration calibration{a.mm_per_px, a.frame_interval_s, a.shear_speed_mm_per_s};
+  for (const auto& [key, flag] : {std::pair<const char*, const char*>{"mm_per_px", "--mm-per-px"},
+                                  {"frame_interval_s", "--frame-interval-s"},
+                                  {"shear_speed_mm_per_s", "--shear-speed-mm-per-s"}})
+    core::calibration_fields().check_key(calibration, key, flag, bad);
+  bad.throw_if_any("piv");
   if (a.frame_interval_s > 0.0 && a.mm_per_px <= 0.0)
     throw ConfigError("--frame-interval-s needs --mm-per-px: velocities are written in mm/s");
-  if (a.shear_speed_mm_per_s < 0.0)
-    throw ConfigError("--shear-speed-mm-per-s = " + std::to_string(a.shear_speed_mm_per_s) +
-                      " is invalid: must be > 0 (or omitted)");
   if (a.shear_speed_mm_per_s > 0.0 && (a.mm_per_px <= 0.0 || a.frame_interval_s <= 0.0))
     throw ConfigError(
         "--shear-speed-mm-per-s needs --mm-per-px and --frame-interval-s: velocities are normalised in mm/s");
@@ -89,6 +90,8 @@ void run(const PivArgs& a) {
   b.calibration.shear_speed_mm_per_s = a.shear_speed_mm_per_s;
   b.progress = !a.quiet;
   core::Json stored;
+  // Threads change speed, not results: keep them out of the stored config
+  // so a resumed run with another --threads still matches.
   piv::PivOptions for_file = opt;
   for_file.threads = 0;
   stored["piv"] = piv::to_json(for_file);
@@ -154,7 +157,7 @@ void register_piv(CLI::App& root) {
       ->required();
   cmd->add_option("--windows", a->windows,
                   "Window sizes of the passes in px, e.g. 64,32,16 (piv.windows_px)");
-  cmd->add_option("--overlap", a->overlap, "Window overlap in [0, 1), e.g. 0.5 (piv.overlap)");
+  a->o_overlap = cmd->add_option("--overlap", a->overlap, "Window overlap in [0, 1), e.g. 0.5 (piv.overlap)");
   cmd->add_option("--config", a->config,
                   "JSON file with PIV settings (keys of 'shearlab config --defaults piv')");
   cmd->add_option("--set", a->sets,
@@ -167,7 +170,7 @@ void register_piv(CLI::App& root) {
                   "10-20 px: windows 64,48,32, overlap 0.75, 3 extra iterations, CLAHE)");
   cmd->add_option("--png", a->png, "Folder for pictures per pair: quiver over image A, |V|, u and v maps");
   cmd->add_flag("--force", a->force, "Overwrite existing outputs (a sequence file is rebuilt from scratch)");
-  cmd->add_option("--threads", a->threads, "OpenMP threads (0 = all cores; default: all)");
+  a->o_threads = cmd->add_option("--threads", a->threads, "OpenMP threads (0 = all cores; default: all)");
   cmd->add_option("--mm-per-px", a->mm_per_px, "Image scale (mm per px): adds u_mm, v_mm to the HDF5 file");
   cmd->add_option("--frame-interval-s", a->frame_interval_s,
                   "Time between consecutive frames (s), with --mm-per-px: adds vx_mm_per_s, vy_mm_per_s");

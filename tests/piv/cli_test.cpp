@@ -1,6 +1,7 @@
 // `shearlab piv` end to end: outputs, bad input, --force, resume.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -136,6 +137,38 @@ TEST(PivCli, BadInputsGiveOneLineErrorsAndWriteNothing) {
   EXPECT_FALSE(fs::exists(t / "sub/t.h5"));
   EXPECT_FALSE(fs::exists(t / "sub/out.csv"));
   EXPECT_FALSE(fs::exists(t / "sub/o.h5"));
+}
+
+// These flags were ignored (--overlap -0.5 or nan, --threads -5) or stored
+// (--mm-per-px nan; inf made every velocity NaN): each is checked as the key
+// it sets, a one-line error with exit code 2, and nothing is written.
+TEST(PivCli, FlagValuesAreValidatedAsTheKeysTheySet) {
+  TempDir t;
+  const std::string o = " -o " + q(t / "out.h5") + kFast;
+  const struct {
+    std::string flags, message;
+  } cases[] = {
+      {"--overlap -0.5", "piv.overlap = -0.5 is out of range: must be in [0, 1)"},
+      {"--overlap nan", "piv.overlap = nan is out of range: must be in [0, 1)"},
+      {"--threads -5", "piv.threads = -5 is out of range: must be in [0, 1024]"},
+      {"--mm-per-px nan", "--mm-per-px = nan is out of range: must be in [0, 1e+06]"},
+      {"--mm-per-px inf", "--mm-per-px = inf is out of range: must be in [0, 1e+06]"},
+      {"--mm-per-px 0.1 --frame-interval-s -1",
+       "--frame-interval-s = -1 is out of range: must be in [0, 1e+09]"},
+      {"--mm-per-px 0.1 --frame-interval-s 1 --shear-speed-mm-per-s inf", "--shear-speed-mm-per-s = inf"},
+      {"--overlap 2 --mm-per-px -1",
+       "2 invalid values in piv: (1) piv.overlap = 2 is out of range: must be in [0, 1); (2) --mm-per-px = "
+       "-1"},
+  };
+  for (const auto& c : cases) {
+    const auto r = run_cli("piv " + pair_args() + o + " " + c.flags);
+    EXPECT_EQ(r.exit_code, 2) << c.flags << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.flags << ": " << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.flags << ": " << r.err;
+  }
+  EXPECT_FALSE(fs::exists(t / "out.h5"));
+  // A given 0 is a value too, not "unset".
+  EXPECT_EQ(run_cli("piv " + pair_args() + o + " --overlap 0 --threads 1").exit_code, 0);
 }
 
 TEST(PivCli, SequenceIsWrittenResumedAndGuardedByConfig) {

@@ -11,6 +11,7 @@
 
 #include "shearlab/core/csv.hpp"
 #include "shearlab/core/error.hpp"
+#include "shearlab/core/fields.hpp"
 #include "shearlab/core/fs.hpp"
 #include "shearlab/core/hdf5.hpp"
 #include "shearlab/core/plot.hpp"
@@ -232,18 +233,38 @@ DirectShearSummary run_case(const SweepRunner& runner, const core::Json& config,
 
 }  // namespace
 
-void SweepOptions::validate() const {
-  if (beads_per_chain.empty() || normal_stress_kPa.empty())
-    throw ConfigError(
-        "the sweep matrix is empty: give at least one chain length (--N) and one normal stress "
-        "(--sigma-kpa)");
-  for (int n : beads_per_chain) core::check(n >= 1, "--N", n, ">= 1 (beads per chain)");
-  for (double s : normal_stress_kPa)
-    core::check(std::isfinite(s) && s > 0, "--sigma-kpa", format_double(s), "> 0 (normal stress, kPa)");
-  if (output_dir.empty()) throw ConfigError("the sweep needs an output folder: pass -o DIR");
-  core::check(std::isfinite(hardening_from_strain) && hardening_from_strain > 0,
-              "sweep hardening_from_strain", hardening_from_strain, "> 0");
+const core::Fields<SweepOptions>& sweep_fields() {
+  static const core::Fields<SweepOptions> table = [] {
+    using O = SweepOptions;
+    core::Fields<O> f;
+    // Set by flags only: messages name the flag.
+    f.add("beads_per_chain", &O::beads_per_chain, "beads", "Chain lengths N (as direct_shear.sample)")
+        .range(core::closed(1, 100000))
+        .label("--N");
+    f.add("normal_stress_kPa", &O::normal_stress_kPa, "kPa",
+          "Normal stresses (as direct_shear.shear, in kPa)")
+        .range(core::open_closed(0, 1e6))
+        .label("--sigma-kpa");
+    f.add("output_dir", &O::output_dir, "", "Output folder");
+    f.add("force", &O::force, "", "Rerun every case");
+    f.add("progress", &O::progress, "", "Progress lines on stderr");
+    f.add("hardening_from_strain", &O::hardening_from_strain, "",
+          "Strain of the reference stress ratio of summary.csv's hardening")
+        .range(core::open_closed(0, 1))
+        .label("--hardening-from");
+    f.cross_check([](const O& o, const std::string&, core::Violations& v) {
+      if (o.beads_per_chain.empty() || o.normal_stress_kPa.empty())
+        v.add(
+            "the sweep matrix is empty: give at least one chain length (--N) and one normal stress "
+            "(--sigma-kpa)");
+      if (o.output_dir.empty()) v.add("the sweep needs an output folder: pass -o DIR");
+    });
+    return f;
+  }();
+  return table;
 }
+
+void SweepOptions::validate() const { sweep_fields().validate(*this, "the sweep"); }
 
 std::string format_kpa(double kpa) {
   const double r = std::round(kpa);

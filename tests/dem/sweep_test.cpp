@@ -386,8 +386,13 @@ TEST(DemSweepCli, BadInputIsAOneLineErrorWithExitCode2) {
     std::string args, message;
   };
   const Case cases[] = {
-      {base + " -o " + (tmp / "o") + " --N 4,0", "--N = 0 is invalid"},
-      {base + " -o " + (tmp / "o") + " --sigma-kpa 30,0", "--sigma-kpa = 0 is invalid"},
+      {base + " -o " + (tmp / "o") + " --N 4,0", "--N = 0 is out of range: must be in [1, 100000]"},
+      {base + " -o " + (tmp / "o") + " --sigma-kpa 30,0",
+       "--sigma-kpa = 0 is out of range: must be in (0, 1e+06]"},
+      {base + " -o " + (tmp / "o") + " --N 0 --sigma-kpa 0",
+       "2 invalid values in the sweep: (1) --N = 0 is out of range: must be in [1, 100000]; (2) --sigma-kpa "
+       "= 0"},
+      {base + " -o " + (tmp / "o") + " --threads -1", "direct_shear.threads = -1 is out of range"},
       {base + " -o " + (tmp / "file") + "/sub", "cannot create folder"},
       {"--plot-only -o " + (tmp / "o"), "run the sweep first"},
       {"-o " + (tmp / "o"), "needs the direct-shear config"},

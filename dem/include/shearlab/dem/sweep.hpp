@@ -30,7 +30,7 @@
 #include <string>
 #include <vector>
 
-#include "shearlab/core/json_options.hpp"
+#include "shearlab/core/fields.hpp"
 #include "shearlab/dem/direct_shear.hpp"
 #include "shearlab/dem/run.hpp"
 
@@ -53,10 +53,15 @@ struct SweepOptions {
   /// "hardening" column is read, > 0 (see SweepRow::hardening).
   double hardening_from_strain = 0.05;
 
-  /// Throws ConfigError naming the offending value (empty matrix, N < 1,
-  /// sigma <= 0, no output folder, hardening_from_strain <= 0).
+  /// Throws one ConfigError naming every offending value by its flag (empty
+  /// matrix, N outside [1, 100000], sigma outside (0, 1e6] kPa, no output
+  /// folder, hardening_from_strain outside (0, 1]).
   void validate() const;
 };
+
+/// The options of SweepOptions (core/fields.hpp); set by flags, so messages
+/// name the flags (--N, --sigma-kpa, --hardening-from).
+const core::Fields<SweepOptions>& sweep_fields();
 
 /// One cell of the matrix and its files.
 struct SweepCase {

@@ -1,4 +1,4 @@
-// shearlab config: print default configurations.
+// shearlab config: print default configurations and the table of their keys.
 #include <algorithm>
 #include <iostream>
 
@@ -20,6 +20,61 @@ std::string module_list() {
   std::string names;
   for (const auto& m : config_modules()) names += (names.empty() ? "" : ", ") + m;
   return names;
+}
+
+/// The leaves of j as key paths (lists of objects by index, lists of
+/// numbers as one key): what --set can reach.
+void leaves(const core::Json& j, const std::string& prefix, std::vector<std::string>& out) {
+  if (j.is_object() && !j.empty()) {
+    for (auto it = j.begin(); it != j.end(); ++it) leaves(*it, prefix + "." + it.key(), out);
+  } else if (j.is_array() && !j.empty() && j.front().is_object()) {
+    for (std::size_t k = 0; k < j.size(); ++k) leaves(j[k], prefix + "." + std::to_string(k), out);
+  } else {
+    out.push_back(prefix);
+  }
+}
+
+/// Key, default, unit, allowed values and doc of every key of a module.
+std::vector<core::FieldInfo> config_keys(const std::string& module) {
+  std::vector<core::FieldInfo> rows;
+  if (module == "synth") rows = synth::synth_config_fields().describe();
+  if (module == "piv") rows = piv::piv_fields().describe();
+  if (module == "strain") rows = strain::strain_fields().describe();
+  if (module == "dem") rows = dem::scene_fields().describe();
+  const core::Json defaults = default_config(module);
+  if (rows.empty()) {  // a module without a field table yet: keys and defaults only
+    std::vector<std::string> keys;
+    leaves(defaults, "", keys);
+    for (const auto& k : keys) rows.push_back({k.substr(1), "", "", "", "see docs/dem.md"});
+  }
+  for (auto& r : rows) {
+    // The default as --defaults prints it (synth's "centre").
+    std::string pointer = "/" + r.key;
+    std::replace(pointer.begin(), pointer.end(), '.', '/');
+    const core::Json::json_pointer at(pointer);
+    if (r.key.find('[') == std::string::npos && defaults.contains(at)) r.value = defaults[at].dump();
+    r.key = module + "." + r.key;
+  }
+  return rows;
+}
+
+void print_keys(const std::string& module) {
+  const auto rows = config_keys(module);
+  std::size_t w[4] = {3, 7, 4, 7};
+  for (const auto& r : rows) {
+    w[0] = std::max(w[0], r.key.size());
+    w[1] = std::max(w[1], std::min<std::size_t>(r.value.size(), 24));
+    w[2] = std::max(w[2], r.unit.size());
+    w[3] = std::max(w[3], r.allowed.size());
+  }
+  auto cell = [](const std::string& text, std::size_t width) {
+    return text + std::string(width > text.size() ? width - text.size() : 0, ' ') + "  ";
+  };
+  std::cout << cell("key", w[0]) << cell("default", w[1]) << cell("unit", w[2]) << cell("allowed", w[3])
+            << "doc\n";
+  for (const auto& r : rows)
+    std::cout << cell(r.key, w[0]) << cell(r.value, w[1]) << cell(r.unit, w[2]) << cell(r.allowed, w[3])
+              << r.doc << "\n";
 }
 
 }  // namespace
@@ -54,20 +109,30 @@ void register_config(CLI::App& root) {
       "config", "Print a module's default configuration as JSON, to edit and pass back with --config");
   cmd->footer("Modules: " + module_list() +
               ".\nExample: shearlab config --defaults piv > piv.json; shearlab piv frames/ -o f.h5 --config "
-              "piv.json\nEvery key is also a --set key, spelled as errors print it: --set piv.overlap=0.75.");
+              "piv.json\nEvery key is also a --set key, spelled as errors print it: --set piv.overlap=0.75.\n"
+              "'shearlab config --keys piv' lists every key with its default, unit, allowed values and doc.");
   auto module = std::make_shared<std::string>();
-  cmd->add_option("--defaults", *module, "Module whose defaults to print: " + module_list())
-      ->type_name("MODULE");
-  cmd->callback([module] {
+  auto keys = std::make_shared<std::string>();
+  auto* defaults_opt =
+      cmd->add_option("--defaults", *module, "Module whose defaults to print: " + module_list())
+          ->type_name("MODULE");
+  cmd->add_option("--keys", *keys,
+                  "Module whose keys to list as a table: key, default, unit, allowed values, doc")
+      ->type_name("MODULE")
+      ->excludes(defaults_opt);
+  cmd->callback([module, keys] {
     // Usage errors (CLI11's), so they end with "see 'shearlab config --help'".
-    if (module->empty())
+    if (module->empty() && keys->empty())
       throw CLI::RequiredError("--defaults MODULE is required, MODULE one of " + module_list() +
                                    " (e.g. shearlab config --defaults piv)",
                                CLI::ExitCodes::RequiredError);
+    const std::string flag = keys->empty() ? "--defaults " : "--keys ";
+    const std::string name = keys->empty() ? *module : *keys;
     const auto names = config_modules();
-    if (std::find(names.begin(), names.end(), *module) == names.end())
-      throw CLI::ValidationError("--defaults " + *module, "unknown module, use one of " + module_list());
-    std::cout << default_config(*module).dump(2) << "\n";
+    if (std::find(names.begin(), names.end(), name) == names.end())
+      throw CLI::ValidationError(flag + name, "unknown module, use one of " + module_list());
+    if (!keys->empty()) return print_keys(name);
+    std::cout << default_config(name).dump(2) << "\n";
   });
 }
 

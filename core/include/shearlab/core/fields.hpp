@@ -40,8 +40,16 @@
 // closed(0, 1) = [0, 1], closed_open, open_closed, open, at_least, above,
 // any_finite(), each with .or_off(0) ("0 = off") and .hint("why"); the range
 // of a list applies to every number in it. Every double must be finite.
+// More per key: .min_size(n) / .sizes({0, 4}) for lists, .one_of({8, 16}),
+// .not_empty() for strings, .expect("a number or \"centre\"") for the type
+// error, .label("--N") to name a key by the flag that sets it. A flag can
+// also be checked alone: check_key(s, "overlap", "--overlap", violations).
 // The JSON keeps the table's order. Messages name keys as path.key
 // ("piv.validation.median_threshold", list entries "dem.walls[2].normal").
+//
+// Then list the module's table in app/cmd_config.cpp (config_keys) and in
+// tests/app/fields_test.cpp (modules): FieldTable.SetKnowsEveryKeyOfEveryModule
+// then sets every key to another valid value and reads it back.
 #pragma once
 
 #include <algorithm>

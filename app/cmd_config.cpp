@@ -42,6 +42,7 @@ std::vector<core::FieldInfo> config_keys(const std::string& module) {
   if (module == "piv") rows = piv::piv_fields().describe();
   if (module == "strain") rows = strain::strain_fields().describe();
   if (module == "dem") rows = dem::scene_fields().describe();
+  if (module == "direct_shear") rows = dem::direct_shear_fields().describe();
   const core::Json defaults = default_config(module);
   if (rows.empty()) {  // a module without a field table yet: keys and defaults only
     std::vector<std::string> keys;

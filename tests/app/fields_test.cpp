@@ -153,14 +153,13 @@ std::vector<Module> modules() {
                  return dem::to_json(s);
                },
                rules(dem::scene_fields()), dem::scene_fields().keys()});
-  // No field table yet (direct_shear.cpp is being restructured): its keys
-  // at their defaults.
   m.push_back({"direct_shear",
-               [](const Json& j) { return dem::to_json(dem::direct_shear_from_json(j)); },
-               [](const std::string&) {
-                 return std::pair<const core::ValueRule*, std::string>{nullptr, ""};
+               [](const Json& j) {
+                 dem::DirectShearOptions o;
+                 dem::direct_shear_fields().read(j, o, "direct_shear");
+                 return dem::to_json(o);
                },
-               {}});
+               rules(dem::direct_shear_fields()), dem::direct_shear_fields().keys()});
   return m;
 }
 
@@ -181,6 +180,7 @@ TEST(FieldTable, SetKnowsEveryKeyOfEveryModule) {
     }
     int changed = 0;
     for (const std::string& key : keys) {
+      if (key == "scene") continue;  // a constant: what kind of configuration this is
       const auto [rule, allowed] = m.rule(key);
       Json d = defaults[pointer(key)];
       if (d == "centre") d = 12.5;  // synth's reference points: "centre" or a number

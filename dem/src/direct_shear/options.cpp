@@ -1,29 +1,244 @@
-// Direct shear options: defaults, JSON, validation (direct_shear.hpp).
+// Direct shear options: defaults, JSON and validation from one field table
+// per struct (direct_shear.hpp; core/fields.hpp).
 #include <algorithm>
 #include <cmath>
 
 #include "shearlab/core/error.hpp"
+#include "shearlab/core/fields.hpp"
 #include "shearlab/dem/direct_shear.hpp"
 
 namespace shearlab::dem {
 
-using core::check;
-using core::check_range;
+using core::above;
+using core::at_least;
+using core::closed;
+using core::closed_open;
+using core::Fields;
 using core::Json;
-using core::JsonReader;
+using core::open;
+using core::open_closed;
+using core::Violations;
 
 namespace {
 constexpr const char* kP = "direct_shear";
 
-Json box_json(const DirectShearBox& b) {
-  return Json{{"length_m", b.length_m},
-              {"width_m", b.width_m},
-              {"depth_m", b.depth_m},
-              {"gap_m", b.gap_m},
-              {"transparent_wall", b.transparent_wall}};
+const Fields<DirectShearBox>& box_fields() {
+  static const Fields<DirectShearBox> table = [] {
+    using B = DirectShearBox;
+    Fields<B> f;
+    f.add("length_m", &B::length_m, "m", "Inner length L along the shear direction x (>= 2 bead diameters)")
+        .range(open_closed(0, 100));
+    f.add("width_m", &B::width_m, "m", "Inner width W across (>= 2 bead diameters)")
+        .range(open_closed(0, 100));
+    f.add("depth_m", &B::depth_m, "m", "Inner depth H of both halves; the shear plane is at H/2")
+        .range(open_closed(0, 100));
+    f.add("gap_m", &B::gap_m, "m", "Gap between the halves, [0, 2r); < 0 = half the bead radius")
+        .range(closed(-1e3, 1e3));
+    f.add("transparent_wall", &B::transparent_wall, "", "The filmed side wall: \"y_min\" or \"y_max\"");
+    return f;
+  }();
+  return table;
+}
+
+const Fields<DirectShearSample>& sample_fields() {
+  static const Fields<DirectShearSample> table = [] {
+    using S = DirectShearSample;
+    Fields<S> f;
+    f.add("beads_per_chain", &S::beads_per_chain, "", "Beads per chain N (1 = loose beads)")
+        .range(closed(1, 100000).hint("a chain has at least one bead (N = 1: loose beads)"));
+    f.add("chains", &S::chains, "", "Number of chains; 0 = fill the box to depth_m at expected_packing")
+        .range(closed(0, 1e8));
+    f.add("expected_packing", &S::expected_packing, "",
+          "Packing after consolidation used to size the sample; 0 = the built-in estimate for N")
+        .range(closed(0, 0.74).hint("0 = the built-in estimate for N"));
+    f.add("radius_m", &S::radius_m, "m", "Bead radius r")
+        .range(open_closed(0, 0.1).hint("the bead radius must be positive"));
+    f.add("growth_packing", &S::growth_packing, "", "Packing fraction at which the chains are grown")
+        .range(open_closed(0, 0.3).hint("random-walk growth jams above about 0.22-0.30 (docs/dem.md)"));
+    f.add("seed", &S::seed, "", "Seed of the chain growth");
+    return f;
+  }();
+  return table;
+}
+
+const Fields<DirectShearPreparation>& preparation_fields() {
+  static const Fields<DirectShearPreparation> table = [] {
+    using P = DirectShearPreparation;
+    Fields<P> f;
+    f.add("local_damping", &P::local_damping, "", "Local damping while pouring, tapping, consolidating")
+        .range(closed_open(0, 1));
+    f.add("pour_min_s", &P::pour_min_s, "s", "Pour at least this long").range(closed(0, 1e4));
+    f.add("pour_max_s", &P::pour_max_s, "s", "Pour at most this long (then on_timeout)")
+        .range(closed(0, 1e4));
+    f.add("taps", &P::taps, "", "Taps: vertical oscillations of the box, one period each; 0 = none")
+        .range(closed(0, 100000));
+    f.add("tap_amplitude_m", &P::tap_amplitude_m, "m", "Tap amplitude A").range(closed(0, 1));
+    f.add("tap_frequency_hz", &P::tap_frequency_hz, "Hz", "Tap frequency f (> 0 when taps > 0)")
+        .range(closed(0, 1e5));
+    f.add("tap_rest_s", &P::tap_rest_s, "s", "Rest after each tap").range(closed(0, 1e4));
+    f.add("consolidation_min_s", &P::consolidation_min_s, "s", "Consolidate at least this long")
+        .range(closed(0, 1e4));
+    f.add("consolidation_max_s", &P::consolidation_max_s, "s",
+          "Consolidate at most this long (then on_timeout)")
+        .range(closed(0, 1e4));
+    f.add("unbalanced_force_ratio", &P::unbalanced_force_ratio, "",
+          "Equilibrium: mean unbalanced force over mean contact force below this")
+        .range(open(0, 1));
+    f.add("stress_tolerance", &P::stress_tolerance, "",
+          "Platen stress within this of sigma_n to end consolidation")
+        .range(open(0, 1));
+    f.add("platen_max_speed_m_s", &P::platen_max_speed_m_s, "m/s", "Platen approach and servo speed limit")
+        .range(open_closed(0, 100));
+    f.add("check_every_steps", &P::check_every_steps, "steps", "Stage criteria checked every so many steps")
+        .range(closed(1, 1099511627776.0));
+    f.add("on_timeout", &P::on_timeout, "",
+          "A stage past its max time: \"error\" stops the run (exit 2), \"continue\" goes on with a warning");
+    return f;
+  }();
+  return table;
+}
+
+const Fields<DirectShearShear>& shear_fields() {
+  static const Fields<DirectShearShear> table = [] {
+    using H = DirectShearShear;
+    Fields<H> f;
+    f.add("normal_stress_Pa", &H::normal_stress_Pa, "Pa", "Normal stress sigma_n held by the platen servo")
+        .range(open_closed(0, 1e9).hint(
+            "the servo needs a positive normal stress (the paper: 30.88e3 to 100.75e3 Pa)"));
+    f.add("speed_m_s", &H::speed_m_s, "m/s", "Speed of the lower half along +x")
+        .range(open_closed(0, 100).hint(
+            "the lower half must move (the paper's simulations: quasi-static, inertial number < 1e-3)"));
+    f.add("target_strain", &H::target_strain, "", "Stop at this shear strain gamma = delta / L")
+        .range(open_closed(0, 1));
+    f.add("target_displacement_m", &H::target_displacement_m, "m",
+          "Stop at this shear displacement when > 0 (then target_strain is ignored)")
+        .range(closed(0, 100));
+    f.add("local_damping", &H::local_damping, "", "Local damping while shearing").range(closed_open(0, 1));
+    f.add("servo_gain_fraction", &H::servo_gain_fraction, "",
+          "Servo gain as a fraction of the explicit bound 1/(k_n n_c dt)")
+        .range(open_closed(0, 1));
+    f.add("servo_integral_time_s", &H::servo_integral_time_s, "s",
+          "Servo integral time T_i; 0 = proportional")
+        .range(closed(0, 1e4));
+    f.add("region_thickness_diameters", &H::region_thickness_diameters, "bead diameters",
+          "Thickness of the deformation region centred on the shear plane")
+        .range(open_closed(0, 1000));
+    f.add("dilatancy_window_strain", &H::dilatancy_window_strain, "",
+          "Dilatancy: least-squares slope over a centred window of this shear strain")
+        .range(open_closed(0, 1));
+    return f;
+  }();
+  return table;
+}
+
+const Fields<DirectShearOutput>& output_fields() {
+  static const Fields<DirectShearOutput> table = [] {
+    using U = DirectShearOutput;
+    Fields<U> f;
+    f.add("series_every_strain", &U::series_every_strain, "", "One shear series row every this much strain")
+        .range(open_closed(0, 1));
+    f.add("preparation_series_every_s", &U::preparation_series_every_s, "s",
+          "Preparation rows every this long (simulated)")
+        .range(open_closed(0, 1e4));
+    f.add("snapshot_every_strain", &U::snapshot_every_strain, "",
+          "A snapshot every this much strain; 0 = start and end of shearing only")
+        .range(closed(0, 1));
+    f.add("contacts", &U::contacts, "", "Contact and link lists in snapshots");
+    f.add("checkpoint_every_wall_s", &U::checkpoint_every_wall_s, "s",
+          "Checkpoint every this much wall-clock time; 0 = at stage ends only")
+        .range(closed(0, 1e9));
+    return f;
+  }();
+  return table;
+}
+
+const Fields<DirectShearParticles>& particles_fields() {
+  static const Fields<DirectShearParticles> table = [] {
+    using Q = DirectShearParticles;
+    Fields<Q> f;
+    f.add("density_kg_m3", &Q::density_kg_m3, "kg/m^3", "Bead density (nickel-coated brass)")
+        .range(open_closed(0, 1e6).hint("the density must be positive"));
+    f.add("density_scale", &Q::density_scale, "", "Multiplies mass and inertia (density scaling)")
+        .range(open_closed(0, 1e12));
+    return f;
+  }();
+  return table;
+}
+
+const Fields<DirectShearTime>& time_fields() {
+  static const Fields<DirectShearTime> table = [] {
+    using T = DirectShearTime;
+    Fields<T> f;
+    f.add("dt_s", &T::dt_s, "s", "Time step; 0 = dt_safety x the stability limit").range(closed(0, 1));
+    f.add("dt_safety", &T::dt_safety, "", "Fraction of the stability limit used when dt_s = 0")
+        .range(open_closed(0, 1));
+    return f;
+  }();
+  return table;
+}
+
+/// What one key cannot say: the box against the bead size, the stage
+/// bounds against each other, the target against the box.
+void cross_checks(const DirectShearOptions& o, const std::string& p, Violations& v) {
+  const double d = 2 * o.sample.radius_m;
+  const auto wide = [&](const char* key, double value) {
+    v.check_range(p + ".box." + key, value, 2 * d, 100.0, true, true,
+                  "the box must hold at least 2 bead diameters (" + std::to_string(2 * d) + " m) across");
+  };
+  wide("length_m", o.box.length_m);
+  wide("width_m", o.box.width_m);
+  wide("depth_m", o.box.depth_m);
+  if (o.box.gap_m >= 0)
+    v.check_range(p + ".box.gap_m", o.box.gap_m, 0.0, d, true, false,
+                  "a gap as wide as a bead lets beads fall through; < 0 = half the bead radius");
+  v.check(o.box.transparent_wall == "y_min" || o.box.transparent_wall == "y_max", p + ".box.transparent_wall",
+          "\"" + o.box.transparent_wall + "\"", "\"y_min\" or \"y_max\"");
+  const auto& pr = o.preparation;
+  v.check_range(p + ".preparation.pour_max_s", pr.pour_max_s, pr.pour_min_s, 1e4, true, true,
+                "at least pour_min_s");
+  if (pr.taps > 0)
+    v.check_range(p + ".preparation.tap_frequency_hz", pr.tap_frequency_hz, 0.0, 1e5, false, true,
+                  "taps need a positive frequency (or set taps = 0)");
+  v.check_range(p + ".preparation.consolidation_max_s", pr.consolidation_max_s, pr.consolidation_min_s, 1e4,
+                true, true, "at least consolidation_min_s");
+  v.check(pr.on_timeout == "error" || pr.on_timeout == "continue", p + ".preparation.on_timeout",
+          "\"" + pr.on_timeout + "\"", "\"error\" or \"continue\"");
+  v.check_range(p + ".shear.target_displacement_m", o.shear.target_displacement_m, 0.0, o.box.length_m, true,
+                false, "0 = use target_strain; must stay below the box length");
+  v.check(o.target_displacement() < o.box.length_m, p + ".shear.target_strain", o.shear.target_strain,
+          "below 1 (the halves must still overlap at the end)");
+  v.collect([&] { validate_same_contact_model(p, o.contact, o.wall_contact); });
+  if (o.sample.beads_per_chain > 1)
+    v.check_range(p + ".links.gap_max_m", o.links.gap_max_m, 0.0, d, true, true,
+                  "a link longer than a bead diameter beyond touching is not the paper's chain");
 }
 
 }  // namespace
+
+const Fields<DirectShearOptions>& direct_shear_fields() {
+  static const Fields<DirectShearOptions> table = [] {
+    using D = DirectShearOptions;
+    Fields<D> f;
+    f.constant("scene", "direct_shear", "Marks a direct shear scene");
+    f.group("box", &D::box, box_fields());
+    f.group("sample", &D::sample, sample_fields());
+    f.group("preparation", &D::preparation, preparation_fields());
+    f.group("shear", &D::shear, shear_fields());
+    f.group("output", &D::output, output_fields());
+    // The engine's keys, with the engine's tables.
+    f.group("contact", &D::contact, contact_law_fields());
+    f.group("wall_contact", &D::wall_contact, contact_law_fields());
+    f.group("links", &D::links, link_law_fields());
+    f.group("particles", &D::particles, particles_fields());
+    f.add("gravity_m_s2", &D::gravity_m_s2, "m/s^2", "Gravity").range(closed(-1e4, 1e4));
+    f.add("threads", &D::threads, "", "OpenMP threads; 0 = OpenMP's default").range(closed(0, 4096));
+    f.group("neighbor", &D::neighbor, neighbor_fields());
+    f.group("time", &D::time, time_fields());
+    f.cross_check(cross_checks);
+    return f;
+  }();
+  return table;
+}
 
 DirectShearOptions::DirectShearOptions() {
   // Brass beads on brass (sliding) with a little rolling resistance; smooth
@@ -55,57 +270,7 @@ double expected_packing_for(int n) {
   return kPhi[3];
 }
 
-Json to_json(const DirectShearOptions& o) {
-  Json j;
-  j["scene"] = "direct_shear";
-  j["box"] = box_json(o.box);
-  const auto& s = o.sample;
-  j["sample"] = Json{{"beads_per_chain", s.beads_per_chain},   {"chains", s.chains},
-                     {"expected_packing", s.expected_packing}, {"radius_m", s.radius_m},
-                     {"growth_packing", s.growth_packing},     {"seed", s.seed}};
-  const auto& p = o.preparation;
-  j["preparation"] = Json{{"local_damping", p.local_damping},
-                          {"pour_min_s", p.pour_min_s},
-                          {"pour_max_s", p.pour_max_s},
-                          {"taps", p.taps},
-                          {"tap_amplitude_m", p.tap_amplitude_m},
-                          {"tap_frequency_hz", p.tap_frequency_hz},
-                          {"tap_rest_s", p.tap_rest_s},
-                          {"consolidation_min_s", p.consolidation_min_s},
-                          {"consolidation_max_s", p.consolidation_max_s},
-                          {"unbalanced_force_ratio", p.unbalanced_force_ratio},
-                          {"stress_tolerance", p.stress_tolerance},
-                          {"platen_max_speed_m_s", p.platen_max_speed_m_s},
-                          {"check_every_steps", p.check_every_steps},
-                          {"on_timeout", p.on_timeout}};
-  const auto& h = o.shear;
-  j["shear"] = Json{{"normal_stress_Pa", h.normal_stress_Pa},
-                    {"speed_m_s", h.speed_m_s},
-                    {"target_strain", h.target_strain},
-                    {"target_displacement_m", h.target_displacement_m},
-                    {"local_damping", h.local_damping},
-                    {"servo_gain_fraction", h.servo_gain_fraction},
-                    {"servo_integral_time_s", h.servo_integral_time_s},
-                    {"region_thickness_diameters", h.region_thickness_diameters},
-                    {"dilatancy_window_strain", h.dilatancy_window_strain}};
-  const auto& u = o.output;
-  j["output"] = Json{{"series_every_strain", u.series_every_strain},
-                     {"preparation_series_every_s", u.preparation_series_every_s},
-                     {"snapshot_every_strain", u.snapshot_every_strain},
-                     {"contacts", u.contacts},
-                     {"checkpoint_every_wall_s", u.checkpoint_every_wall_s}};
-  j["contact"] = to_json(o.contact);
-  j["wall_contact"] = to_json(o.wall_contact);
-  j["links"] = to_json(o.links);
-  j["particles"] =
-      Json{{"density_kg_m3", o.particles.density_kg_m3}, {"density_scale", o.particles.density_scale}};
-  j["gravity_m_s2"] = o.gravity_m_s2;
-  j["threads"] = o.threads;
-  j["neighbor"] =
-      Json{{"skin_m", o.neighbor.skin_m}, {"sort_every_rebuilds", o.neighbor.sort_every_rebuilds}};
-  j["time"] = Json{{"dt_s", o.time.dt_s}, {"dt_safety", o.time.dt_safety}};
-  return j;
-}
+Json to_json(const DirectShearOptions& o) { return direct_shear_fields().to_json(o); }
 
 bool is_direct_shear(const Json& j) {
   return j.is_object() && j.contains("scene") && j["scene"].is_string() && j["scene"] == "direct_shear";
@@ -116,185 +281,9 @@ DirectShearOptions direct_shear_from_json(const Json& j) {
     throw ConfigError(
         "direct_shear.scene must be \"direct_shear\" (print a template with 'shearlab config "
         "--defaults direct_shear')");
-  DirectShearOptions o;
-  JsonReader r(j, kP);
-  std::string scene;
-  r.get("scene", scene);
-  {
-    auto c = r.child("box");
-    auto& b = o.box;
-    c.get("length_m", b.length_m);
-    c.get("width_m", b.width_m);
-    c.get("depth_m", b.depth_m);
-    c.get("gap_m", b.gap_m);
-    c.get("transparent_wall", b.transparent_wall);
-    c.finish();
-  }
-  {
-    auto c = r.child("sample");
-    auto& s = o.sample;
-    c.get("beads_per_chain", s.beads_per_chain);
-    c.get("chains", s.chains);
-    c.get("expected_packing", s.expected_packing);
-    c.get("radius_m", s.radius_m);
-    c.get("growth_packing", s.growth_packing);
-    c.get("seed", s.seed);
-    c.finish();
-  }
-  {
-    auto c = r.child("preparation");
-    auto& p = o.preparation;
-    c.get("local_damping", p.local_damping);
-    c.get("pour_min_s", p.pour_min_s);
-    c.get("pour_max_s", p.pour_max_s);
-    c.get("taps", p.taps);
-    c.get("tap_amplitude_m", p.tap_amplitude_m);
-    c.get("tap_frequency_hz", p.tap_frequency_hz);
-    c.get("tap_rest_s", p.tap_rest_s);
-    c.get("consolidation_min_s", p.consolidation_min_s);
-    c.get("consolidation_max_s", p.consolidation_max_s);
-    c.get("unbalanced_force_ratio", p.unbalanced_force_ratio);
-    c.get("stress_tolerance", p.stress_tolerance);
-    c.get("platen_max_speed_m_s", p.platen_max_speed_m_s);
-    c.get("check_every_steps", p.check_every_steps);
-    c.get("on_timeout", p.on_timeout);
-    c.finish();
-  }
-  {
-    auto c = r.child("shear");
-    auto& h = o.shear;
-    c.get("normal_stress_Pa", h.normal_stress_Pa);
-    c.get("speed_m_s", h.speed_m_s);
-    c.get("target_strain", h.target_strain);
-    c.get("target_displacement_m", h.target_displacement_m);
-    c.get("local_damping", h.local_damping);
-    c.get("servo_gain_fraction", h.servo_gain_fraction);
-    c.get("servo_integral_time_s", h.servo_integral_time_s);
-    c.get("region_thickness_diameters", h.region_thickness_diameters);
-    c.get("dilatancy_window_strain", h.dilatancy_window_strain);
-    c.finish();
-  }
-  {
-    auto c = r.child("output");
-    auto& u = o.output;
-    c.get("series_every_strain", u.series_every_strain);
-    c.get("preparation_series_every_s", u.preparation_series_every_s);
-    c.get("snapshot_every_strain", u.snapshot_every_strain);
-    c.get("contacts", u.contacts);
-    c.get("checkpoint_every_wall_s", u.checkpoint_every_wall_s);
-    c.finish();
-  }
-  read_contact_law(r.child("contact"), o.contact);
-  read_contact_law(r.child("wall_contact"), o.wall_contact);
-  read_link_law(r.child("links"), o.links);
-  {
-    auto c = r.child("particles");
-    c.get("density_kg_m3", o.particles.density_kg_m3);
-    c.get("density_scale", o.particles.density_scale);
-    c.finish();
-  }
-  r.get("gravity_m_s2", o.gravity_m_s2);
-  r.get("threads", o.threads);
-  {
-    auto c = r.child("neighbor");
-    c.get("skin_m", o.neighbor.skin_m);
-    c.get("sort_every_rebuilds", o.neighbor.sort_every_rebuilds);
-    c.finish();
-  }
-  {
-    auto c = r.child("time");
-    c.get("dt_s", o.time.dt_s);
-    c.get("dt_safety", o.time.dt_safety);
-    c.finish();
-  }
-  r.finish();
-  o.validate();
-  return o;
+  return direct_shear_fields().load(j, kP);
 }
 
-void DirectShearOptions::validate() const {
-  const double r = sample.radius_m;
-  check_range("direct_shear.sample.radius_m", r, 0.0, 0.1, false, true, "the bead radius must be positive");
-  const double d = 2 * r;
-  check_range("direct_shear.sample.beads_per_chain", sample.beads_per_chain, 1, 100000, true, true,
-              "a chain has at least one bead (N = 1: loose beads)");
-  check_range("direct_shear.sample.chains", sample.chains, 0, 100000000);
-  check_range("direct_shear.sample.expected_packing", sample.expected_packing, 0.0, 0.74, true, true,
-              "0 = the built-in estimate for N");
-  check_range("direct_shear.sample.growth_packing", sample.growth_packing, 0.0, 0.3, false, true,
-              "random-walk growth jams above about 0.22-0.30 (docs/dem.md)");
-  const auto wide = [&](const char* key, double v, double min_beads) {
-    check_range(std::string("direct_shear.box.") + key, v, min_beads * d, 100.0, true, true,
-                "the box must hold at least " + std::to_string(static_cast<int>(min_beads)) +
-                    " bead diameters (" + std::to_string(min_beads * d) + " m) across");
-  };
-  wide("length_m", box.length_m, 2);
-  wide("width_m", box.width_m, 2);
-  wide("depth_m", box.depth_m, 2);
-  if (box.gap_m >= 0)
-    check_range("direct_shear.box.gap_m", box.gap_m, 0.0, d, true, false,
-                "a gap as wide as a bead lets beads fall through; < 0 = half the bead radius");
-  check(box.transparent_wall == "y_min" || box.transparent_wall == "y_max",
-        "direct_shear.box.transparent_wall", "\"" + box.transparent_wall + "\"", "\"y_min\" or \"y_max\"");
-  const auto& p = preparation;
-  check_range("direct_shear.preparation.local_damping", p.local_damping, 0.0, 1.0, true, false);
-  check_range("direct_shear.preparation.pour_min_s", p.pour_min_s, 0.0, 1e4);
-  check_range("direct_shear.preparation.pour_max_s", p.pour_max_s, p.pour_min_s, 1e4, true, true,
-              "at least pour_min_s");
-  check_range("direct_shear.preparation.taps", p.taps, 0, 100000);
-  check_range("direct_shear.preparation.tap_amplitude_m", p.tap_amplitude_m, 0.0, 1.0);
-  if (p.taps > 0)
-    check_range("direct_shear.preparation.tap_frequency_hz", p.tap_frequency_hz, 0.0, 1e5, false, true,
-                "taps need a positive frequency (or set taps = 0)");
-  check_range("direct_shear.preparation.tap_rest_s", p.tap_rest_s, 0.0, 1e4);
-  check_range("direct_shear.preparation.consolidation_min_s", p.consolidation_min_s, 0.0, 1e4);
-  check_range("direct_shear.preparation.consolidation_max_s", p.consolidation_max_s, p.consolidation_min_s,
-              1e4, true, true, "at least consolidation_min_s");
-  check_range("direct_shear.preparation.unbalanced_force_ratio", p.unbalanced_force_ratio, 0.0, 1.0, false,
-              false);
-  check_range("direct_shear.preparation.stress_tolerance", p.stress_tolerance, 0.0, 1.0, false, false);
-  check_range("direct_shear.preparation.platen_max_speed_m_s", p.platen_max_speed_m_s, 0.0, 100.0, false,
-              true);
-  check(p.on_timeout == "error" || p.on_timeout == "continue", "direct_shear.preparation.on_timeout",
-        "\"" + p.on_timeout + "\"", "\"error\" or \"continue\"");
-  check_range<std::int64_t>("direct_shear.preparation.check_every_steps", p.check_every_steps, 1,
-                            std::int64_t(1) << 40);
-  const auto& h = shear;
-  check_range("direct_shear.shear.normal_stress_Pa", h.normal_stress_Pa, 0.0, 1e9, false, true,
-              "the servo needs a positive normal stress (the paper: 30.88e3 to 100.75e3 Pa)");
-  check_range("direct_shear.shear.speed_m_s", h.speed_m_s, 0.0, 100.0, false, true,
-              "the lower half must move (the paper's simulations: quasi-static, inertial number < 1e-3)");
-  check_range("direct_shear.shear.target_strain", h.target_strain, 0.0, 1.0, false, true);
-  check_range("direct_shear.shear.target_displacement_m", h.target_displacement_m, 0.0, box.length_m, true,
-              false, "0 = use target_strain; must stay below the box length");
-  check_range("direct_shear.shear.local_damping", h.local_damping, 0.0, 1.0, true, false);
-  check_range("direct_shear.shear.servo_gain_fraction", h.servo_gain_fraction, 0.0, 1.0, false, true);
-  check_range("direct_shear.shear.servo_integral_time_s", h.servo_integral_time_s, 0.0, 1e4);
-  check_range("direct_shear.shear.region_thickness_diameters", h.region_thickness_diameters, 0.0, 1000.0,
-              false, true);
-  check_range("direct_shear.shear.dilatancy_window_strain", h.dilatancy_window_strain, 0.0, 1.0, false, true);
-  check(target_displacement() < box.length_m, "direct_shear.shear.target_strain", h.target_strain,
-        "below 1 (the halves must still overlap at the end)");
-  const auto& u = output;
-  check_range("direct_shear.output.series_every_strain", u.series_every_strain, 0.0, 1.0, false, true);
-  check_range("direct_shear.output.preparation_series_every_s", u.preparation_series_every_s, 0.0, 1e4, false,
-              true);
-  check_range("direct_shear.output.snapshot_every_strain", u.snapshot_every_strain, 0.0, 1.0);
-  check_range("direct_shear.output.checkpoint_every_wall_s", u.checkpoint_every_wall_s, 0.0, 1e9);
-  validate_contact_law("direct_shear.contact", contact);
-  validate_contact_law("direct_shear.wall_contact", wall_contact);
-  validate_same_contact_model("direct_shear", contact, wall_contact);
-  validate_link_law("direct_shear.links", links);
-  if (sample.beads_per_chain > 1)
-    check_range("direct_shear.links.gap_max_m", links.gap_max_m, 0.0, d, true, true,
-                "a link longer than a bead diameter beyond touching is not the paper's chain");
-  check_range("direct_shear.particles.density_kg_m3", particles.density_kg_m3, 0.0, 1e6, false, true,
-              "the density must be positive");
-  check_range("direct_shear.particles.density_scale", particles.density_scale, 0.0, 1e12, false, true);
-  check_range("direct_shear.threads", threads, 0, 4096);
-  check_range("direct_shear.neighbor.skin_m", neighbor.skin_m, 0.0, 1.0, false, true);
-  check_range("direct_shear.time.dt_s", time.dt_s, 0.0, 1.0);
-  check_range("direct_shear.time.dt_safety", time.dt_safety, 0.0, 1.0, false, true);
-}
+void DirectShearOptions::validate() const { direct_shear_fields().validate(*this, kP); }
 
 }  // namespace shearlab::dem

@@ -32,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "shearlab/core/fields.hpp"
 #include "shearlab/core/json_options.hpp"
 #include "shearlab/dem/run.hpp"
 #include "shearlab/dem/scene.hpp"
@@ -199,6 +200,11 @@ struct DirectShearOptions {
   /// Throws ConfigError naming the key ("direct_shear.<...>").
   void validate() const;
 };
+
+/// The keys of a direct shear configuration: one table (key, member, unit,
+/// allowed values, default, doc) behind to_json, direct_shear_from_json,
+/// validate, `config --defaults`/`--keys` and --set (core/fields.hpp).
+const core::Fields<DirectShearOptions>& direct_shear_fields();
 
 core::Json to_json(const DirectShearOptions& o);
 /// Defaults + the keys present in j ("scene": "direct_shear" required);

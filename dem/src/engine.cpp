@@ -195,6 +195,17 @@ void Engine::Impl::load_beads() {
     std::string path = p.file;
     if (path[0] != '/') path = sc.base_dir + "/" + path;
     read_bead_file(path, pos, rr, vel);
+    // The bounds the inline beads get from the scene's field table.
+    for (std::size_t k = 0; k < pos.size(); ++k) {
+      const auto bad = [&](const Vec3& v, double bound) {
+        return !(std::abs(v[0]) <= bound && std::abs(v[1]) <= bound && std::abs(v[2]) <= bound);
+      };
+      if (bad(pos[k], kMaxCoordinate_m) || bad(vel[k], kMaxSpeed_m_s) || !(rr[k] > 0 && rr[k] <= 1.0))
+        throw InputError(
+            "bead file '" + path + "', bead " + std::to_string(k) +
+            ": coordinates must be within 1 km, velocity components within 1 km/s and the radius "
+            "in (0, 1] m (docs/dem.md): fix that line of dem.particles.file");
+    }
   }
   ang.assign(pos.size(), Vec3{0, 0, 0});
   for (std::size_t k = 0; k < p.positions_m.size(); ++k) {

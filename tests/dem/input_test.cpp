@@ -1,6 +1,8 @@
 // Bad input is a clear ConfigError/InputError before any step runs.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <fstream>
 #include <functional>
 
 #include "shearlab/core/error.hpp"
@@ -52,6 +54,15 @@ TEST(DemInput, OverlappingInitialBeadsBeyondTheToleranceAreAnInputError) {
   Scene s = two_beads();
   s.particles.positions_m[1] = {2e-3 - 1e-7, 0, 0};  // within the 1 um tolerance
   EXPECT_NO_THROW(Engine{s});
+}
+
+TEST(DemInput, BeadFileValuesBeyondTheDocumentedBoundsAreRefused) {
+  const std::string path = ::testing::TempDir() + "/shearlab_far_beads.txt";
+  for (const char* line : {"0 1e308 0 0.001", "0 0 0 0.001 0 9e18 0", "0 0 0 -0.001"}) {
+    { std::ofstream(path) << line << "\n"; }
+    expect_error<InputError>([&](Scene& s) { s.particles.file = path; }, "bead file '" + path + "', bead 0");
+  }
+  std::remove(path.c_str());
 }
 
 TEST(DemInput, BeadInsideAWallOrBehindAPlaneAtTheStartIsAnInputError) {

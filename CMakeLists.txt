@@ -12,11 +12,23 @@ endif()
 option(SHEARLAB_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SHEARLAB_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(SHEARLAB_NATIVE "Optimise for the build machine (-march=native)" OFF)
+option(SHEARLAB_SANITIZE "Instrument with AddressSanitizer, UndefinedBehaviorSanitizer and LeakSanitizer (CI's second build)" OFF)
 
 # Warnings are part of the contract: zero with -Wall -Wextra.
 add_compile_options(-Wall -Wextra)
 if(SHEARLAB_NATIVE)
   add_compile_options(-march=native)
+endif()
+if(SHEARLAB_SANITIZE)
+  # Any undefined behaviour stops the program (a test fails) instead of a
+  # line in a log nobody reads; frame pointers give readable stacks. -O1 -g1
+  # (after the build type's flags, so they win): half the compile time of
+  # -O2 -g, with file and line in every report.
+  # -Wno-maybe-uninitialized: GCC 12 with ASan reports false ones inside
+  # libstdc++'s std::regex (GCC bug 105616); the Release build keeps it.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
+                      -O1 -g1 -Wno-maybe-uninitialized)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)

@@ -7,9 +7,11 @@ target_compile_definitions(shearlab_test_util PRIVATE
   SHEARLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   SHEARLAB_CLI="$<TARGET_FILE:shearlab>")
 
-# shearlab_add_test(<name> SOURCES <files...> LIBS <targets...>)
+# shearlab_add_test(<name> SOURCES <files...> LIBS <targets...> [LONG <gtest patterns...>])
+# LONG names the tests labelled `long` (ctest -LE long leaves them out: the
+# sanitizer run, scripts/sanitize.sh).
 function(shearlab_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LONG" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} shearlab_test_util GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
@@ -17,7 +19,18 @@ function(shearlab_add_test name)
     SHEARLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     SHEARLAB_CLI="$<TARGET_FILE:shearlab>")
   add_dependencies(${name} shearlab)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  if(SHEARLAB_SANITIZE)
+    # The tests' own code does little work: unoptimised, it compiles twice as
+    # fast; the libraries they call stay optimised.
+    target_compile_options(${name} PRIVATE -O0)
+  endif()
+  if(T_LONG)
+    string(JOIN ":" long ${T_LONG})
+    gtest_discover_tests(${name} TEST_FILTER "${long}" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS long)
+    gtest_discover_tests(${name} TEST_FILTER "-${long}" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
 endfunction()
 
 foreach(m core synth piv strain dem app fuzz)

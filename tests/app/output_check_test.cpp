@@ -107,6 +107,7 @@ TEST_F(OutputCheck, AReadOnlyFolderIsRefusedBeforeAnyWorkByEverySubcommand) {
       {"piv " + pair() + " -o " + q(t_ / "p.csv") + " --png " + q(ro + "/png") + " -q", "--png"},
       {"piv " + q(t_ / "f") + " -o " + q(ro + "/csv/") + " -q", "-o"},
       {"strain " + q(t_ / "field.csv") + " -o " + q(t_ / "s.csv") + " --png " + q(ro) + " -q", "--png"},
+      {"strain " + q(t_ / "field.csv") + " -o " + q(ro + "/s.h5") + " -q", "ro/s.h5"},
       {"synth --field uniform -n 2 -o " + q(ro + "/frames") + " -q", "-o"},
       {"dem run " + sample("bounce.json") + " -o " + q(ro + "/d.h5") + " -q", "-o"},
       {"dem run " + sample("quick.json") + " -o " + q(t_ / "q.h5") + " --csv " + q(ro + "/q.csv") + " -q",

@@ -386,8 +386,13 @@ TEST(DemSweepCli, BadInputIsAOneLineErrorWithExitCode2) {
     std::string args, message;
   };
   const Case cases[] = {
-      {base + " -o " + (tmp / "o") + " --N 4,0", "--N = 0 is invalid"},
-      {base + " -o " + (tmp / "o") + " --sigma-kpa 30,0", "--sigma-kpa = 0 is invalid"},
+      {base + " -o " + (tmp / "o") + " --N 4,0", "--N = 0 is out of range: must be in [1, 100000]"},
+      {base + " -o " + (tmp / "o") + " --sigma-kpa 30,0",
+       "--sigma-kpa = 0 is out of range: must be in (0, 1e+06]"},
+      {base + " -o " + (tmp / "o") + " --N 0 --sigma-kpa 0",
+       "2 invalid values in the sweep: (1) --N = 0 is out of range: must be in [1, 100000]; (2) --sigma-kpa "
+       "= 0"},
+      {base + " -o " + (tmp / "o") + " --threads -1", "direct_shear.threads = -1 is out of range"},
       {base + " -o " + (tmp / "file") + "/sub", "is a file, so no folder can be made there"},
       {"--plot-only -o " + (tmp / "o"), "run the sweep first"},
       {"-o " + (tmp / "o"), "needs the direct-shear config"},
@@ -413,7 +418,8 @@ TEST(DemSweepCli, SweepsATinyMatrixResumesACheckpointAndSkipsFinishedRuns) {
   test::TempDir tmp;
   const std::string base = test::source_dir() + "/data_samples/dem/quick.json", dir = tmp / "sweep";
   const std::string sets =
-      " --threads 1 --set preparation.taps=0 --set preparation.pour_min_s=0.02 --set density_scale=100"
+      " --threads 1 --set preparation.taps=0 --set preparation.pour_min_s=0.02 --set "
+      "particles.density_scale=100"
       " --set shear.speed_m_s=0.002 --set shear.target_strain=0.06 --set output.snapshot_every_strain=0"
       " --set output.contacts=false --set output.checkpoint_every_wall_s=0";
   const SweepCase n1 = sweep_case(dir, 1, 30), n4 = sweep_case(dir, 4, 30);

@@ -90,6 +90,19 @@ def text_mutations(base, deep=False):
     ]
 
 
+def get(j, path):
+    for k in path:
+        j = j[k]
+    return j
+
+
+def beyond_double(base):
+    """1e999 (no double holds it; JSON allows it) at the first numeric leaf."""
+    path = next(p for p in leaves(base) if type(get(base, p)) in (int, float))
+    text = json.dumps(put(base, path, 424242.5)).replace("424242.5", "1e999")
+    return ("beyond_double__" + "_".join(path), text)
+
+
 def value_mutations(base, count):
     """Wrong values at leaves chosen by the seeded generator."""
     paths = list(leaves(base))
@@ -116,6 +129,7 @@ def value_mutations(base, count):
         path = paths[n % len(paths)]
         kind, value = kinds[rng.randrange(len(kinds))]
         out.append(("%s__%s" % (kind, "_".join(path)), json.dumps(put(base, path, value), indent=1)))
+    out.append(beyond_double(base))
     out.append(("unknown_top_level_key", json.dumps(dict(base, no_such_key=1))))
     first = next(k for k, v in base.items() if isinstance(v, dict)) if any(isinstance(v, dict) for v in base.values()) else None
     if first:
@@ -149,6 +163,9 @@ def scenes():
           json.dumps(put(b, ("walls",), [{"type": "sphere", "point_m": [0, 0, 0], "normal": [0, 0, 1]}])))
     write(os.path.join(OUT, "scenes", "bounce__zero_normal.json"),
           json.dumps(put(b, ("walls",), [{"type": "plane", "point_m": [0, 0, 0], "normal": [0, 0, 0]}])))
+    # More beads than any machine holds: refused with the estimate, at once.
+    write(os.path.join(OUT, "scenes", "direct_shear__chains_beyond_memory.json"),
+          json.dumps(put(SCENES["direct_shear"], ("sample", "chains"), 100000000)))
     write(os.path.join(OUT, "scenes", "bounce__chain_of_missing_beads.json"),
           json.dumps(put(b, ("chains",), {"lists": [[0, 5, 9]]})))
 

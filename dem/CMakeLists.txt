@@ -1,6 +1,10 @@
 add_library(shearlab_dem
   src/scene.cpp
   src/engine.cpp
+  src/records.cpp
+  src/neighbor_list.cpp
+  src/wall_set.cpp
+  src/chain_links.cpp
   src/run.cpp
   src/run_file.cpp
   src/chain_growth.cpp

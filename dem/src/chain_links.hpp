@@ -2,12 +2,18 @@
 // the step, the link records, the energies and the snapshots' bend angles
 // all call these functions. Parameters are dem::LinkLaw (scene.hpp); a
 // touching link pushes with the bead-bead normal spring and dashpot.
+// ChainLinks owns the links and bends of a scene and runs their pass.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <string>
 #include <vector>
 
+#include "bead_state.hpp"
+#include "checkpoint.hpp"
+#include "domain.hpp"
 #include "laws/linear_spring.hpp"
 #include "shearlab/dem/scene.hpp"
 
@@ -98,6 +104,90 @@ struct ChainLinkLaw {
       fc[k] = -A * (u1[k] * il - cs * u2[k] / (l2 * l2));
     }
     return true;
+  }
+};
+
+/// The scene's links (consecutive beads of a chain) and bends (consecutive
+/// triples), by internal bead index, with the law they follow.
+struct ChainLinks {
+  ChainLinkLaw law;
+  std::vector<std::int32_t> a, b;        ///< link ends
+  std::vector<double> sqrt_meff;         ///< root of each link's reduced mass (masses are fixed)
+  std::vector<std::int32_t> ba, bb, bc;  ///< bend triples, bb the middle bead
+  std::size_t chains = 0;
+
+  /// Reads the scene's chains (dem.chains), checks each link's length and
+  /// sets the beads' chain fields (chain id, index, linked neighbours).
+  void setup(const Scene& sc, BeadState& beads, const Domain& d);
+  bool empty() const { return a.empty(); }
+  bool bends_act() const { return law.k_theta > 0 && !ba.empty(); }
+
+  /// Follows a re-sort of the beads (inv: old -> new index).
+  void remap(const std::vector<std::int32_t>& inv) {
+    for (auto* v : {&a, &b, &ba, &bb, &bc})
+      for (auto& e : *v) e = inv[e];
+  }
+
+  /// The link and bend pass: forces on positions only, added to F[0..2]
+  /// (this thread's buffer). Called inside the step's parallel region: each
+  /// loop is shared among the threads (orphaned `omp for`, no barrier).
+  template <bool kPer>
+  void add_forces(const BeadState& s, const Domain& d, double* const* F) const {
+    const std::int64_t nl = static_cast<std::int64_t>(a.size());
+#pragma omp for schedule(static) nowait
+    for (std::int64_t l = 0; l < nl; ++l) {
+      const std::int32_t p = a[l], q = b[l];
+      double dx = s.x[p] - s.x[q], dy = s.y[p] - s.y[q];
+      const double dz = s.z[p] - s.z[q];
+      if constexpr (kPer) d.min_image(dx, dy);
+      const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double rs = s.rad[p] + s.rad[q];
+      if (law.loaded(len, rs)) {
+        const double dd[3] = {dx, dy, dz}, dv[3] = {s.vx[p] - s.vx[q], s.vy[p] - s.vy[q], s.vz[p] - s.vz[q]};
+        double n[3];
+        const double fn = law.force(dd, len, rs, dv, sqrt_meff[l], n);
+        F[0][p] += fn * n[0];
+        F[1][p] += fn * n[1];
+        F[2][p] += fn * n[2];
+        F[0][q] -= fn * n[0];
+        F[1][q] -= fn * n[1];
+        F[2][q] -= fn * n[2];
+      }
+    }
+    const std::int64_t nbd = law.k_theta > 0 ? static_cast<std::int64_t>(ba.size()) : 0;
+#pragma omp for schedule(static) nowait
+    for (std::int64_t k = 0; k < nbd; ++k) {
+      const std::int32_t p = ba[k], q = bb[k], r = bc[k];
+      double u1[3] = {s.x[q] - s.x[p], s.y[q] - s.y[p], s.z[q] - s.z[p]};
+      double u2[3] = {s.x[r] - s.x[q], s.y[r] - s.y[q], s.z[r] - s.z[q]};
+      if constexpr (kPer) {
+        d.min_image(u1[0], u1[1]);
+        d.min_image(u2[0], u2[1]);
+      }
+      double fa[3], fc[3];
+      if (!law.bend_forces(u1, u2, fa, fc)) continue;
+      for (int c = 0; c < 3; ++c) {
+        F[c][p] += fa[c];
+        F[c][r] += fc[c];
+        F[c][q] -= fa[c] + fc[c];
+      }
+    }
+  }
+
+  void save(core::H5File& f, const std::string& g) const {
+    f.write(g + "/links/a", a);
+    f.write(g + "/links/b", b);
+    f.write(g + "/bends/a", ba);
+    f.write(g + "/bends/b", bb);
+    f.write(g + "/bends/c", bc);
+  }
+  void load(const CheckpointReader& r) {
+    const auto nl = static_cast<std::int64_t>(a.size()), nb = static_cast<std::int64_t>(ba.size());
+    a = r.read<std::int32_t>("links/a", nl);
+    b = r.read<std::int32_t>("links/b", nl);
+    ba = r.read<std::int32_t>("bends/a", nb);
+    bb = r.read<std::int32_t>("bends/b", nb);
+    bc = r.read<std::int32_t>("bends/c", nb);
   }
 };
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <set>
 
+#include "laws/registry.hpp"
 #include "shearlab/core/memory.hpp"
 
 namespace shearlab::dem {
@@ -22,8 +23,7 @@ const std::vector<std::pair<GroupMode, const char*>>& group_mode_names() {
 }
 
 const std::vector<std::pair<ContactModel, const char*>>& contact_model_names() {
-  static const std::vector<std::pair<ContactModel, const char*>> n = {
-      {ContactModel::Linear, "linear"}, {ContactModel::HertzMindlin, "hertz_mindlin"}};
+  static const std::vector<std::pair<ContactModel, const char*>> n = laws::model_names();
   return n;
 }
 

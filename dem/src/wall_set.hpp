@@ -1,14 +1,19 @@
 // Walls and wall groups: the geometry of a wall, the state of a rigid group
 // of walls (prescribed velocity with an optional oscillation, or a PI servo
-// on the force the beads exert) and how it advances, and its fields in a
-// checkpoint. The engine holds the walls, the groups and each bead's wall
-// contact slots (engine.cpp).
+// on the force the beads exert) and how it advances, its fields in a
+// checkpoint, and WallSet, which owns the walls, the groups, each bead's wall
+// contact slots with their history and the walls within each bead's reach.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <string>
 #include <vector>
 
+#include "bead_state.hpp"
+#include "checkpoint.hpp"
+#include "laws/friction.hpp"
 #include "shearlab/dem/scene.hpp"
 
 namespace shearlab::dem {
@@ -155,5 +160,62 @@ inline const std::vector<GroupField>& group_fields() {
   };
   return f;
 }
+
+/// The walls, their groups, and the per-bead wall contact state: up to
+/// kSlots simultaneous wall contacts per bead, each with its history, and the
+/// walls each bead may touch before the next rebuild (within r + skin at the
+/// last one), ascending, CSR: a bead at a box wall tries one or two walls
+/// instead of all of them.
+class WallSet {
+ public:
+  using Hist = laws::ContactHistory;
+  static constexpr int kSlots = 6;  ///< simultaneous wall contacts one bead can remember
+
+  /// The scene's walls and groups (group 0 is "fixed"), n beads.
+  void setup(const Scene& sc, std::int64_t n);
+  bool empty() const { return walls.empty(); }
+
+  /// Moves the groups to the time of the coming force evaluation.
+  void advance(double time, double dt, bool advance) {
+    for (auto& g : groups) advance_group(g, time, dt, advance);
+  }
+  /// Distance from bead i to wall w where its group is now, and the normal.
+  double distance(const WallRt& w, const BeadState& b, std::int64_t i, double* n) const {
+    const auto& g = groups[w.group];
+    const double p[3] = {w.p[0] + g.disp[0], w.p[1] + g.disp[1], w.p[2] + g.disp[2]};
+    return wall_distance(w, p, b.x[i], b.y[i], b.z[i], n);
+  }
+  /// The current wall points (3 per wall), for the wall pass.
+  void update_points();
+  /// At a neighbour rebuild: the walls within each bead's reach, and the
+  /// slots of walls out of reach freed (those contacts have ended).
+  void refresh_reach(const BeadState& b, double skin, int T);
+  /// Largest squared displacement of a group since the last rebuild, m^2.
+  double moved2_since_build() const;
+  /// Follows a re-sort of the beads (perm: new -> old index).
+  void permute(const std::vector<std::int32_t>& perm) {
+    dem::permute(slot, perm, kSlots);
+    dem::permute(history, perm, kSlots);
+  }
+
+  void save(core::H5File& f, const std::string& g) const;
+  void load(const CheckpointReader& r, std::int64_t n);
+
+  std::vector<WallRt> walls;
+  std::vector<GroupRt> groups;
+  std::vector<std::int32_t> slot;       ///< n * kSlots: wall index or -1
+  std::vector<Hist> history;            ///< n * kSlots: history of each slot
+  std::vector<std::uint8_t> near;       ///< bead within r + skin of a wall at the last rebuild
+  std::vector<std::int64_t> reach_off;  ///< CSR offsets into reach, n + 1
+  std::vector<std::int32_t> reach;      ///< the walls within reach of each bead, ascending
+  std::vector<double> points;           ///< current wall points, 3 per wall (update_points)
+  /// Pair force and torque of the beads near a wall, left by the pair pass
+  /// for the wall pass to add (6 per bead), so F[i] receives one sum as if
+  /// both were one loop.
+  std::vector<double> pair_sum;
+
+ private:
+  std::vector<double> disp_build_;  ///< group displacements at the last rebuild (3 per group)
+};
 
 }  // namespace shearlab::dem

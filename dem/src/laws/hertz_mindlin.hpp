@@ -27,8 +27,10 @@
 namespace shearlab::dem::laws {
 
 struct HertzMindlin {
+  static constexpr const char* kName = "hertz_mindlin";
   using History = ContactHistory;
   static constexpr int kHistory = 6;
+  static constexpr bool kUsesRstar = true;  ///< the Hertz stiffness needs R* always
 
   double e_star = 0, g_star = 0;
   double damp = 0;  ///< -2 sqrt(5/6) beta (>= 0)

@@ -26,8 +26,10 @@ struct StiffnessLimit {
 };
 
 struct LinearSpring {
+  static constexpr const char* kName = "linear";  ///< its dem.contact.model
   using History = ContactHistory;
-  static constexpr int kHistory = 6;  ///< doubles of history per contact
+  static constexpr int kHistory = 6;         ///< doubles of history per contact
+  static constexpr bool kUsesRstar = false;  ///< force() reads R* only with rolling resistance
 
   double kn = 0, kt = 0;
   double cn_coef = 0;  ///< c_n = cn_coef * sqrt(m_eff)
@@ -37,8 +39,9 @@ struct LinearSpring {
   double eta_r = 0;
   bool roll = false;  ///< rolling resistance on (mu_r > 0)
 
-  /// The constants derived once from the scene's parameters.
-  static LinearSpring from(const ContactLaw& c) {
+  /// The constants derived once from the scene's parameters (the same
+  /// between beads and against a wall).
+  static LinearSpring from(const ContactLaw& c, bool /*wall*/) {
     constexpr double kPi = 3.14159265358979323846;
     LinearSpring L;
     L.kn = c.kn_N_m;

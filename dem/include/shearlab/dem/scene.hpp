@@ -34,7 +34,10 @@ inline constexpr double kEngineBytesPerBead = 2048.0;
 /// Contact law of a frictional contact (bead-bead or bead-wall): linear
 /// spring-dashpot normal force, tangential spring with Coulomb limit and
 /// rolling resistance "type C" of Ai et al., Powder Technol. 206 (2011) 269.
-enum class ContactModel { Linear, HertzMindlin };
+/// A contact model is its index in the engine's law registry
+/// (dem/src/laws/registry.hpp), named by the law's kName; the enumerators
+/// name the built-in ones, and a law added to the registry needs none.
+enum class ContactModel : int { Linear = 0, HertzMindlin = 1 };
 const std::vector<std::pair<ContactModel, const char*>>& contact_model_names();
 
 struct ContactLaw {

@@ -1,0 +1,67 @@
+// See chain_links.hpp.
+#include "chain_links.hpp"
+
+#include "shearlab/core/error.hpp"
+
+namespace shearlab::dem {
+
+void ChainLinks::setup(const Scene& sc, BeadState& s, const Domain& d) {
+  const std::int64_t N = s.n;
+  std::vector<std::vector<std::int64_t>> lists = sc.chains.lists;
+  if (sc.chains.chain_length >= 2) {
+    if (N % sc.chains.chain_length != 0)
+      throw ConfigError("dem.chains.chain_length = " + std::to_string(sc.chains.chain_length) +
+                        " does not divide the number of beads (" + std::to_string(N) +
+                        "): use a divisor or explicit dem.chains.lists");
+    for (std::int64_t c = 0; c < N / sc.chains.chain_length; ++c) {
+      std::vector<std::int64_t> l;
+      for (int k = 0; k < sc.chains.chain_length; ++k) l.push_back(c * sc.chains.chain_length + k);
+      lists.push_back(l);
+    }
+  }
+  const double tol = sc.particles.overlap_tolerance_m;
+  for (std::size_t c = 0; c < lists.size(); ++c) {
+    const auto& l = lists[c];
+    for (std::size_t k = 0; k < l.size(); ++k) {
+      const std::int64_t q = l[k];
+      const std::string where = "dem.chains: bead " + std::to_string(q) + " (chain " + std::to_string(c) +
+                                ", position " + std::to_string(k) + ")";
+      if (q < 0 || q >= N)
+        throw ConfigError(where + " does not exist: bead indices must be in [0, " + std::to_string(N) + ")");
+      if (s.chain[q] >= 0)
+        throw ConfigError(where + " is already in chain " + std::to_string(s.chain[q]) +
+                          ": a bead belongs to one chain at most");
+      s.chain[q] = static_cast<std::int32_t>(c);
+      s.cidx[q] = static_cast<std::int32_t>(k);
+      if (k > 0) {
+        const std::int64_t p = l[k - 1];
+        double dx = s.x[q] - s.x[p], dy = s.y[q] - s.y[p], dz = s.z[q] - s.z[p];
+        d.min_image(dx, dy);
+        const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+        const double rs = s.rad[p] + s.rad[q];
+        if (dist > rs + law.gap + tol)
+          throw InputError("dem.chains: beads " + std::to_string(p) + " and " + std::to_string(q) +
+                           " are consecutive in chain " + std::to_string(c) + " but " + std::to_string(dist) +
+                           " m apart, more than r_a + r_b + gap_max = " + std::to_string(rs + law.gap) +
+                           " m: links join only neighbouring beads");
+        s.lprev[q] = static_cast<std::int32_t>(p);
+        s.lnext[p] = static_cast<std::int32_t>(q);
+        a.push_back(static_cast<std::int32_t>(p));
+        b.push_back(static_cast<std::int32_t>(q));
+      }
+      if (k >= 2) {
+        ba.push_back(static_cast<std::int32_t>(l[k - 2]));
+        bb.push_back(static_cast<std::int32_t>(l[k - 1]));
+        bc.push_back(static_cast<std::int32_t>(q));
+      }
+    }
+  }
+  sqrt_meff.resize(a.size());
+  for (std::size_t l = 0; l < a.size(); ++l) {
+    const auto p = a[l], q = b[l];
+    sqrt_meff[l] = std::sqrt(s.mass[p] * s.mass[q] / (s.mass[p] + s.mass[q]));
+  }
+  chains = lists.size();
+}
+
+}  // namespace shearlab::dem

@@ -1,0 +1,82 @@
+// Engine::Impl: the engine's parts, each owning its state (bead_state.hpp,
+// neighbor_list.hpp, wall_set.hpp, chain_links.hpp, the laws of
+// laws/registry.hpp), and the passes of a step over them. Internal to dem/:
+// engine.cpp (set-up, the step), records.cpp (contacts, links, energies,
+// snapshots, checkpoints).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "bead_state.hpp"
+#include "chain_links.hpp"
+#include "domain.hpp"
+#include "laws/registry.hpp"
+#include "neighbor_list.hpp"
+#include "shearlab/dem/engine.hpp"
+#include "wall_set.hpp"
+
+namespace shearlab::dem {
+
+struct Engine::Impl {
+  using Hist = laws::ContactHistory;
+
+  Scene sc;
+  EngineInfo info;
+  int T = 1;
+  std::int64_t N = 0;
+  double dt = 0;
+
+  BeadState b;
+  Domain dom;
+  NeighborList nl;
+  WallSet ws;
+  ChainLinks cl;
+  laws::LawPair laws;       ///< the scene's contact model: bead-bead and bead-wall law
+  laws::LinearSpring push;  ///< the touching links' push (the bead-bead normal spring)
+  bool roll = false;
+
+  /// Calls f(pair law, wall law) with the scene's contact model: the kernel
+  /// is compiled once per law of the registry.
+  template <class F>
+  decltype(auto) with_laws(F&& f) const {
+    return std::visit([&](const auto& p) -> decltype(auto) { return f(p.first, p.second); }, laws);
+  }
+
+  // Per-thread force buffers, 6 * N each, and per-thread group force sums.
+  std::vector<std::vector<double>> tbuf;
+  std::vector<std::vector<double>> gbuf;
+
+  std::int64_t step = 0;
+  double time = 0;
+  std::int64_t rebuilds = 0;
+  StageTimes times;
+
+  void init();
+  void load_beads();
+  void setup_domain();
+  void compute_dt();
+  void check_initial_overlaps();
+  void rebuild(bool sort);
+  void forces(double dth);
+  template <class Law>
+  void forces_with(const Law& lp, const Law& lw, double dth);
+  template <class Law, bool kRoll, bool kPer, bool kLocal>
+  void forces_t(const Law& lp, const Law& lw, double dth);
+  // The passes of one force evaluation, each called by every thread inside
+  // the step's parallel region (orphaned `omp for`); F: this thread's buffer.
+  template <class Law, bool kRoll, bool kPer>
+  void pair_pass(const Law& lp, double dth, double* const* F);
+  template <class Law>
+  void wall_pass(const Law& lw, double dth, double* const* F, double* group_force);
+  template <bool kLocal>
+  void gather_kick(bool kick);
+  void do_step();
+  template <bool kPer>
+  double kick_drift();
+  double wall_distance_of(std::int64_t i, std::int32_t w, double* n) const {
+    return ws.distance(ws.walls[w], b, i, n);
+  }
+};
+
+}  // namespace shearlab::dem

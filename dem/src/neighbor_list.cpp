@@ -1,0 +1,250 @@
+// See neighbor_list.hpp.
+#include "neighbor_list.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "shearlab/core/error.hpp"
+
+namespace shearlab::dem {
+
+void NeighborList::setup(const Domain& d, double cut, std::int64_t n) {
+  double cs = cut;
+  for (;;) {
+    std::int64_t total = 1;
+    for (int a = 0; a < 3; ++a) {
+      nc_[a] = std::max(1, static_cast<int>(std::floor((d.hi[a] - d.lo[a]) / cs)));
+      total *= nc_[a];
+    }
+    if (total <= std::max<std::int64_t>(64, 2 * n)) break;
+    cs *= 1.25;  // keep the grid memory proportional to the beads
+  }
+  for (int a = 0; a < 3; ++a) {
+    lo_[a] = d.lo[a];
+    csz_[a] = d.hi[a] > d.lo[a] ? (d.hi[a] - d.lo[a]) / nc_[a] : 1.0;
+    per_[a] = d.Lp[a] > 0;
+    if (per_[a] && nc_[a] < 3)
+      throw ConfigError(std::string("dem.domain: the periodic length along ") + (a == 0 ? "x" : "y") + " (" +
+                        std::to_string(d.Lp[a]) + " m) must be at least 3 neighbour cutoffs (3 x " +
+                        std::to_string(cut) + " m)");
+  }
+  off.assign(static_cast<std::size_t>(n) + 1, 0);
+}
+
+int NeighborList::cell_of(const BeadState& b, std::int64_t i, int axis) const {
+  const double p = axis == 0 ? b.x[i] : axis == 1 ? b.y[i] : b.z[i];
+  const int c = static_cast<int>(std::floor((p - lo_[axis]) / csz_[axis]));
+  return std::clamp(c, 0, nc_[axis] - 1);
+}
+
+std::int64_t NeighborList::cell_index(const BeadState& b, std::int64_t i) const {
+  return (static_cast<std::int64_t>(cell_of(b, i, 2)) * nc_[1] + cell_of(b, i, 1)) * nc_[0] +
+         cell_of(b, i, 0);
+}
+
+void NeighborList::bin(const BeadState& b) {
+  const std::int64_t N = b.n;
+  const std::int64_t ncell = static_cast<std::int64_t>(nc_[0]) * nc_[1] * nc_[2];
+  cell_start_.assign(ncell + 1, 0);
+  std::vector<std::int64_t> ci(N);
+  for (std::int64_t i = 0; i < N; ++i) {
+    ci[i] = cell_index(b, i);
+    ++cell_start_[ci[i] + 1];
+  }
+  for (std::int64_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
+  cell_items_.assign(N, 0);
+  std::vector<std::int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+  for (std::int64_t i = 0; i < N; ++i) cell_items_[fill[ci[i]]++] = static_cast<std::int32_t>(i);
+}
+
+void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bool sort,
+                           const Reorder& reorder) {
+  const std::int64_t N = b.n;
+  // The history of touching pairs is carried across the rebuild from a
+  // source list in CSR form, sorted by (i, j): without a re-sort that is the
+  // old list itself (no copy); after a re-sort, its touching entries renamed
+  // to the new order and sorted.
+  std::vector<std::int64_t> src_off;
+  std::vector<std::int32_t> src_j;
+  std::vector<Hist> src_h;
+  std::vector<std::uint8_t> src_active;  // empty: every source entry touches
+  if (sort) {
+    struct Entry {
+      std::int32_t a, b;
+      Hist h;
+    };
+    std::vector<Entry> old;
+    {
+      // collected per thread over contiguous blocks, then joined in order
+      const std::int64_t nl = static_cast<std::int64_t>(off.size()) - 1;
+      std::vector<std::vector<Entry>> part(T);
+#pragma omp parallel num_threads(T)
+      {
+        auto& mine = part[omp_get_thread_num()];
+#pragma omp for schedule(static)
+        for (std::int64_t i = 0; i < nl; ++i)
+          for (std::int64_t k = off[i]; k < off[i + 1]; ++k)
+            if (active[k]) mine.push_back({static_cast<std::int32_t>(i), j[k], hist[k]});
+      }
+      std::size_t total = 0;
+      for (const auto& p : part) total += p.size();
+      old.reserve(total);
+      for (const auto& p : part) old.insert(old.end(), p.begin(), p.end());
+    }
+    bin(b);  // cell_items_ is a stable counting sort by cell: the new order
+    const std::vector<std::int32_t> perm = cell_items_;
+    std::vector<std::int32_t> inv(N, 0);
+    for (std::int64_t k = 0; k < N; ++k) inv[perm[k]] = static_cast<std::int32_t>(k);
+    b.permute(perm, inv);
+    reorder(perm, inv);
+    for (auto& e : old) {
+      e.a = inv[e.a];
+      e.b = inv[e.b];
+      if (e.a > e.b) {
+        std::swap(e.a, e.b);
+        for (int c = 0; c < 3; ++c) {  // both are antisymmetric in the pair
+          e.h.s[c] = -e.h.s[c];
+          e.h.m[c] = -e.h.m[c];
+        }
+      }
+    }
+    std::sort(old.begin(), old.end(),
+              [](const Entry& p, const Entry& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; });
+    src_off.assign(N + 1, 0);
+    for (const auto& e : old) ++src_off[e.a + 1];
+    for (std::int64_t i = 0; i < N; ++i) src_off[i + 1] += src_off[i];
+    src_j.resize(old.size());
+    src_h.resize(old.size());
+    for (std::size_t k = 0; k < old.size(); ++k) {
+      src_j[k] = old[k].b;
+      src_h[k] = old[k].h;
+    }
+  } else if (static_cast<std::int64_t>(off.size()) == N + 1 && !j.empty()) {
+    src_off.swap(off);
+    src_j.swap(j);
+    src_h.swap(hist);
+    src_active.swap(active);
+  } else {
+    src_off.assign(N + 1, 0);  // the first build: nothing to carry
+  }
+  bin(b);
+
+  const double* x = b.x.data();
+  const double* y = b.y.data();
+  const double* z = b.z.data();
+  const double* rad = b.rad.data();
+  std::vector<std::vector<std::int32_t>> tj(T);
+  std::vector<std::vector<Hist>> th(T);
+  std::vector<std::vector<std::uint8_t>> ta(T);
+  std::vector<std::int64_t> first_i(T + 1, N);  // the first bead of each thread's block
+  off.assign(N + 1, 0);
+  bx.resize(N);
+  by.resize(N);
+  bz.resize(N);
+#pragma omp parallel num_threads(T)
+  {
+    const int t = omp_get_thread_num();
+    std::vector<std::int32_t> cand;
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < N; ++i) {
+      if (first_i[t] == N) first_i[t] = i;
+      cand.clear();
+      const int c0 = cell_of(b, i, 0), c1 = cell_of(b, i, 1), c2 = cell_of(b, i, 2);
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int k2 = c2 + dz;
+        if (k2 < 0 || k2 >= nc_[2]) continue;
+        for (int dy = -1; dy <= 1; ++dy) {
+          int k1 = c1 + dy;
+          if (per_[1])
+            k1 = (k1 + nc_[1]) % nc_[1];
+          else if (k1 < 0 || k1 >= nc_[1])
+            continue;
+          for (int dx = -1; dx <= 1; ++dx) {
+            int k0 = c0 + dx;
+            if (per_[0])
+              k0 = (k0 + nc_[0]) % nc_[0];
+            else if (k0 < 0 || k0 >= nc_[0])
+              continue;
+            const std::int64_t cell = (static_cast<std::int64_t>(k2) * nc_[1] + k1) * nc_[0] + k0;
+            for (std::int32_t q = cell_start_[cell]; q < cell_start_[cell + 1]; ++q) {
+              const std::int32_t jj = cell_items_[q];
+              if (jj <= i || jj == b.lprev[i] || jj == b.lnext[i]) continue;
+              double ddx = x[i] - x[jj], ddy = y[i] - y[jj], ddz = z[i] - z[jj];
+              if (d.periodic) d.min_image(ddx, ddy);
+              const double rc = rad[i] + rad[jj] + skin;
+              if (ddx * ddx + ddy * ddy + ddz * ddz < rc * rc) cand.push_back(jj);
+            }
+          }
+        }
+      }
+      std::sort(cand.begin(), cand.end());
+      off[i + 1] = static_cast<std::int64_t>(cand.size());
+      std::int64_t e = src_off[i];
+      const std::int64_t e_end = src_off[i + 1];
+      for (const auto jj : cand) {
+        while (e < e_end && src_j[e] < jj) ++e;
+        tj[t].push_back(jj);
+        if (e < e_end && src_j[e] == jj && (src_active.empty() || src_active[e])) {
+          th[t].push_back(src_h[e]);
+          ta[t].push_back(1);
+        } else {
+          th[t].push_back(Hist{});
+          ta[t].push_back(0);
+        }
+      }
+    }
+    // The list in bead order: each thread holds a contiguous, ordered block
+    // of beads (static schedule) and copies it to its place.
+#pragma omp single
+    {
+      for (std::int64_t i = 0; i < N; ++i) off[i + 1] += off[i];
+      j.resize(static_cast<std::size_t>(off[N]));
+      hist.resize(static_cast<std::size_t>(off[N]));
+      active.resize(static_cast<std::size_t>(off[N]));
+    }
+    if (!tj[t].empty()) {
+      const std::int64_t at = off[first_i[t]];
+      std::copy(tj[t].begin(), tj[t].end(), j.begin() + at);
+      std::copy(th[t].begin(), th[t].end(), hist.begin() + at);
+      std::copy(ta[t].begin(), ta[t].end(), active.begin() + at);
+    }
+#pragma omp for schedule(static) nowait
+    for (std::int64_t i = 0; i < N; ++i) {
+      bx[i] = x[i];
+      by[i] = y[i];
+      bz[i] = z[i];
+    }
+  }
+}
+
+std::size_t NeighborList::touching() const {
+  std::size_t n = 0;
+  for (auto a : active) n += a;
+  return n;
+}
+
+void NeighborList::save(core::H5File& f, const std::string& g) const {
+  f.write(g + "/neighbors/offsets", off);
+  f.write(g + "/neighbors/j", j);
+  f.write(g + "/neighbors/active", active);
+  f.write(g + "/neighbors/history", flatten(hist));
+  f.write(g + "/neighbors/x_at_build_m", bx);
+  f.write(g + "/neighbors/y_at_build_m", by);
+  f.write(g + "/neighbors/z_at_build_m", bz);
+}
+
+void NeighborList::load(const CheckpointReader& r, std::int64_t n) {
+  off = r.read<std::int64_t>("neighbors/offsets", n + 1);
+  const std::int64_t pairs = off.back();
+  j = r.read<std::int32_t>("neighbors/j", pairs);
+  active = r.read<std::uint8_t>("neighbors/active", pairs);
+  hist = unflatten(r.read<double>("neighbors/history", pairs * 6));
+  bx = r.read<double>("neighbors/x_at_build_m", n);
+  by = r.read<double>("neighbors/y_at_build_m", n);
+  bz = r.read<double>("neighbors/z_at_build_m", n);
+}
+
+}  // namespace shearlab::dem

@@ -1,0 +1,61 @@
+// The neighbour list: a cell grid over the domain, the half Verlet list
+// (pairs i < j within r_i + r_j + skin, linked neighbours excluded) in CSR
+// form, and the contact history of each entry (laws/friction.hpp), carried
+// across rebuilds and across the re-sorts of the beads into cell order.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "bead_state.hpp"
+#include "checkpoint.hpp"
+#include "domain.hpp"
+#include "laws/friction.hpp"
+
+namespace shearlab::dem {
+
+class NeighborList {
+ public:
+  using Hist = laws::ContactHistory;
+
+  /// Sizes the cell grid for cutoff `cut` (2 r_max + skin) and n beads; a
+  /// periodic axis must hold 3 cells at least (ConfigError otherwise).
+  void setup(const Domain& d, double cut, std::int64_t n);
+
+  /// Called by a re-sorting rebuild once the beads are in their new order
+  /// (perm: new -> old index; inv: old -> new), so the other parts that hold
+  /// per-bead data or bead indices follow.
+  using Reorder =
+      std::function<void(const std::vector<std::int32_t>& perm, const std::vector<std::int32_t>& inv)>;
+
+  /// Builds the list from the beads' positions (re-sorting them into cell
+  /// order first when `sort`), carrying the history of every touching pair;
+  /// records the positions at the build. T threads.
+  void rebuild(BeadState& b, const Domain& d, double skin, int T, bool sort, const Reorder& reorder);
+
+  /// Number of entries that touch (carry history).
+  std::size_t touching() const;
+
+  void save(core::H5File& f, const std::string& g) const;
+  void load(const CheckpointReader& r, std::int64_t n);
+
+  // The list, read by the pair pass and the records.
+  std::vector<std::int64_t> off;     ///< CSR offsets, n + 1
+  std::vector<std::int32_t> j;       ///< partner of each entry (j > i in internal order)
+  std::vector<Hist> hist;            ///< contact history of each entry
+  std::vector<std::uint8_t> active;  ///< 1 while the entry touches (its history is live)
+  std::vector<double> bx, by, bz;    ///< positions at the last build (the skin test)
+
+ private:
+  int cell_of(const BeadState& b, std::int64_t i, int axis) const;
+  std::int64_t cell_index(const BeadState& b, std::int64_t i) const;
+  void bin(const BeadState& b);
+
+  double lo_[3] = {0, 0, 0}, csz_[3] = {1, 1, 1};
+  int nc_[3] = {1, 1, 1};
+  bool per_[3] = {false, false, false};
+  std::vector<std::int32_t> cell_start_, cell_items_;
+};
+
+}  // namespace shearlab::dem

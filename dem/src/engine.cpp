@@ -504,8 +504,12 @@ void Engine::Impl::gather_kick(bool kick) {
     if constexpr (kLocal) {
       // Local non-viscous damping (Cundall; PFC): F -= alpha |F| sign(v).
       const double v[6] = {b.vx[i], b.vy[i], b.vz[i], b.wx[i], b.wy[i], b.wz[i]};
-      for (int c = 0; c < 6; ++c)
-        if (v[c] != 0) f[c] -= alpha * std::abs(f[c]) * (v[c] > 0 ? 1.0 : -1.0);
+      // sign(v) without a branch (a branch per component mispredicts half
+      // the time); for v = 0 the term is +0 and f is unchanged.
+      for (int c = 0; c < 6; ++c) {
+        const double sgn = v[c] > 0 ? 1.0 : v[c] < 0 ? -1.0 : 0.0;
+        f[c] -= alpha * std::abs(f[c]) * sgn;
+      }
     }
     b.fx[i] = f[0];
     b.fy[i] = f[1];
@@ -623,7 +627,8 @@ double Engine::Impl::kick_drift() {
   const double* __restrict qy = nl.by.data();
   const double* __restrict qz = nl.bz.data();
   const Domain& d = dom;
-#pragma omp parallel for num_threads(T) schedule(static) reduction(max : maxd2)
+  // simd: every bead is independent (and a maximum does not depend on order).
+#pragma omp parallel for simd num_threads(T) schedule(static) reduction(max : maxd2)
   for (std::int64_t i = 0; i < N; ++i) {
     pvx[i] += h * pfx[i] * im[i];
     pvy[i] += h * pfy[i] * im[i];

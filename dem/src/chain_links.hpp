@@ -131,9 +131,18 @@ struct ChainLinks {
   /// The link and bend pass: forces on positions only, added to F[0..2]
   /// (this thread's buffer). Called inside the step's parallel region: each
   /// loop is shared among the threads (orphaned `omp for`, no barrier).
+  /// Each loop first gathers the links (bends) that act, without a branch
+  /// per entry (slack or taut, free or beyond theta_max is a coin flip for
+  /// the branch predictor), into scratch (this thread's), then adds their
+  /// forces in the same order as one loop would.
   template <bool kPer>
-  void add_forces(const BeadState& s, const Domain& d, double* const* F) const {
+  void add_forces(const BeadState& s, const Domain& d, double* const* F,
+                  std::vector<std::int32_t>& scratch) const {
     const std::int64_t nl = static_cast<std::int64_t>(a.size());
+    const std::int64_t nbd = law.k_theta > 0 ? static_cast<std::int64_t>(ba.size()) : 0;
+    scratch.resize(static_cast<std::size_t>(std::max(nl, nbd)));
+    std::int32_t* __restrict act = scratch.data();
+    std::int64_t na = 0;
 #pragma omp for schedule(static) nowait
     for (std::int64_t l = 0; l < nl; ++l) {
       const std::int32_t p = a[l], q = b[l];
@@ -141,20 +150,32 @@ struct ChainLinks {
       const double dz = s.z[p] - s.z[q];
       if constexpr (kPer) d.min_image(dx, dy);
       const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
-      const double rs = s.rad[p] + s.rad[q];
-      if (law.loaded(len, rs)) {
-        const double dd[3] = {dx, dy, dz}, dv[3] = {s.vx[p] - s.vx[q], s.vy[p] - s.vy[q], s.vz[p] - s.vz[q]};
-        double n[3];
-        const double fn = law.force(dd, len, rs, dv, sqrt_meff[l], n);
-        F[0][p] += fn * n[0];
-        F[1][p] += fn * n[1];
-        F[2][p] += fn * n[2];
-        F[0][q] -= fn * n[0];
-        F[1][q] -= fn * n[1];
-        F[2][q] -= fn * n[2];
-      }
+      act[na] = static_cast<std::int32_t>(l);
+      na += law.loaded(len, s.rad[p] + s.rad[q]);
     }
-    const std::int64_t nbd = law.k_theta > 0 ? static_cast<std::int64_t>(ba.size()) : 0;
+    for (std::int64_t c = 0; c < na; ++c) {
+      const std::int32_t l = act[c], p = a[l], q = b[l];
+      double dx = s.x[p] - s.x[q], dy = s.y[p] - s.y[q];
+      const double dz = s.z[p] - s.z[q];
+      if constexpr (kPer) d.min_image(dx, dy);
+      const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double rs = s.rad[p] + s.rad[q];
+      const double dd[3] = {dx, dy, dz}, dv[3] = {s.vx[p] - s.vx[q], s.vy[p] - s.vy[q], s.vz[p] - s.vz[q]};
+      double n[3];
+      const double fn = law.force(dd, len, rs, dv, sqrt_meff[l], n);
+      F[0][p] += fn * n[0];
+      F[1][p] += fn * n[1];
+      F[2][p] += fn * n[2];
+      F[0][q] -= fn * n[0];
+      F[1][q] -= fn * n[1];
+      F[2][q] -= fn * n[2];
+    }
+    // A bend acts beyond theta_max (cos theta < cos theta_max): gathered by
+    // a test without roots or division, a little wider than the exact one,
+    // which bend_forces() then makes.
+    const double c2 = law.cos_theta_max * law.cos_theta_max * (1 + 1e-9);
+    const bool test = law.cos_theta_max > 0;
+    std::int64_t nb = 0;
 #pragma omp for schedule(static) nowait
     for (std::int64_t k = 0; k < nbd; ++k) {
       const std::int32_t p = ba[k], q = bb[k], r = bc[k];
@@ -164,12 +185,26 @@ struct ChainLinks {
         d.min_image(u1[0], u1[1]);
         d.min_image(u2[0], u2[1]);
       }
+      const double dot = u1[0] * u2[0] + u1[1] * u2[1] + u1[2] * u2[2];
+      const double l11 = u1[0] * u1[0] + u1[1] * u1[1] + u1[2] * u1[2];
+      const double l22 = u2[0] * u2[0] + u2[1] * u2[1] + u2[2] * u2[2];
+      act[nb] = static_cast<std::int32_t>(k);
+      nb += !test || dot <= 0 || dot * dot < c2 * l11 * l22;
+    }
+    for (std::int64_t c = 0; c < nb; ++c) {
+      const std::int32_t k = act[c], p = ba[k], q = bb[k], r = bc[k];
+      double u1[3] = {s.x[q] - s.x[p], s.y[q] - s.y[p], s.z[q] - s.z[p]};
+      double u2[3] = {s.x[r] - s.x[q], s.y[r] - s.y[q], s.z[r] - s.z[q]};
+      if constexpr (kPer) {
+        d.min_image(u1[0], u1[1]);
+        d.min_image(u2[0], u2[1]);
+      }
       double fa[3], fc[3];
       if (!law.bend_forces(u1, u2, fa, fc)) continue;
-      for (int c = 0; c < 3; ++c) {
-        F[c][p] += fa[c];
-        F[c][r] += fc[c];
-        F[c][q] -= fa[c] + fc[c];
+      for (int m = 0; m < 3; ++m) {
+        F[m][p] += fa[m];
+        F[m][r] += fc[m];
+        F[m][q] -= fa[m] + fc[m];
       }
     }
   }

@@ -306,6 +306,8 @@ void Engine::Impl::init() {
   compute_dt();
   info.beads = static_cast<std::size_t>(N);
   tbuf.assign(T, {});
+  touch_buf.assign(T, {});
+  link_buf.assign(T, {});
   for (int t = 0; t < T; ++t) tbuf[t].assign(static_cast<std::size_t>(N) * 6, 0.0);
   gbuf.assign(T, std::vector<double>(ws.groups.size() * 3, 0.0));
   rebuild(true);
@@ -354,6 +356,10 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
   double* __restrict F4 = F[4];
   double* __restrict F5 = F[5];
   const bool walls = !ws.empty();
+  // this thread's list of touching entries, as long as the longest list row
+  std::vector<std::int64_t>& touching_buf = touch_buf[omp_get_thread_num()];
+  touching_buf.resize(static_cast<std::size_t>(nl.max_row) + 1);
+  std::int64_t* __restrict touching = touching_buf.data();
 #pragma omp for schedule(static) nowait
   for (std::int64_t i = 0; i < N; ++i) {
     const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i], mi = mass[i];
@@ -361,7 +367,25 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
     const double ii = kRoll ? inert[i] + mi * ri * ri : 0.0;
     const double sqrt_half_mi = std::sqrt(0.5 * mi);
     double fi[3] = {0, 0, 0}, ti[3] = {0, 0, 0};
+    // First the entries that touch, gathered without a branch per entry
+    // (whether a neighbour touches is a coin flip for the branch predictor,
+    // and each miss stalls the long sqrt/div chains of the contacts around
+    // it); an entry that does not touch loses its history. Then the law on
+    // those, in the same order as one loop would take them.
+    std::int64_t nt = 0;
     for (std::int64_t k = nb_off[i]; k < nb_off[i + 1]; ++k) {
+      const std::int32_t j = nb_j[k];
+      double dx = xi - x[j], dy = yi - y[j];
+      const double dz = zi - z[j];
+      if constexpr (kPer) dom.min_image(dx, dy);
+      const double rs = ri + rad[j];
+      const bool touch = dx * dx + dy * dy + dz * dz < rs * rs;
+      touching[nt] = k;
+      nt += touch;
+      active[k] &= static_cast<std::uint8_t>(touch);
+    }
+    for (std::int64_t c = 0; c < nt; ++c) {
+      const std::int64_t k = touching[c];
       const std::int32_t j = nb_j[k];
       double dx = xi - x[j], dy = yi - y[j];
       const double dz = zi - z[j];
@@ -369,10 +393,6 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
       const double rj = rad[j];
       const double rs = ri + rj;
       const double r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 >= rs * rs) {
-        if (active[k]) active[k] = 0;
-        continue;
-      }
       Hist& hh = hist[k];
       if (!active[k]) {
         hh = Hist{};
@@ -548,7 +568,7 @@ void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
     const double t1 = t == 0 ? now_s() : 0;
     if (!ws.empty()) wall_pass(lw, dth, F, gb);
     const double t2 = t == 0 ? now_s() : 0;
-    cl.add_forces<kPer>(b, dom, F);  // chain links (the paper's I-links) and bending
+    cl.add_forces<kPer>(b, dom, F, link_buf[t]);  // chain links (the paper's I-links) and bending
     const double t3 = t == 0 ? now_s() : 0;
 #pragma omp barrier
     gather_kick<kLocal>(kick);

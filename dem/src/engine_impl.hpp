@@ -46,6 +46,8 @@ struct Engine::Impl {
   // Per-thread force buffers, 6 * N each, and per-thread group force sums.
   std::vector<std::vector<double>> tbuf;
   std::vector<std::vector<double>> gbuf;
+  std::vector<std::vector<std::int64_t>> touch_buf;  ///< per thread: the touching entries of one bead
+  std::vector<std::vector<std::int32_t>> link_buf;   ///< per thread: the links (bends) that act
 
   std::int64_t step = 0;
   double time = 0;

@@ -200,7 +200,11 @@ void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bo
     // of beads (static schedule) and copies it to its place.
 #pragma omp single
     {
-      for (std::int64_t i = 0; i < N; ++i) off[i + 1] += off[i];
+      max_row = 0;
+      for (std::int64_t i = 0; i < N; ++i) {
+        max_row = std::max(max_row, off[i + 1]);
+        off[i + 1] += off[i];
+      }
       j.resize(static_cast<std::size_t>(off[N]));
       hist.resize(static_cast<std::size_t>(off[N]));
       active.resize(static_cast<std::size_t>(off[N]));
@@ -238,6 +242,8 @@ void NeighborList::save(core::H5File& f, const std::string& g) const {
 
 void NeighborList::load(const CheckpointReader& r, std::int64_t n) {
   off = r.read<std::int64_t>("neighbors/offsets", n + 1);
+  max_row = 0;
+  for (std::int64_t i = 0; i < n; ++i) max_row = std::max(max_row, off[i + 1] - off[i]);
   const std::int64_t pairs = off.back();
   j = r.read<std::int32_t>("neighbors/j", pairs);
   active = r.read<std::uint8_t>("neighbors/active", pairs);

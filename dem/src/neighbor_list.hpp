@@ -46,6 +46,7 @@ class NeighborList {
   std::vector<Hist> hist;            ///< contact history of each entry
   std::vector<std::uint8_t> active;  ///< 1 while the entry touches (its history is live)
   std::vector<double> bx, by, bz;    ///< positions at the last build (the skin test)
+  std::int64_t max_row = 0;          ///< the most entries of one bead
 
  private:
   int cell_of(const BeadState& b, std::int64_t i, int axis) const;

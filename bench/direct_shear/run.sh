@@ -34,7 +34,10 @@ for size in full half; do
 done
 echo "--- rate by stage (particle-steps/s = beads x steps / wall s of the stage; the target for the shear stage"
 echo "    of the full-size production sample is >= 1.5e7 on 2 threads, issue 10)"
-python3 - "$out" <<'PY'
+# Debian's python3 has python3-h5py (scripts/deps.sh); a python3 earlier on PATH (pyenv) may not.
+py=/usr/bin/python3
+[ -x "$py" ] || py=python3
+"$py" - "$out" <<'PY'
 import glob, os, sys
 import h5py
 for path in sorted(glob.glob(os.path.join(sys.argv[1], "*", "*.h5"))):

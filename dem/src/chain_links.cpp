@@ -1,6 +1,9 @@
 // See chain_links.hpp.
 #include "chain_links.hpp"
 
+#include <algorithm>
+#include <numeric>
+
 #include "shearlab/core/error.hpp"
 
 namespace shearlab::dem {
@@ -56,12 +59,33 @@ void ChainLinks::setup(const Scene& sc, BeadState& s, const Domain& d) {
       }
     }
   }
+  reduced_masses(s);
+  chains = lists.size();
+}
+
+void ChainLinks::reduced_masses(const BeadState& s) {
   sqrt_meff.resize(a.size());
   for (std::size_t l = 0; l < a.size(); ++l) {
     const auto p = a[l], q = b[l];
     sqrt_meff[l] = std::sqrt(s.mass[p] * s.mass[q] / (s.mass[p] + s.mass[q]));
   }
-  chains = lists.size();
+}
+
+void ChainLinks::order(const BeadState& s) {
+  std::vector<std::int32_t> perm(a.size());
+  std::iota(perm.begin(), perm.end(), 0);
+  std::sort(perm.begin(), perm.end(),
+            [&](std::int32_t p, std::int32_t q) { return a[p] != a[q] ? a[p] < a[q] : b[p] < b[q]; });
+  permute(a, perm);
+  permute(b, perm);
+  perm.resize(ba.size());
+  std::iota(perm.begin(), perm.end(), 0);
+  std::sort(perm.begin(), perm.end(),
+            [&](std::int32_t p, std::int32_t q) { return bb[p] != bb[q] ? bb[p] < bb[q] : ba[p] < ba[q]; });
+  permute(ba, perm);
+  permute(bb, perm);
+  permute(bc, perm);
+  reduced_masses(s);
 }
 
 }  // namespace shearlab::dem

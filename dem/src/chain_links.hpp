@@ -122,11 +122,22 @@ struct ChainLinks {
   bool empty() const { return a.empty(); }
   bool bends_act() const { return law.k_theta > 0 && !ba.empty(); }
 
-  /// Follows a re-sort of the beads (inv: old -> new index).
-  void remap(const std::vector<std::int32_t>& inv) {
+  /// Follows a re-sort of the beads (inv: old -> new index), then orders
+  /// the links and bends by bead (order()).
+  void remap(const std::vector<std::int32_t>& inv, const BeadState& s) {
     for (auto* v : {&a, &b, &ba, &bb, &bc})
       for (auto& e : *v) e = inv[e];
+    order(s);
   }
+  /// Links sorted by their first bead and bends by their middle one: the
+  /// pass reads the bead arrays in order, and with the static schedule each
+  /// thread mostly the beads it integrates itself (in chain order half the
+  /// reads on 2 threads went to lines the other core had just written: the
+  /// chain benchmark's dense phase ran 1.28e7 particle-steps/s on 2 threads,
+  /// 1.53e7 sorted).
+  void order(const BeadState& s);
+  /// Each link's root of reduced mass, from the beads' masses.
+  void reduced_masses(const BeadState& s);
 
   /// The link and bend pass: forces on positions only, added to F[0..2]
   /// (this thread's buffer). Called inside the step's parallel region: each
@@ -216,13 +227,14 @@ struct ChainLinks {
     f.write(g + "/bends/b", bb);
     f.write(g + "/bends/c", bc);
   }
-  void load(const CheckpointReader& r) {
+  void load(const CheckpointReader& r, const BeadState& s) {
     const auto nl = static_cast<std::int64_t>(a.size()), nb = static_cast<std::int64_t>(ba.size());
     a = r.read<std::int32_t>("links/a", nl);
     b = r.read<std::int32_t>("links/b", nl);
     ba = r.read<std::int32_t>("bends/a", nb);
     bb = r.read<std::int32_t>("bends/b", nb);
     bc = r.read<std::int32_t>("bends/c", nb);
+    reduced_masses(s);  // the same numbers as at the set-up, in the saved order
   }
 };
 

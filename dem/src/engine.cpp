@@ -321,7 +321,7 @@ void Engine::Impl::rebuild(bool sort) {
   nl.rebuild(b, dom, sc.neighbor.skin_m, T, sort,
              [this](const std::vector<std::int32_t>& perm, const std::vector<std::int32_t>& inv) {
                ws.permute(perm);
-               cl.remap(inv);
+               cl.remap(inv, b);
              });
   ws.refresh_reach(b, sc.neighbor.skin_m, T);
   ++rebuilds;

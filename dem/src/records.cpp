@@ -366,7 +366,7 @@ void Engine::load_state(const core::H5File& f, const std::string& g) {
   m.b.load(r);
   m.ws.load(r, m.N);
   m.nl.load(r, m.N);
-  m.cl.load(r);
+  m.cl.load(r, m.b);
   m.step = r.read<std::int64_t>("state/step", 1)[0];
   m.rebuilds = r.read<std::int64_t>("state/rebuilds", 1)[0];
   m.time = r.read<double>("state/time_s", 1)[0];

@@ -71,13 +71,14 @@ void ChainLinks::reduced_masses(const BeadState& s) {
   }
 }
 
-void ChainLinks::order(const BeadState& s) {
+void ChainLinks::order() {
   std::vector<std::int32_t> perm(a.size());
   std::iota(perm.begin(), perm.end(), 0);
   std::sort(perm.begin(), perm.end(),
             [&](std::int32_t p, std::int32_t q) { return a[p] != a[q] ? a[p] < a[q] : b[p] < b[q]; });
   permute(a, perm);
   permute(b, perm);
+  permute(sqrt_meff, perm);
   perm.resize(ba.size());
   std::iota(perm.begin(), perm.end(), 0);
   std::sort(perm.begin(), perm.end(),
@@ -85,7 +86,6 @@ void ChainLinks::order(const BeadState& s) {
   permute(ba, perm);
   permute(bb, perm);
   permute(bc, perm);
-  reduced_masses(s);
 }
 
 }  // namespace shearlab::dem

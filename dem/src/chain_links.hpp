@@ -119,15 +119,13 @@ struct ChainLinks {
   /// Reads the scene's chains (dem.chains), checks each link's length and
   /// sets the beads' chain fields (chain id, index, linked neighbours).
   void setup(const Scene& sc, BeadState& beads, const Domain& d);
-  bool empty() const { return a.empty(); }
-  bool bends_act() const { return law.k_theta > 0 && !ba.empty(); }
 
   /// Follows a re-sort of the beads (inv: old -> new index), then orders
   /// the links and bends by bead (order()).
-  void remap(const std::vector<std::int32_t>& inv, const BeadState& s) {
+  void remap(const std::vector<std::int32_t>& inv) {
     for (auto* v : {&a, &b, &ba, &bb, &bc})
       for (auto& e : *v) e = inv[e];
-    order(s);
+    order();
   }
   /// Links sorted by their first bead and bends by their middle one: the
   /// pass reads the bead arrays in order, and with the static schedule each
@@ -135,7 +133,7 @@ struct ChainLinks {
   /// reads on 2 threads went to lines the other core had just written: the
   /// chain benchmark's dense phase ran 1.28e7 particle-steps/s on 2 threads,
   /// 1.53e7 sorted).
-  void order(const BeadState& s);
+  void order();
   /// Each link's root of reduced mass, from the beads' masses.
   void reduced_masses(const BeadState& s);
 

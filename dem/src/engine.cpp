@@ -292,7 +292,6 @@ void Engine::Impl::init() {
   info.density_scale = sc.particles.density_scale;
   laws = laws::make_laws(sc.contact, sc.wall_contact);
   push = laws::LinearSpring::from(sc.contact, false);
-  roll = with_laws([](const auto& lp, const auto& lw) { return lp.roll || lw.roll; });
   cl.law = ChainLinkLaw::from(sc.links, push);
   load_beads();
   setup_domain();
@@ -312,7 +311,6 @@ void Engine::Impl::init() {
   gbuf.assign(T, std::vector<double>(ws.groups.size() * 3, 0.0));
   rebuild(true);
   check_initial_overlaps();
-  b.index();
   ws.advance(time, dt, false);
   forces(0.0);  // initial forces; history does not advance
 }
@@ -321,7 +319,7 @@ void Engine::Impl::rebuild(bool sort) {
   nl.rebuild(b, dom, sc.neighbor.skin_m, T, sort,
              [this](const std::vector<std::int32_t>& perm, const std::vector<std::int32_t>& inv) {
                ws.permute(perm);
-               cl.remap(inv, b);
+               cl.remap(inv);
              });
   ws.refresh_reach(b, sc.neighbor.skin_m, T);
   ++rebuilds;

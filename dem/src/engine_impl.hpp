@@ -34,7 +34,6 @@ struct Engine::Impl {
   ChainLinks cl;
   laws::LawPair laws;       ///< the scene's contact model: bead-bead and bead-wall law
   laws::LinearSpring push;  ///< the touching links' push (the bead-bead normal spring)
-  bool roll = false;
 
   /// Calls f(pair law, wall law) with the scene's contact model: the kernel
   /// is compiled once per law of the registry.

@@ -69,6 +69,29 @@ void ChainLinks::reduced_masses(const BeadState& s) {
     const auto p = a[l], q = b[l];
     sqrt_meff[l] = std::sqrt(s.mass[p] * s.mass[q] / (s.mass[p] + s.mass[q]));
   }
+  bend_c.resize(ba.size());
+  for (std::size_t k = 0; k < ba.size(); ++k) {
+    const double l = 0.5 * (s.rad[ba[k]] + s.rad[bc[k]]) + s.rad[bb[k]];
+    bend_c[k] = law.bend_dashpot(s.mass[bb[k]], l);
+  }
+}
+
+BendStatistics ChainLinks::bend_statistics(const BeadState& s, const Domain& d) const {
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  BendStatistics st;
+  st.bends = ba.size();
+  if (ba.empty()) return st;
+  const double lim = law.theta_max * kDeg;
+  std::size_t over = 0, over2 = 0;
+  for (std::size_t k = 0; k < ba.size(); ++k) {
+    const double deg = angle(s, d, k) * kDeg;
+    over += deg > lim;
+    over2 += deg > lim + 2.0;
+    st.max_deg = std::max(st.max_deg, deg);
+  }
+  st.fraction_beyond = static_cast<double>(over) / static_cast<double>(ba.size());
+  st.fraction_beyond_2deg = static_cast<double>(over2) / static_cast<double>(ba.size());
+  return st;
 }
 
 void ChainLinks::order() {
@@ -86,6 +109,7 @@ void ChainLinks::order() {
   permute(ba, perm);
   permute(bb, perm);
   permute(bc, perm);
+  permute(bend_c, perm);
 }
 
 }  // namespace shearlab::dem

@@ -3,6 +3,14 @@
 // all call these functions. Parameters are dem::LinkLaw (scene.hpp); a
 // touching link pushes with the bead-bead normal spring and dashpot.
 // ChainLinks owns the links and bends of a scene and runs their pass.
+//
+// Links and bends act on positions only, never on the beads' spins: the
+// paper models links as "constraints on both their extensions and bending
+// angles" (Methods, "Simulation"), and the real I-link's ends sit loosely in
+// the hollow beads, so a bead turns freely about its link. Linked beads that
+// touch push without friction: their relative tangential motion is the bend
+// itself, which the bending stop already resists (friction there would count
+// the bend twice). docs/dem.md, "Links and bends".
 #pragma once
 
 #include <algorithm>
@@ -15,6 +23,7 @@
 #include "checkpoint.hpp"
 #include "domain.hpp"
 #include "laws/linear_spring.hpp"
+#include "shearlab/dem/engine.hpp"
 #include "shearlab/dem/scene.hpp"
 
 namespace shearlab::dem {
@@ -23,6 +32,7 @@ struct ChainLinkLaw {
   double kn = 0, cn_coef = 0;  ///< touching: the bead-bead normal spring and dashpot
   double k_link = 0, cl_coef = 0, gap = 0;
   double theta_max = 0, cos_theta_max = 1, k_theta = 0;
+  double bend_damping_ratio = 0;
 
   static ChainLinkLaw from(const LinkLaw& l, const laws::LinearSpring& touching) {
     constexpr double kPi = 3.14159265358979323846;
@@ -34,6 +44,7 @@ struct ChainLinkLaw {
     c.theta_max = l.theta_max_deg * kPi / 180.0;
     c.cos_theta_max = std::cos(c.theta_max);
     c.k_theta = l.k_theta_Nm_rad;
+    c.bend_damping_ratio = l.bend_damping_ratio;
     c.cl_coef = 2.0 * l.link_damping_ratio * std::sqrt(c.k_link);
     return c;
   }
@@ -58,8 +69,11 @@ struct ChainLinkLaw {
   }
 
   /// The links' and bends' limits on the time step for the lightest bead
-  /// (a link pair oscillates with m / 2; a bend turns a bond of length
-  /// about 2 r_min), when the scene has links or bends.
+  /// (a link pair oscillates with m / 2; a bend's stiffest mode, the end
+  /// beads against the middle one, has omega^2 = 6 k_theta / (m l^2) with
+  /// the bond l = 2 r_min), when the scene has links or bends. Like the
+  /// contacts' limits, one spring at a time: dt_safety covers a bead in
+  /// several.
   void add_stiffness_limits(double m_min, double r_min, bool links, bool bends,
                             std::vector<laws::StiffnessLimit>& out) const {
     if (links) out.push_back({2 * k_link / m_min, "dem.links.k_link_N_m"});
@@ -87,21 +101,39 @@ struct ChainLinkLaw {
     return theta > theta_max ? 0.5 * k_theta * (theta - theta_max) * (theta - theta_max) : 0.0;
   }
 
+  /// Dashpot of a bend's stop, N m s/rad: bend_damping_ratio of the
+  /// critical 2 sqrt(k_theta I) of its stiffest mode, I = m_b l^2 / 6 (m_b
+  /// the middle bead's mass, l its touching bond length).
+  double bend_dashpot(double m_b, double l) const {
+    return 2.0 * bend_damping_ratio * std::sqrt(k_theta * m_b * l * l / 6.0);
+  }
+
   /// Three-body forces of a bend beyond theta_max on a (fa) and c (fc); b
-  /// takes -(fa + fc). Returns false (no force) for a free bend.
-  /// E = k_theta (theta - theta_max)^2 / 2; F = -dE/dx with dtheta/dcos =
-  /// -1/sin(theta) (as LAMMPS angle_harmonic).
-  bool bend_forces(const double* u1, const double* u2, double* fa, double* fc) const {
+  /// takes -(fa + fc). Returns false (no force) for a free bend. The stop's
+  /// moment is M = k_theta (theta - theta_max) + c dtheta/dt, never < 0 (a
+  /// stop pushes the bend back, it never pulls it further); F_i = -M
+  /// dtheta/dx_i with dtheta/dcos = -1/sin(theta) (as LAMMPS
+  /// angle_harmonic). dv1 = v_b - v_a, dv2 = v_c - v_b; c = bend_dashpot().
+  bool bend_forces(const double* u1, const double* u2, const double* dv1, const double* dv2, double c,
+                   double* fa, double* fc) const {
     const double l1 = length(u1), l2 = length(u2);
     const double cs = bend_cosine(u1, u2, l1, l2);
     if (cs >= cos_theta_max) return false;  // free bend: no acos needed
     const double th = std::acos(cs);
     if (th <= theta_max) return false;
-    const double A = -k_theta * (th - theta_max) / std::max(std::sin(th), 1e-6);
+    const double is = 1.0 / std::max(std::sin(th), 1e-6);
     const double il = 1.0 / (l1 * l2);
+    double ga[3], gc[3];  // dtheta/dx_a, dtheta/dx_c
+    double rate = 0;
     for (int k = 0; k < 3; ++k) {
-      fa[k] = A * (u2[k] * il - cs * u1[k] / (l1 * l1));
-      fc[k] = -A * (u1[k] * il - cs * u2[k] / (l2 * l2));
+      ga[k] = is * (u2[k] * il - cs * u1[k] / (l1 * l1));
+      gc[k] = -is * (u1[k] * il - cs * u2[k] / (l2 * l2));
+      rate += gc[k] * dv2[k] - ga[k] * dv1[k];
+    }
+    const double M = std::max(0.0, k_theta * (th - theta_max) + c * rate);
+    for (int k = 0; k < 3; ++k) {
+      fa[k] = -M * ga[k];
+      fc[k] = -M * gc[k];
     }
     return true;
   }
@@ -114,6 +146,7 @@ struct ChainLinks {
   std::vector<std::int32_t> a, b;        ///< link ends
   std::vector<double> sqrt_meff;         ///< root of each link's reduced mass (masses are fixed)
   std::vector<std::int32_t> ba, bb, bc;  ///< bend triples, bb the middle bead
+  std::vector<double> bend_c;            ///< each bend's stop dashpot (ChainLinkLaw::bend_dashpot)
   std::size_t chains = 0;
 
   /// Reads the scene's chains (dem.chains), checks each link's length and
@@ -134,8 +167,20 @@ struct ChainLinks {
   /// chain benchmark's dense phase ran 1.28e7 particle-steps/s on 2 threads,
   /// 1.53e7 sorted).
   void order();
-  /// Each link's root of reduced mass, from the beads' masses.
+  /// Each link's root of reduced mass and each bend's dashpot, from the
+  /// beads' masses and radii.
   void reduced_masses(const BeadState& s);
+
+  /// Angle of bend k, rad (0 = straight).
+  double angle(const BeadState& s, const Domain& d, std::size_t k) const {
+    const std::int32_t p = ba[k], q = bb[k], r = bc[k];
+    double u1[3] = {s.x[q] - s.x[p], s.y[q] - s.y[p], s.z[q] - s.z[p]};
+    double u2[3] = {s.x[r] - s.x[q], s.y[r] - s.y[q], s.z[r] - s.z[q]};
+    d.min_image(u1[0], u1[1]);
+    d.min_image(u2[0], u2[1]);
+    return std::acos(ChainLinkLaw::bend_cosine(u1, u2, ChainLinkLaw::length(u1), ChainLinkLaw::length(u2)));
+  }
+  BendStatistics bend_statistics(const BeadState& s, const Domain& d) const;
 
   /// The link and bend pass: forces on positions only, added to F[0..2]
   /// (this thread's buffer). Called inside the step's parallel region: each
@@ -208,8 +253,10 @@ struct ChainLinks {
         d.min_image(u1[0], u1[1]);
         d.min_image(u2[0], u2[1]);
       }
+      const double dv1[3] = {s.vx[q] - s.vx[p], s.vy[q] - s.vy[p], s.vz[q] - s.vz[p]};
+      const double dv2[3] = {s.vx[r] - s.vx[q], s.vy[r] - s.vy[q], s.vz[r] - s.vz[q]};
       double fa[3], fc[3];
-      if (!law.bend_forces(u1, u2, fa, fc)) continue;
+      if (!law.bend_forces(u1, u2, dv1, dv2, bend_c[k], fa, fc)) continue;
       for (int m = 0; m < 3; ++m) {
         F[m][p] += fa[m];
         F[m][r] += fc[m];

@@ -503,7 +503,10 @@ template <bool kLocal>
 void Engine::Impl::gather_kick(bool kick) {
   // Deterministic gather (fixed thread order), gravity, local damping, the
   // second half kick.
-  const double gx = sc.gravity_m_s2[0], gy = sc.gravity_m_s2[1], gz = sc.gravity_m_s2[2];
+  // Density scaling multiplies inertia, never the weight: gravity acts on
+  // the true mass, mass / density_scale.
+  const double ws = 1.0 / sc.particles.density_scale;
+  const double gx = sc.gravity_m_s2[0] * ws, gy = sc.gravity_m_s2[1] * ws, gz = sc.gravity_m_s2[2] * ws;
   const double alpha = sc.local_damping;
   const double h = 0.5 * dt;
 #pragma omp for schedule(static) nowait  // the region's end is the barrier

@@ -110,6 +110,8 @@ void Engine::set_local_damping(double alpha) {
 
 std::size_t Engine::frictional_contact_count() const { return impl_->nl.touching(); }
 
+BendStatistics Engine::bend_statistics() const { return impl_->cl.bend_statistics(impl_->b, impl_->dom); }
+
 Energies Engine::energies() const {
   const auto& m = *impl_;
   Energies e;
@@ -118,8 +120,8 @@ Energies Engine::energies() const {
         0.5 * m.b.mass[i] * (m.b.vx[i] * m.b.vx[i] + m.b.vy[i] * m.b.vy[i] + m.b.vz[i] * m.b.vz[i]);
     e.kinetic_rotational_J +=
         0.5 * m.b.inert[i] * (m.b.wx[i] * m.b.wx[i] + m.b.wy[i] * m.b.wy[i] + m.b.wz[i] * m.b.wz[i]);
-    e.potential_gravity_J -=
-        m.b.mass[i] *
+    e.potential_gravity_J -=  // the true mass: density scaling leaves the weight alone
+        m.b.mass[i] / m.sc.particles.density_scale *
         (m.sc.gravity_m_s2[0] * m.b.x[i] + m.sc.gravity_m_s2[1] * m.b.y[i] + m.sc.gravity_m_s2[2] * m.b.z[i]);
   }
   double el = 0;
@@ -315,16 +317,8 @@ Snapshot Engine::snapshot() const {
     s.chain_id[k] = m.b.chain[i];
     s.chain_index[k] = m.b.cidx[i];
   }
-  for (std::size_t q = 0; q < m.cl.ba.size(); ++q) {
-    const auto a = m.cl.ba[q], b = m.cl.bb[q], c = m.cl.bc[q];
-    double u1[3] = {m.b.x[b] - m.b.x[a], m.b.y[b] - m.b.y[a], m.b.z[b] - m.b.z[a]};
-    double u2[3] = {m.b.x[c] - m.b.x[b], m.b.y[c] - m.b.y[b], m.b.z[c] - m.b.z[b]};
-    m.dom.min_image(u1[0], u1[1]);
-    m.dom.min_image(u2[0], u2[1]);
-    s.bend_angle_deg[m.b.id[b]] =
-        std::acos(ChainLinkLaw::bend_cosine(u1, u2, ChainLinkLaw::length(u1), ChainLinkLaw::length(u2))) *
-        180.0 / kPi;
-  }
+  for (std::size_t q = 0; q < m.cl.ba.size(); ++q)
+    s.bend_angle_deg[m.b.id[m.cl.bb[q]]] = m.cl.angle(m.b, m.dom, q) * 180.0 / kPi;
   return s;
 }
 

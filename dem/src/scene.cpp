@@ -91,8 +91,12 @@ const core::Fields<LinkLaw>& link_law_fields() {
         .range(closed(0, 1));
     f.add("theta_max_deg", &L::theta_max_deg, "deg", "Bending angle below which bending is free")
         .range(closed_open(0, 180));
-    f.add("k_theta_Nm_rad", &L::k_theta_Nm_rad, "N m/rad", "Angular spring beyond theta_max (0: free)")
+    f.add("k_theta_Nm_rad", &L::k_theta_Nm_rad, "N m/rad",
+          "Stiffness of the bending stop beyond theta_max (0: bending free)")
         .range(closed(0, 1e9));
+    f.add("bend_damping_ratio", &L::bend_damping_ratio, "",
+          "Dashpot of the bending stop (fraction of critical)")
+        .range(closed(0, 1));
     return f;
   }();
   return table;
@@ -192,7 +196,8 @@ const core::Fields<ParticleInput>& particle_fields() {
         .range(kVelocity);
     f.add("density_kg_m3", &P::density_kg_m3, "kg/m^3", "Bead material density")
         .range(open_closed(0, 1e6).hint("the density (and so the mass) must be positive"));
-    f.add("density_scale", &P::density_scale, "", "Density scaling of mass and inertia (reported)")
+    f.add("density_scale", &P::density_scale, "",
+          "Density scaling: multiplies the inertia (mass and moment of inertia), not the weight")
         .range(open_closed(0, 1e12));
     f.add("fixed", &P::fixed, "", "Beads (input order) held fixed").range(at_least(0));
     f.add("overlap_tolerance_m", &P::overlap_tolerance_m, "m", "Larger initial overlaps are input errors")

@@ -159,6 +159,65 @@ TEST(DemChain, LoadedBendSettlesWhereTheAngularSpringBalancesTheLoad) {
   EXPECT_GT(lo * 180.0 / kPi, 45.0);  // the load really bends it past theta_max
 }
 
+// The stop's moment k (theta - theta_max) + c dtheta/dt, c = 2 zeta sqrt(k m
+// l^2 / 6): bead 2 of the 60-degree triplet moving normal to its bond at w
+// bends it at dtheta/dt = w / L; the force on bead 2 is the moment over L.
+double stop_force_on_end_bead(double w, double zeta) {
+  const double k = 1e-3, th = 60.0 * kPi / 180.0;
+  Scene s = bent_triplet(k);
+  s.local_damping = 0;  // the force as the law gives it
+  s.links.bend_damping_ratio = zeta;
+  s.particles.velocities_m_s = {{0, 0, 0}, {0, 0, 0}, {-w * std::sin(th), w * std::cos(th), 0}};
+  Engine e(s);
+  const auto f = e.force(2);
+  return std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+}
+
+TEST(DemChain, BendingStopDashpotAddsItsClosedFormMoment) {
+  const double k = 1e-3, L = 2 * kR + 0.5e-3, zeta = 0.5, w = 0.02;
+  const double c = 2 * zeta * std::sqrt(k * kMass * (2 * kR) * (2 * kR) / 6.0);
+  const double elastic = k * (20.0 * kPi / 180.0);
+  EXPECT_NEAR(stop_force_on_end_bead(0.0, zeta), elastic / L, 1e-9 * elastic / L);
+  EXPECT_NEAR(stop_force_on_end_bead(w, zeta), (elastic + c * w / L) / L, 1e-9 * elastic / L);
+  EXPECT_NEAR(stop_force_on_end_bead(w, 0.0), elastic / L, 1e-9 * elastic / L);
+  // Opening fast, the dashpot would outweigh the spring: a stop never pulls.
+  EXPECT_EQ(stop_force_on_end_bead(-500 * w, zeta), 0.0);
+}
+
+TEST(DemChain, DefaultBendingStopHoldsThetaMaxUnderALoadOfOneHundredKilopascalsOnABead) {
+  // Beads 0 and 1 clamped; bead 2 pulled normal to its bond by about the
+  // mean contact force of a bead at 100 kPa (sigma d^2 = 0.4 N; 0.3 N, the largest load the gravity key
+  // allows) bends the default stop (k_theta = 0.25 N m/rad) by F L / k_theta beyond theta_max.
+  Scene s;
+  s.threads = 1;
+  const double F = 0.3, L = 2 * kR + 1e-3, th0 = 41.0 * kPi / 180.0;
+  const double g = F / kMass;  // the load as a uniform field on bead 2 only: beads 0, 1 are fixed
+  s.gravity_m_s2 = {0, -g, 0};
+  s.particles.positions_m = {{-L, 0, 0}, {0, 0, 0}, {L * std::cos(th0), -L * std::sin(th0), 0}};
+  s.particles.radius_m = {kR};
+  s.particles.fixed = {0, 1};
+  s.chains.lists = {{0, 1, 2}};
+  s.local_damping = 0.3;
+  Engine e(s);
+  EXPECT_EQ(e.scene().links.k_theta_Nm_rad, 0.25);
+  e.step(50000);
+  // k (t - t_max) = F L' cos(t), L' the stretched link
+  const double k = 0.25, th_max = 40.0 * kPi / 180.0, Lnow = e.links()[1].distance_m;
+  double lo = th_max, hi = kPi / 2;
+  for (int it = 0; it < 100; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (k * (mid - th_max) - F * Lnow * std::cos(mid) < 0 ? lo : hi) = mid;
+  }
+  const double got = e.snapshot().bend_angle_deg[1];
+  EXPECT_NEAR(got, lo * 180.0 / kPi, 0.01);
+  EXPECT_LT(got, 40.0 + 1.0);  // within a degree of the limit
+  const auto st = e.bend_statistics();
+  EXPECT_EQ(st.bends, 1u);
+  EXPECT_EQ(st.fraction_beyond, 1.0);
+  EXPECT_EQ(st.fraction_beyond_2deg, 0.0);
+  EXPECT_NEAR(st.max_deg, got, 1e-9);
+}
+
 TEST(DemChain, BendingBelowThetaMaxIsFree) {
   Engine e(bent_triplet(0.0));
   e.step(20000);

@@ -50,6 +50,21 @@ TEST(DemPhysics, RestingBeadCarriesItsWeightWithOverlapMgOverKn) {
   EXPECT_NEAR(c[0].overlap_m, mg / 2e5, 1e-5 * mg / 2e5);
 }
 
+TEST(DemPhysics, DensityScalingMultipliesInertiaButLeavesTheWeight) {
+  // 100x density scaling: the bead is 100x heavier to accelerate, but still
+  // weighs m g, so it rests on the same overlap and loads the floor by m g.
+  Scene s = one_bead({0, 0, kR});
+  s.particles.density_scale = 100.0;
+  Engine e(s);
+  EXPECT_NEAR(e.info().min_mass_kg, 100 * kMass, 1e-12 * kMass);  // the inertia is scaled
+  e.step(20000);
+  const double mg = kMass * 9.81;
+  EXPECT_NEAR(e.group_state(0).force_N[2], -mg, 1e-6 * mg);
+  EXPECT_NEAR(kR - e.position(0)[2], mg / s.wall_contact.kn_N_m, 1e-5 * mg / s.wall_contact.kn_N_m);
+  // The potential energy is that of the true mass.
+  EXPECT_NEAR(e.energies().potential_gravity_J, mg * e.position(0)[2], 1e-9 * mg * kR);
+}
+
 double head_on_restitution(double e_set) {
   Scene s;
   s.threads = 1;

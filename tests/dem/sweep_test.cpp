@@ -421,6 +421,7 @@ TEST(DemSweepCli, SweepsATinyMatrixResumesACheckpointAndSkipsFinishedRuns) {
       " --threads 1 --set preparation.taps=0 --set preparation.pour_min_s=0.02 --set "
       "particles.density_scale=100"
       " --set shear.speed_m_s=0.002 --set shear.target_strain=0.06 --set output.snapshot_every_strain=0"
+      " --set preparation.pour_max_s=20"
       " --set output.contacts=false --set output.checkpoint_every_wall_s=0";
   const SweepCase n1 = sweep_case(dir, 1, 30), n4 = sweep_case(dir, 4, 30);
   core::ensure_dir(dir);

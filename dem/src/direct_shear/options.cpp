@@ -113,6 +113,9 @@ const Fields<DirectShearShear>& shear_fields() {
     f.add("target_displacement_m", &H::target_displacement_m, "m",
           "Stop at this shear displacement when > 0 (then target_strain is ignored)")
         .range(closed(0, 100));
+    f.add("ramp_strain", &H::ramp_strain, "",
+          "Shear strain over which the lower half's speed ramps linearly from 0 (0: full speed at once)")
+        .range(closed_open(0, 1));
     f.add("local_damping", &H::local_damping, "", "Local damping while shearing").range(closed_open(0, 1));
     f.add("servo_gain_fraction", &H::servo_gain_fraction, "",
           "Servo gain as a fraction of the explicit bound 1/(k_n n_c dt)")
@@ -158,7 +161,8 @@ const Fields<DirectShearParticles>& particles_fields() {
     Fields<Q> f;
     f.add("density_kg_m3", &Q::density_kg_m3, "kg/m^3", "Bead density (nickel-coated brass)")
         .range(open_closed(0, 1e6).hint("the density must be positive"));
-    f.add("density_scale", &Q::density_scale, "", "Multiplies mass and inertia (density scaling)")
+    f.add("density_scale", &Q::density_scale, "",
+          "Density scaling: multiplies the inertia (mass and moment of inertia), not the weight")
         .range(open_closed(0, 1e12));
     return f;
   }();
@@ -207,6 +211,8 @@ void cross_checks(const DirectShearOptions& o, const std::string& p, Violations&
                 false, "0 = use target_strain; must stay below the box length");
   v.check(o.target_displacement() < o.box.length_m, p + ".shear.target_strain", o.shear.target_strain,
           "below 1 (the halves must still overlap at the end)");
+  v.check(o.shear.ramp_strain * o.box.length_m < o.target_displacement(), p + ".shear.ramp_strain",
+          o.shear.ramp_strain, "below the target strain (the ramp must end before shearing does)");
   v.collect([&] { validate_same_contact_model(p, o.contact, o.wall_contact); });
   if (o.sample.beads_per_chain > 1)
     v.check_range(p + ".links.gap_max_m", o.links.gap_max_m, 0.0, d, true, true,

@@ -68,8 +68,10 @@ std::vector<double> ShearRig::shear_row(const Protocol& p, const ForceMeans& m) 
   const double n = std::max<std::int64_t>(1, m.n);
   const double delta = shear_disp(p), h = height(), A = contact_area(delta);
   const double fu = m.fu / n, fl = m.fl / n, fpx = m.fpx / n, fpz = m.fpz / n;
-  const double sigma = fpz / area_;
-  const double tau = 0.5 * (fu + fpx - fl) / A;
+  // tau and sigma over the same (current) shear-plane area, so eta =
+  // F_x / F_z; the servo's nominal stress F_z / (L W) is its own column.
+  const double fx = 0.5 * (fu + fpx - fl);
+  const double sigma = fpz / A, tau = fx / A;
   const auto en = e_.energies();
   const double ke = en.kinetic_translational_J + en.kinetic_rotational_J;
   row[cStep] = static_cast<double>(e_.step_count());
@@ -78,7 +80,8 @@ std::vector<double> ShearRig::shear_row(const Protocol& p, const ForceMeans& m) 
   row[cDelta] = delta;
   row[cTau] = tau;
   row[cSigma] = sigma;
-  row[cEta] = sigma > 0 ? tau / sigma : std::numeric_limits<double>::quiet_NaN();
+  row[cSigmaNominal] = fpz / area_;
+  row[cEta] = fpz > 0 ? fx / fpz : std::numeric_limits<double>::quiet_NaN();
   row[cDil] = std::numeric_limits<double>::quiet_NaN();  // filled at the end (centred window)
   row[cEv] = (h - p.h0) / p.h0;
   row[cPhi] = packing(h);
@@ -92,6 +95,10 @@ std::vector<double> ShearRig::shear_row(const Protocol& p, const ForceMeans& m) 
   row[cFl] = fl;
   row[cFpx] = fpx;
   row[cFpz] = fpz;
+  const auto bs = e_.bend_statistics();
+  row[cBendOver] = bs.fraction_beyond;
+  row[cBendOver2] = bs.fraction_beyond_2deg;
+  row[cBendMax] = bs.max_deg;
   row[cSmin] = m.smin;
   row[cSmax] = m.smax;
   row[cEsc] = static_cast<double>(escaped());
@@ -144,25 +151,41 @@ void ShearRig::start_shear(Protocol& p) {
   p.sigma0 = platen_stress();
   p.x0 = e_.group_state(lower_).displacement_m[0];
   p.shear_start_step = e_.step_count();
-  const double steps = o_.target_displacement() / (o_.shear.speed_m_s * dt_);
-  p.shear_end_step = p.shear_start_step + std::max<std::int64_t>(1, std::llround(steps));
+  p.shear_end_step = p.shear_start_step + std::max<std::int64_t>(1, steps_to(o_.target_displacement()));
   e_.set_local_damping(o_.shear.local_damping);
-  e_.set_group_motion(lower_, {o_.shear.speed_m_s, 0, 0});
   p.stage = kShear;
   p.stage_start_step = e_.step_count();
+  drive(p);
+}
+
+std::int64_t ShearRig::steps_to(double delta) const {
+  const double v = o_.shear.speed_m_s, tr = ramp_s_;
+  const double t = delta < 0.5 * v * tr ? std::sqrt(2 * tr * delta / v) : delta / v + 0.5 * tr;
+  return std::llround(t / dt_);
+}
+
+void ShearRig::drive(const Protocol& p) {
+  const double v = o_.shear.speed_m_s;
+  const double t = (static_cast<double>(e_.step_count() - p.shear_start_step) + 0.5) * dt_;
+  if (t > ramp_s_) {  // past the ramp: full speed, set once
+    if (!at_speed_) e_.set_group_motion(lower_, {v, 0, 0});
+    at_speed_ = true;
+    return;
+  }
+  e_.set_group_motion(lower_, {v * t / ramp_s_, 0, 0});
 }
 
 std::int64_t ShearRig::row_step(const Protocol& p, std::int64_t k) const {
-  const double per = std::max(1.0, o_.output.series_every_strain * G_.L / (o_.shear.speed_m_s * dt_));
-  return std::min<std::int64_t>(p.shear_end_step,
-                                p.shear_start_step + std::llround(static_cast<double>(k) * per));
+  // At least one step per row (a row averages the forces over its steps).
+  const std::int64_t s = std::max(k, steps_to(static_cast<double>(k) * o_.output.series_every_strain * G_.L));
+  return std::min<std::int64_t>(p.shear_end_step, p.shear_start_step + s);
 }
 
 std::int64_t ShearRig::snapshot_step(const Protocol& p, std::int64_t k) const {
   if (o_.output.snapshot_every_strain <= 0) return k == 0 ? p.shear_start_step : p.shear_end_step;
-  const double per = std::max(1.0, o_.output.snapshot_every_strain * G_.L / (o_.shear.speed_m_s * dt_));
-  return std::min<std::int64_t>(p.shear_end_step,
-                                p.shear_start_step + std::llround(static_cast<double>(k) * per));
+  const std::int64_t s =
+      std::max(k, steps_to(static_cast<double>(k) * o_.output.snapshot_every_strain * G_.L));
+  return std::min<std::int64_t>(p.shear_end_step, p.shear_start_step + s);
 }
 
 std::vector<std::uint8_t> ShearRig::region_mask(double delta) const {

@@ -28,6 +28,7 @@ class ShearRig {
     area_ = G_.L * G_.W;
     dt_ = e.info().dt_s;
     d_ = 2 * G_.r;
+    ramp_s_ = 2 * o.shear.ramp_strain * G_.L / o.shear.speed_m_s;
   }
 
   const Geometry& geo() const { return G_; }
@@ -72,6 +73,14 @@ class ShearRig {
 
   void start_shear(Protocol& p);
 
+  /// Steps from the start of shearing until the lower half has moved delta,
+  /// with the speed ramp: delta = v t^2 / (2 t_r) during the ramp, v (t -
+  /// t_r / 2) after it.
+  std::int64_t steps_to(double delta) const;
+  /// Sets the lower half's speed for the step about to run (the ramp's
+  /// value at the step's midpoint, so the displacement is exact).
+  void drive(const Protocol& p);
+
   /// Step at which shear row k (k = 0 at the start) is due.
   std::int64_t row_step(const Protocol& p, std::int64_t k) const;
   std::int64_t snapshot_step(const Protocol& p, std::int64_t k) const;
@@ -87,6 +96,8 @@ class ShearRig {
   Geometry G_;
   int lower_, upper_, platen_;
   double beads_volume_ = 0, area_ = 0, dt_ = 0, d_ = 0;
+  double ramp_s_ = 0;      ///< duration of the speed ramp t_r
+  bool at_speed_ = false;  ///< the ramp is over and the full speed set
   std::size_t links_ = 0;
 };
 

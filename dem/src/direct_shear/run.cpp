@@ -23,6 +23,9 @@ using namespace ds;
 
 namespace {
 constexpr const char* kP = "direct_shear";
+/// k_theta / (sigma_n d^3) at which the quick scene's N = 12 chains kept
+/// fewer than 1 % of bends beyond theta_max + 2 deg at 100 kPa.
+constexpr double kBendStopRatio = 300.0;
 }  // namespace
 
 DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& config, const RunOptions& opt,
@@ -110,6 +113,14 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
                        ".partial'");
       }
   };
+  // The bending stop holds theta_max within 2 deg only while it is stiff
+  // against the load: k_theta >= 300 sigma_n d^3 (docs/dem.md).
+  const double d = 2 * P.geo().r, k_need = kBendStopRatio * o.shear.normal_stress_Pa * d * d * d;
+  if (!sum.run.resumed && e.info().bends > 0 && o.links.k_theta_Nm_rad < k_need)
+    warn("links.k_theta_Nm_rad = " + std::to_string(o.links.k_theta_Nm_rad) + " N m/rad is below " +
+         std::to_string(k_need) +
+         " = 300 sigma_n d^3: bends will pass theta_max by more than 2 degrees "
+         "(see the series' bend columns); raise links.k_theta_Nm_rad");
   const double I_nominal = P.inertial_number(o.shear.normal_stress_Pa);
   if (!sum.run.resumed && I_nominal > 1e-3)
     warn("inertial number " + std::to_string(I_nominal) +
@@ -210,6 +221,7 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
       const std::int64_t next_snap = P.snapshot_step(p, p.snapshots);
       const std::int64_t target = std::min({next_row, next_snap, p.shear_end_step, s + pr.check_every_steps});
       for (std::int64_t k = s; k < target; ++k) {
+        P.drive(p);
         e.step(1);
         P.sample_forces(means);
       }
@@ -221,7 +233,7 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
         rf.file().append_rows("/direct_shear/raw", row, cCount);
         ++p.rows;
         check_row(row);
-        const double err = std::abs(row[cSigma] - o.shear.normal_stress_Pa) / o.shear.normal_stress_Pa;
+        const double err = std::abs(row[cSigmaNominal] - o.shear.normal_stress_Pa) / o.shear.normal_stress_Pa;
         if (row[cGamma] >= o.output.series_every_strain * 0.999)
           p.max_stress_error = std::max(p.max_stress_error, err);
         p.max_inertial = std::max(p.max_inertial, row[cI]);

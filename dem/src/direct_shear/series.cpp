@@ -17,6 +17,7 @@ const std::vector<std::string>& direct_shear_columns() {
                                           "shear_displacement_m",
                                           "shear_stress_Pa",
                                           "normal_stress_Pa",
+                                          "nominal_normal_stress_Pa",
                                           "stress_ratio",
                                           "dilatancy",
                                           "volumetric_strain",
@@ -33,7 +34,10 @@ const std::vector<std::string>& direct_shear_columns() {
                                           "platen_fz_N",
                                           "normal_stress_min_Pa",
                                           "normal_stress_max_Pa",
-                                          "escaped"};
+                                          "escaped",
+                                          "bends_beyond_max_fraction",
+                                          "bends_beyond_max_2deg_fraction",
+                                          "bend_max_deg"};
   return c;
 }
 
@@ -73,8 +77,8 @@ namespace {
 /// Unit of a series column, from the unit suffix of its name ("1": a
 /// dimensionless ratio or count per bead).
 std::string column_unit(const std::string& name) {
-  static const std::pair<const char*, const char*> suffixes[] = {{"_m2", "m^2"}, {"_Pa", "Pa"}, {"_N", "N"},
-                                                                 {"_J", "J"},    {"_m", "m"},   {"_s", "s"}};
+  static const std::pair<const char*, const char*> suffixes[] = {
+      {"_m2", "m^2"}, {"_Pa", "Pa"}, {"_N", "N"}, {"_J", "J"}, {"_m", "m"}, {"_s", "s"}, {"_deg", "deg"}};
   for (const auto& [suffix, unit] : suffixes) {
     const std::string sfx = suffix;
     if (name.size() > sfx.size() && name.compare(name.size() - sfx.size(), sfx.size(), sfx) == 0) return unit;
@@ -146,10 +150,19 @@ void write_static_attrs(core::H5File& f, const DirectShearOptions& o, const Geom
   f.set_attr(g, "shear_speed_m_s", o.shear.speed_m_s);
   f.set_attr(g, "target_displacement_m", o.target_displacement());
   f.set_attr(g, "shear_strain_definition", "shear displacement of the lower half / box_length_m");
-  f.set_attr(
-      g, "shear_stress_definition",
-      "(F_upper_x + F_platen_x - F_lower_x) / 2 / ((L - delta) W), forces the beads exert on the walls, "
-      "means over each output interval");
+  f.set_attr(g, "shear_stress_definition",
+             "F_x / A with F_x = (F_upper_x + F_platen_x - F_lower_x) / 2 and A = (L - delta) W the current "
+             "shear-plane area; forces the beads exert on the walls, means over each output interval");
+  f.set_attr(g, "normal_stress_definition",
+             "F_z / A: the platen force over the same current shear-plane area as the shear stress");
+  f.set_attr(g, "nominal_normal_stress_definition",
+             "F_z / (L W): the platen force over the full box area, the stress the servo holds");
+  f.set_attr(g, "stress_ratio_definition",
+             "shear_stress_Pa / normal_stress_Pa = F_x / F_z (both over the same area)");
+  f.set_attr(g, "bend_statistics_definition",
+             "over all bends (consecutive bead triples of a chain): fraction with angle > "
+             "links.theta_max_deg, fraction with angle > theta_max_deg + 2, largest angle (deg), "
+             "at the row's step");
   f.set_attr(g, "dilatancy_definition",
              "d(platen_height)/d(shear_displacement), least-squares slope over a centred window");
   f.set_attr(g, "dilatancy_window_strain", o.shear.dilatancy_window_strain);

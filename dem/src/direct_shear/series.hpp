@@ -18,6 +18,7 @@ enum Col : int {
   cDelta,
   cTau,
   cSigma,
+  cSigmaNominal,
   cEta,
   cDil,
   cEv,
@@ -35,6 +36,9 @@ enum Col : int {
   cSmin,
   cSmax,
   cEsc,
+  cBendOver,
+  cBendOver2,
+  cBendMax,
   cCount
 };
 

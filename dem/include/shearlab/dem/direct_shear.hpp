@@ -18,10 +18,12 @@
 //
 // Definitions (also in docs/dem.md): shear displacement delta = lower-half
 // x displacement since shearing began; shear strain gamma = delta / L;
-// shear stress tau = (F_upper,x + F_platen,x - F_lower,x) / (2 (L - delta) W),
+// shear stress tau = F_x / A with F_x = (F_upper,x + F_platen,x - F_lower,x) / 2,
 // the mean of the horizontal forces the beads exert on the held and the
-// moved halves over the current contact area; normal stress sigma = platen
-// force / (L W); stress ratio eta = tau / sigma; volumetric strain
+// moved halves, over the current contact area A = (L - delta) W; normal
+// stress sigma = F_z / A, the platen force over the same area (the servo
+// holds the nominal F_z / (L W)); stress ratio eta = tau / sigma = F_x / F_z;
+// volumetric strain
 // eps_v = (h - h0) / h0 (> 0 dilation) from the platen height h; dilatancy
 // dh/d(delta) by a least-squares slope over a centred window; inertial
 // number I = (v / h_r) d sqrt(rho / sigma), h_r the deformation-region
@@ -122,6 +124,12 @@ struct DirectShearShear {
   /// ... or at this shear displacement, m, when > 0 (then target_strain is
   /// ignored).
   double target_displacement_m = 0.0;
+  /// The lower half's speed ramps linearly from 0 to speed_m_s while it
+  /// covers this shear strain (the ramp takes twice as long as at full
+  /// speed), so the servo follows the onset of dilation instead of a speed
+  /// step; in [0, 1), below the target; 0 = full speed at once. Rows and
+  /// snapshots stay at the same shear strains.
+  double ramp_strain = 0.005;
   /// Local damping alpha while shearing, in [0, 1) (0: the contact dashpots
   /// only).
   double local_damping = 0.0;
@@ -159,7 +167,8 @@ struct DirectShearOutput {
 struct DirectShearParticles {
   /// Bead density, kg/m^3 (> 0; nickel-coated brass).
   double density_kg_m3 = 8500.0;
-  /// Multiplies mass and inertia (density scaling), > 0.
+  /// Density scaling, > 0: multiplies the inertia, never the weight (as the
+  /// engine's particles.density_scale).
   double density_scale = 1.0;
 };
 

@@ -89,6 +89,14 @@ struct StageTimes {
   double integrate = 0, neighbor = 0, pair = 0, wall = 0, link = 0, gather = 0;
 };
 
+/// Bend angles now (ChainLinks): the bending stop's check.
+struct BendStatistics {
+  std::size_t bends = 0;
+  double fraction_beyond = 0;       ///< share of bends with angle > links.theta_max_deg
+  double fraction_beyond_2deg = 0;  ///< share with angle > theta_max_deg + 2
+  double max_deg = 0;               ///< largest bend angle, deg
+};
+
 struct EngineInfo {
   std::size_t beads = 0, chains = 0, links = 0, bends = 0, walls = 0, groups = 0;
   double dt_s = 0;
@@ -155,6 +163,7 @@ class Engine {
   Snapshot snapshot() const;
   /// Number of touching bead-bead frictional contacts.
   std::size_t frictional_contact_count() const;
+  BendStatistics bend_statistics() const;
   StageTimes stage_times() const;
   std::int64_t rebuild_count() const;
 

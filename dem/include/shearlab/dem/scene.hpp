@@ -81,8 +81,8 @@ struct ContactLaw {
 /// beyond, a tensile spring k_link with damping; below d the beads touch and
 /// the compressive normal force (k_n and damping of `contact`, no friction) is
 /// booked as a link force. Bending between consecutive bond vectors is free up
-/// to theta_max and resisted beyond by an angular spring k_theta (three-body
-/// forces).
+/// to theta_max and resisted beyond by a stiff, damped stop (three-body
+/// forces on positions only; docs/dem.md, "Links and bends").
 struct LinkLaw {
   /// Free extension beyond touching, m, >= 0 (the paper's links: 1 mm).
   double gap_max_m = 1.0e-3;
@@ -94,8 +94,15 @@ struct LinkLaw {
   /// Bending angle (between consecutive bond vectors) below which bending is
   /// free, degrees, in [0, 180).
   double theta_max_deg = 40.0;
-  /// Angular spring beyond theta_max, N m/rad, >= 0 (0: bending free).
-  double k_theta_Nm_rad = 1.0e-3;
+  /// Stiffness of the bending stop beyond theta_max, N m/rad, >= 0 (0:
+  /// bending free). The default holds the 40 deg limit (fewer than 1 % of
+  /// bends beyond 42 deg) up to about 100 kPa with 2 mm beads: the rule is
+  /// k_theta >= 300 sigma_n d^3 (docs/dem.md, "Links and bends"). With k_n =
+  /// 1e5 N/m it sets the stable time step (1.37x more steps than k_n alone).
+  double k_theta_Nm_rad = 0.25;
+  /// Dashpot of the stop as a fraction of its critical value (ChainLinkLaw::
+  /// bend_dashpot), in [0, 1].
+  double bend_damping_ratio = 0.5;
 };
 
 enum class WallType { Plane, Rect };
@@ -166,8 +173,10 @@ struct ParticleInput {
   Vec3 initial_velocity_m_s{0, 0, 0};
   /// Bead material density, kg/m^3, > 0 (nickel-coated brass: 8500).
   double density_kg_m3 = 8500.0;
-  /// Density scaling factor (> 0) applied to mass and inertia; reported,
-  /// since it changes inertia (and the inertial number).
+  /// Density scaling factor (> 0): multiplies the inertia (mass and moment
+  /// of inertia, so the stable time step grows by its root) but not the
+  /// weight, which gravity computes from the true mass; reported, since it
+  /// changes the inertial number.
   double density_scale = 1.0;
   /// Beads (input order) held fixed: never move, take any force (clamps,
   /// anchors). Their velocities are set to zero.

@@ -1,7 +1,7 @@
 // shearlab dem sweep: the paper's matrix of direct shear tests and its
 // figures (docs/dem.md, "Sweep").
 //   shearlab dem sweep BASE.json -o DIR [--N 1,4,8,10,12,24] [--sigma-kpa 30,60,100]
-//                      [--set key=value ...] [--threads T] [--force] [-q]
+//                      [--seeds K] [--set key=value ...] [--threads T] [--force] [-q]
 //   shearlab dem sweep --plot-only -o DIR
 #include <cstdio>
 #include <memory>
@@ -21,6 +21,7 @@ struct SweepArgs {
   std::string output;
   std::vector<int> beads_per_chain = dem::SweepOptions{}.beads_per_chain;
   std::vector<double> normal_stress_kPa = dem::SweepOptions{}.normal_stress_kPa;
+  int seeds = dem::SweepOptions{}.seeds;
   std::vector<std::string> sets;
   double hardening_from_strain = dem::SweepOptions{}.hardening_from_strain;
   int threads = 0;
@@ -31,7 +32,8 @@ struct SweepArgs {
 };
 
 void print_outputs(const dem::SweepOutputs& o) {
-  std::printf("%s\n%s\n%s\n", o.strain_png.c_str(), o.dilatancy_png.c_str(), o.summary_csv.c_str());
+  std::printf("%s\n%s\n%s\n%s\n", o.strain_png.c_str(), o.dilatancy_png.c_str(), o.summary_csv.c_str(),
+              o.ensemble_csv.c_str());
 }
 
 }  // namespace
@@ -54,6 +56,11 @@ void register_dem_sweep(CLI::App* dem_cmd) {
       ->capture_default_str();
   cmd->add_option("--sigma-kpa", a->normal_stress_kPa, "Normal stresses in kPa, comma-separated")
       ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option(
+         "--seeds", a->seeds,
+         "Runs per (N, sigma), each with another grown sample (sample.seed + k - 1); the figures draw "
+         "their mean with a +-1 std band, ensemble.csv their mean and std")
       ->capture_default_str();
   cmd->add_option("--set", a->sets,
                   "Override a key of BASE for every run, e.g. --set direct_shear.shear.speed_m_s=0.005 (the "
@@ -91,6 +98,7 @@ void register_dem_sweep(CLI::App* dem_cmd) {
     dem::SweepOptions o;
     o.beads_per_chain = a->beads_per_chain;
     o.normal_stress_kPa = a->normal_stress_kPa;
+    o.seeds = a->seeds;
     o.output_dir = a->output;
     o.force = a->force;
     o.progress = !a->quiet;

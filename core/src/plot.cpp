@@ -780,6 +780,35 @@ void Figure::line(const std::vector<double>& x, const std::vector<double>& y, Rg
   });
 }
 
+void Figure::band(const std::vector<double>& x, const std::vector<double>& lo, const std::vector<double>& hi,
+                  Rgb colour, double alpha) {
+  // Each run of finite points is one polygon: along hi, back along lo.
+  std::vector<std::vector<PLFLT>> xs(1), ys(1);
+  std::vector<std::vector<PLFLT>> los(1);
+  const std::size_t n = std::min({x.size(), lo.size(), hi.size()});
+  for (std::size_t k = 0; k < n; ++k) {
+    if (std::isfinite(x[k]) && std::isfinite(lo[k]) && std::isfinite(hi[k])) {
+      xs.back().push_back(x[k]);
+      ys.back().push_back(hi[k]);
+      los.back().push_back(lo[k]);
+    } else if (!xs.back().empty()) {
+      xs.emplace_back();
+      ys.emplace_back();
+      los.emplace_back();
+    }
+  }
+  for (std::size_t r = 0; r < xs.size(); ++r)
+    for (std::size_t k = xs[r].size(); k-- > 0;) {
+      xs[r].push_back(xs[r][k]);
+      ys[r].push_back(los[r][k]);
+    }
+  impl_->layers.push_back([xs, ys, colour, alpha](Painter& p) {
+    p.colour(colour, alpha);
+    for (std::size_t r = 0; r < xs.size(); ++r)
+      if (xs[r].size() >= 4) p.pls.fill(PLINT(xs[r].size()), xs[r].data(), ys[r].data());
+  });
+}
+
 void Figure::colorbar(const ColourScale& scale, const std::string& label) {
   impl_->has_bar = true;
   impl_->bar = {scale, label};

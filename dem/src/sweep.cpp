@@ -100,6 +100,7 @@ SweepRow row_from_series(const SweepCase& c, const Series& s, double hardening_f
   SweepRow r;
   r.beads_per_chain = c.beads_per_chain;
   r.normal_stress_kPa = c.normal_stress_kPa;
+  r.seed = c.seed;
   r.beads = kNaN;
   r.wall_s = kNaN;
   r.packing_fraction = s.packing.empty() ? kNaN : s.packing.front();
@@ -114,9 +115,13 @@ SweepRow row_from_series(const SweepCase& c, const Series& s, double hardening_f
     r.final_stress_ratio = s.eta[k];
   }
   r.hardening = r.final_stress_ratio - interpolate_at(s.strain, s.eta, hardening_from_strain);
-  r.final_dilatancy = kNaN;
+  r.stress_ratio_at_0_2 = interpolate_at(s.strain, s.eta, 0.2);
+  r.final_dilatancy = r.max_dilatancy = kNaN;
   for (double d : s.dilatancy)
-    if (std::isfinite(d)) r.final_dilatancy = d;
+    if (std::isfinite(d)) {
+      r.final_dilatancy = d;
+      if (!(d <= r.max_dilatancy)) r.max_dilatancy = d;
+    }
   r.max_inertial_number = kNaN;
   for (double i : s.inertial)
     if (std::isfinite(i) && !(i <= r.max_inertial_number)) r.max_inertial_number = i;
@@ -139,6 +144,7 @@ void write_case_summary(const SweepCase& c, const DirectShearSummary& s) {
   core::Json j;
   j["beads_per_chain"] = c.beads_per_chain;
   j["normal_stress_kPa"] = c.normal_stress_kPa;
+  j["seed"] = c.seed;
   j["beads"] = s.beads;
   j["packing_fraction"] = s.packing_fraction;
   j["height_m"] = s.height_m;
@@ -169,8 +175,39 @@ std::pair<double, double> padded_range(const std::vector<const std::vector<doubl
 
 struct Panel {
   int beads_per_chain;
-  std::vector<std::size_t> cases;  // indices into the case list, by sigma
+  /// Indices into the case list: one group per sigma (ascending), the
+  /// seeds of that (N, sigma) in each.
+  std::vector<std::vector<std::size_t>> groups;
 };
+
+/// The mean curve of a group's seeds and its std, row by row over the rows
+/// all of them have (the rows sit at the same strains): x and eta means,
+/// eta's sample std (NaN for one seed).
+struct MeanCurve {
+  std::vector<double> x, eta, eta_std;
+};
+
+MeanCurve mean_curve(const std::vector<Series>& series, const std::vector<std::size_t>& group,
+                     std::vector<double> Series::*x_of) {
+  std::size_t rows = std::numeric_limits<std::size_t>::max();
+  for (std::size_t k : group) rows = std::min({rows, series[k].eta.size(), (series[k].*x_of).size()});
+  MeanCurve m;
+  for (std::size_t i = 0; i < rows; ++i) {
+    std::vector<double> xs, es;
+    for (std::size_t k : group) {
+      xs.push_back((series[k].*x_of)[i]);
+      es.push_back(series[k].eta[i]);
+    }
+    // A row is drawn only where every seed has it (no mean of a subset).
+    const bool all = std::all_of(xs.begin(), xs.end(), [](double v) { return std::isfinite(v); }) &&
+                     std::all_of(es.begin(), es.end(), [](double v) { return std::isfinite(v); });
+    const auto ms = mean_and_std(es);
+    m.x.push_back(all ? mean_and_std(xs).first : kNaN);
+    m.eta.push_back(all ? ms.first : kNaN);
+    m.eta_std.push_back(all ? ms.second : kNaN);
+  }
+  return m;
+}
 
 // Grid of panels: one row up to 3, 2 x 2 for 4 (as the paper's Figs. 2-3),
 // else 3 per row.
@@ -180,10 +217,12 @@ int grid_columns(std::size_t panels) {
 }
 
 // One figure: a panel per N (PLplot subpages), x from x_of, y = eta, a
-// coloured line per sigma. The axis ranges are shared by all panels.
+// coloured line per sigma; with several seeds the line is their mean, with
+// a +-1 std band of eta when band is set. The axis ranges are shared by
+// all panels.
 void draw_figure(const std::vector<SweepCase>& cases, const std::vector<Series>& series,
                  const std::vector<Panel>& panels, const std::vector<double>& stresses,
-                 std::vector<double> Series::*x_of, std::pair<double, double> x_range,
+                 std::vector<double> Series::*x_of, bool band, std::pair<double, double> x_range,
                  std::pair<double, double> y_range, const std::string& xlabel, const std::string& output) {
   std::vector<core::Figure> figures;
   for (const Panel& p : panels) {
@@ -192,13 +231,28 @@ void draw_figure(const std::vector<SweepCase>& cases, const std::vector<Series>&
     fig.title("N = " + std::to_string(p.beads_per_chain));
     fig.axes(xlabel, "stress ratio η = τ/σ#dn#u", 1.0, true);
     std::vector<core::Figure::LegendEntry> legend = {{{0, 0, 0}, "σ#dn#u", core::Figure::LegendKind::Text}};
-    for (std::size_t k : p.cases) {
+    for (const auto& group : p.groups) {
+      const SweepCase& c = cases[group.front()];
       const auto rank = static_cast<std::size_t>(
-          std::find(stresses.begin(), stresses.end(), cases[k].normal_stress_kPa) - stresses.begin());
+          std::find(stresses.begin(), stresses.end(), c.normal_stress_kPa) - stresses.begin());
       const core::Rgb colour = kPalette[rank % (sizeof kPalette / sizeof kPalette[0])];
-      fig.line(series[k].*x_of, series[k].eta, colour, 2.0);
-      legend.push_back(
-          {colour, format_kpa(cases[k].normal_stress_kPa) + " kPa", core::Figure::LegendKind::Line});
+      std::string label = format_kpa(c.normal_stress_kPa) + " kPa";
+      if (group.size() == 1) {
+        fig.line(series[group.front()].*x_of, series[group.front()].eta, colour, 2.0);
+      } else {
+        const MeanCurve m = mean_curve(series, group, x_of);
+        if (band) {
+          std::vector<double> lo(m.eta.size()), hi(m.eta.size());
+          for (std::size_t i = 0; i < m.eta.size(); ++i) {
+            lo[i] = m.eta[i] - m.eta_std[i];
+            hi[i] = m.eta[i] + m.eta_std[i];
+          }
+          fig.band(m.x, lo, hi, colour, 0.25);
+        }
+        fig.line(m.x, m.eta, colour, 2.0);
+        label += ", mean of " + std::to_string(group.size()) + (band ? " ± 1 std" : "");
+      }
+      legend.push_back({colour, label, core::Figure::LegendKind::Line});
     }
     fig.legend(legend);
     figures.push_back(std::move(fig));
@@ -245,6 +299,7 @@ const core::Fields<SweepOptions>& sweep_fields() {
           "Normal stresses (as direct_shear.shear, in kPa)")
         .range(core::open_closed(0, 1e6))
         .label("--sigma-kpa");
+    f.add("seeds", &O::seeds, "", "Seeds per (N, sigma)").range(core::closed(1, 1000)).label("--seeds");
     f.add("output_dir", &O::output_dir, "", "Output folder");
     f.add("force", &O::force, "", "Rerun every case");
     f.add("progress", &O::progress, "", "Progress lines on stderr");
@@ -276,15 +331,17 @@ std::string format_kpa(double kpa) {
   return format_double(kpa);
 }
 
-std::string sweep_stem(int beads_per_chain, double normal_stress_kPa) {
-  return "N" + std::to_string(beads_per_chain) + "_" + format_kpa(normal_stress_kPa) + "kPa";
+std::string sweep_stem(int beads_per_chain, double normal_stress_kPa, int seed) {
+  return "N" + std::to_string(beads_per_chain) + "_" + format_kpa(normal_stress_kPa) + "kPa" +
+         (seed > 1 ? "_s" + std::to_string(seed) : "");
 }
 
-SweepCase sweep_case(const std::string& dir, int beads_per_chain, double normal_stress_kPa) {
+SweepCase sweep_case(const std::string& dir, int beads_per_chain, double normal_stress_kPa, int seed) {
   SweepCase c;
   c.beads_per_chain = beads_per_chain;
   c.normal_stress_kPa = normal_stress_kPa;
-  c.stem = sweep_stem(beads_per_chain, normal_stress_kPa);
+  c.seed = seed;
+  c.stem = sweep_stem(beads_per_chain, normal_stress_kPa, seed);
   const std::string base = (fs::path(dir) / c.stem).string();
   c.h5_path = base + ".h5";
   c.csv_path = base + ".csv";
@@ -295,7 +352,8 @@ SweepCase sweep_case(const std::string& dir, int beads_per_chain, double normal_
 std::vector<SweepCase> sweep_cases(const SweepOptions& o) {
   std::vector<SweepCase> out;
   for (int n : unique_in_order(o.beads_per_chain))
-    for (double s : unique_in_order(o.normal_stress_kPa)) out.push_back(sweep_case(o.output_dir, n, s));
+    for (double s : unique_in_order(o.normal_stress_kPa))
+      for (int k = 1; k <= o.seeds; ++k) out.push_back(sweep_case(o.output_dir, n, s, k));
   return out;
 }
 
@@ -309,7 +367,7 @@ SweepCaseState sweep_case_state(const SweepCase& c, bool force) {
 std::vector<SweepCase> find_sweep_cases(const std::string& dir) {
   std::vector<SweepCase> out;
   if (!core::is_directory(dir)) return out;
-  static const std::regex stem(R"(N([0-9]+)_([0-9]+(\.[0-9]+)?)kPa\.csv)");
+  static const std::regex stem(R"(N([0-9]+)_([0-9]+(\.[0-9]+)?)kPa(_s([0-9]+))?\.csv)");
   for (const auto& e : fs::directory_iterator(dir)) {
     if (!e.is_regular_file()) continue;
     const std::string name = e.path().filename().string();
@@ -317,16 +375,18 @@ std::vector<SweepCase> find_sweep_cases(const std::string& dir) {
     if (!std::regex_match(name, m, stem)) continue;
     const long n = std::stol(m[1].str());
     const double s = std::stod(m[2].str());
+    const long k = m[5].matched && m[5].length() < 6 ? std::stol(m[5].str()) : 1;
     if (n < 1 || n > std::numeric_limits<int>::max() || !(s > 0)) continue;
-    SweepCase c = sweep_case(dir, static_cast<int>(n), s);
+    SweepCase c = sweep_case(dir, static_cast<int>(n), s, static_cast<int>(k));
     // "N01_30.0kPa.csv" parses but is not the stem we would write: skip it
     // rather than read a file under another name.
     if (c.stem + ".csv" != name) continue;
     out.push_back(c);
   }
   std::sort(out.begin(), out.end(), [](const SweepCase& a, const SweepCase& b) {
-    return a.beads_per_chain != b.beads_per_chain ? a.beads_per_chain < b.beads_per_chain
-                                                  : a.normal_stress_kPa < b.normal_stress_kPa;
+    if (a.beads_per_chain != b.beads_per_chain) return a.beads_per_chain < b.beads_per_chain;
+    return a.normal_stress_kPa != b.normal_stress_kPa ? a.normal_stress_kPa < b.normal_stress_kPa
+                                                      : a.seed < b.seed;
   });
   return out;
 }
@@ -337,6 +397,13 @@ core::Json sweep_case_config(const core::Json& base_config, const SweepCase& c) 
   if (!j.contains("shear") || !j["shear"].is_object()) j["shear"] = core::Json::object();
   j["sample"]["beads_per_chain"] = c.beads_per_chain;
   j["shear"]["normal_stress_Pa"] = std::round(c.normal_stress_kPa * 1e6) / 1e3;
+  if (c.seed > 1) {
+    const std::uint64_t base =
+        j["sample"].contains("seed") && j["sample"]["seed"].is_number_integer() && j["sample"]["seed"] >= 0
+            ? j["sample"]["seed"].get<std::uint64_t>()
+            : DirectShearSample{}.seed;
+    j["sample"]["seed"] = base + static_cast<std::uint64_t>(c.seed - 1);
+  }
   return j;
 }
 
@@ -352,6 +419,7 @@ SweepRunner direct_shear_runner() {
 const std::vector<std::string>& sweep_summary_columns() {
   static const std::vector<std::string> names = {"N",
                                                  "normal_stress_kPa",
+                                                 "seed",
                                                  "beads",
                                                  "packing_fraction",
                                                  "peak_stress_ratio",
@@ -361,8 +429,35 @@ const std::vector<std::string>& sweep_summary_columns() {
                                                  "hardening",
                                                  "final_dilatancy",
                                                  "max_inertial_number",
-                                                 "wall_s"};
+                                                 "wall_s",
+                                                 "stress_ratio_at_0.2",
+                                                 "max_dilatancy"};
   return names;
+}
+
+const std::vector<std::string>& sweep_ensemble_figures() {
+  static const std::vector<std::string> names = [] {
+    const auto& c = sweep_summary_columns();
+    return std::vector<std::string>(c.begin() + 4, c.end());  // from packing_fraction on
+  }();
+  return names;
+}
+
+std::pair<double, double> mean_and_std(const std::vector<double>& v) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (double x : v)
+    if (std::isfinite(x)) {
+      sum += x;
+      ++n;
+    }
+  if (n == 0) return {kNaN, kNaN};
+  const double mean = sum / static_cast<double>(n);
+  if (n < 2) return {mean, kNaN};
+  double ss = 0;
+  for (double x : v)
+    if (std::isfinite(x)) ss += (x - mean) * (x - mean);
+  return {mean, std::sqrt(ss / static_cast<double>(n - 1))};
 }
 
 SweepRow summarize_case(const SweepCase& c, double hardening_from_strain) {
@@ -384,16 +479,21 @@ SweepOutputs write_sweep_outputs(const std::vector<SweepCase>& cases, const std:
   std::vector<std::size_t> order(cases.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return cases[a].beads_per_chain != cases[b].beads_per_chain
-               ? cases[a].beads_per_chain < cases[b].beads_per_chain
-               : cases[a].normal_stress_kPa < cases[b].normal_stress_kPa;
+    if (cases[a].beads_per_chain != cases[b].beads_per_chain)
+      return cases[a].beads_per_chain < cases[b].beads_per_chain;
+    return cases[a].normal_stress_kPa != cases[b].normal_stress_kPa
+               ? cases[a].normal_stress_kPa < cases[b].normal_stress_kPa
+               : cases[a].seed < cases[b].seed;
   });
   std::vector<Panel> panels;
   std::set<double> stress_set;
   for (std::size_t k : order) {
     if (panels.empty() || panels.back().beads_per_chain != cases[k].beads_per_chain)
       panels.push_back({cases[k].beads_per_chain, {}});
-    panels.back().cases.push_back(k);
+    auto& groups = panels.back().groups;
+    if (groups.empty() || cases[groups.back().front()].normal_stress_kPa != cases[k].normal_stress_kPa)
+      groups.emplace_back();
+    groups.back().push_back(k);
     stress_set.insert(cases[k].normal_stress_kPa);
   }
   const std::vector<double> stresses(stress_set.begin(), stress_set.end());
@@ -418,9 +518,10 @@ SweepOutputs write_sweep_outputs(const std::vector<SweepCase>& cases, const std:
   out.strain_png = (fs::path(dir) / "stress_ratio_strain.png").string();
   out.dilatancy_png = (fs::path(dir) / "stress_ratio_dilatancy.png").string();
   out.summary_csv = (fs::path(dir) / "summary.csv").string();
-  draw_figure(cases, series, panels, stresses, &Series::strain, strain_range, eta_range,
+  out.ensemble_csv = (fs::path(dir) / "ensemble.csv").string();
+  draw_figure(cases, series, panels, stresses, &Series::strain, true, strain_range, eta_range,
               "shear strain γ = δ/L", out.strain_png);
-  draw_figure(cases, series, panels, stresses, &Series::dilatancy, dilatancy_range, eta_range,
+  draw_figure(cases, series, panels, stresses, &Series::dilatancy, false, dilatancy_range, eta_range,
               "dilatancy dh/dδ", out.dilatancy_png);
 
   core::CsvTable t;
@@ -429,6 +530,7 @@ SweepOutputs write_sweep_outputs(const std::vector<SweepCase>& cases, const std:
   for (const auto& r : out.rows) {
     const double v[] = {static_cast<double>(r.beads_per_chain),
                         r.normal_stress_kPa,
+                        static_cast<double>(r.seed),
                         r.beads,
                         r.packing_fraction,
                         r.peak_stress_ratio,
@@ -438,10 +540,38 @@ SweepOutputs write_sweep_outputs(const std::vector<SweepCase>& cases, const std:
                         r.hardening,
                         r.final_dilatancy,
                         r.max_inertial_number,
-                        r.wall_s};
+                        r.wall_s,
+                        r.stress_ratio_at_0_2,
+                        r.max_dilatancy};
     for (std::size_t k = 0; k < t.header.size(); ++k) t.columns[k].push_back(v[k]);
   }
   core::write_csv(out.summary_csv, t);
+
+  // ensemble.csv: summary.csv's figures averaged over the seeds of each
+  // (N, sigma), by column name.
+  core::CsvTable e;
+  e.header = {"N", "normal_stress_kPa", "seeds"};
+  const auto& figs = sweep_ensemble_figures();
+  for (const auto& f : figs) {
+    e.header.push_back(f + "_mean");
+    e.header.push_back(f + "_std");
+  }
+  e.columns.assign(e.header.size(), {});
+  const std::size_t first_fig = t.header.size() - figs.size();
+  for (const Panel& p : panels)
+    for (const auto& group : p.groups) {
+      e.columns[0].push_back(p.beads_per_chain);
+      e.columns[1].push_back(cases[group.front()].normal_stress_kPa);
+      e.columns[2].push_back(static_cast<double>(group.size()));
+      for (std::size_t f = 0; f < figs.size(); ++f) {
+        std::vector<double> vals;
+        for (std::size_t k : group) vals.push_back(t.columns[first_fig + f][k]);
+        const auto ms = mean_and_std(vals);
+        e.columns[3 + 2 * f].push_back(ms.first);
+        e.columns[4 + 2 * f].push_back(ms.second);
+      }
+    }
+  core::write_csv(out.ensemble_csv, e);
   return out;
 }
 
@@ -462,8 +592,9 @@ SweepSummary run_sweep(const core::Json& base_config, const SweepOptions& o, con
     const SweepCase& c = cases[k];
     const SweepCaseState state = sweep_case_state(c, o.force);
     if (o.progress)
-      std::fprintf(stderr, "[sweep] run %zu/%zu N=%d sigma=%s kPa%s\n", k + 1, cases.size(),
+      std::fprintf(stderr, "[sweep] run %zu/%zu N=%d sigma=%s kPa%s%s\n", k + 1, cases.size(),
                    c.beads_per_chain, format_kpa(c.normal_stress_kPa).c_str(),
+                   o.seeds > 1 ? (" seed " + std::to_string(c.seed)).c_str() : "",
                    state == SweepCaseState::Done     ? ": done"
                    : state == SweepCaseState::Resume ? ": resuming from the checkpoint"
                                                      : "");

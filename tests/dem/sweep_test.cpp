@@ -242,6 +242,84 @@ TEST(DemSweep, FiguresDrawOneColouredLinePerNormalStressInEveryPanel) {
   EXPECT_EQ(count_colour(img, orange), 0);
 }
 
+TEST(DemSweep, SeedsRunEachCaseWithConsecutiveSampleSeeds) {
+  SweepOptions o;
+  o.output_dir = "d";
+  o.beads_per_chain = {4};
+  o.normal_stress_kPa = {30, 100};
+  o.seeds = 3;
+  const auto cases = sweep_cases(o);
+  ASSERT_EQ(cases.size(), 6u);
+  EXPECT_EQ(cases[0].stem, "N4_30kPa");  // seed 1 keeps the single-seed name
+  EXPECT_EQ(cases[1].stem, "N4_30kPa_s2");
+  EXPECT_EQ(cases[2].stem, "N4_30kPa_s3");
+  EXPECT_EQ(cases[3].stem, "N4_100kPa");
+  EXPECT_EQ(cases[2].h5_path, "d/N4_30kPa_s3.h5");
+  const core::Json base = {{"scene", "direct_shear"}, {"sample", {{"seed", 7}}}};
+  EXPECT_EQ(sweep_case_config(base, cases[0])["sample"]["seed"].get<std::uint64_t>(), 7u);
+  EXPECT_EQ(sweep_case_config(base, cases[2])["sample"]["seed"].get<std::uint64_t>(), 9u);
+  const core::Json no_seed = {{"scene", "direct_shear"}};
+  EXPECT_FALSE(sweep_case_config(no_seed, cases[0])["sample"].contains("seed"));
+  EXPECT_EQ(sweep_case_config(no_seed, cases[1])["sample"]["seed"].get<std::uint64_t>(), 2u);
+  o.seeds = 0;
+  try {
+    o.validate();
+    FAIL() << "seeds = 0 accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("--seeds"), std::string::npos) << e.what();
+  }
+}
+
+TEST(DemSweep, EnsembleCsvHasTheMeanAndStdOfEveryFigureOverTheSeeds) {
+  // Three seeds of N = 4 at 30 kPa whose eta differ by a constant -0.1, 0,
+  // +0.1: every eta figure has the mean of the middle one and std 0.1;
+  // the strains of the peak are equal (std 0). One seed at 60 kPa: std NaN.
+  test::TempDir tmp;
+  const double shift[] = {-0.1, 0.0, 0.1};
+  for (int k = 1; k <= 3; ++k)
+    write_series(sweep_case(tmp.path(), 4, 30, k).csv_path,
+                 [&](double g) { return hardening(g) + shift[k - 1]; });
+  write_series(sweep_case(tmp.path(), 4, 60).csv_path, hardening);
+  write_series(tmp / "N4_30kPa_sx.csv", hardening);  // not a stem: ignored
+  const auto found = find_sweep_cases(tmp.path());
+  ASSERT_EQ(found.size(), 4u);
+  EXPECT_EQ(found[2].seed, 3);
+  const SweepOutputs out = plot_sweep(tmp.path());
+  const core::CsvTable s = core::read_csv(out.summary_csv);
+  EXPECT_EQ(s.column("seed", "summary"), (std::vector<double>{1, 2, 3, 1}));
+  const core::CsvTable e = core::read_csv(out.ensemble_csv);
+  ASSERT_EQ(e.rows(), 2u);
+  EXPECT_EQ(e.column("seeds", "ensemble"), (std::vector<double>{3, 1}));
+  const double peak = hardening(0.2);
+  EXPECT_NEAR(e.column("peak_stress_ratio_mean", "ensemble")[0], peak, 1e-9);
+  EXPECT_NEAR(e.column("peak_stress_ratio_std", "ensemble")[0], 0.1, 1e-9);
+  EXPECT_NEAR(e.column("stress_ratio_at_0.2_mean", "ensemble")[0], peak, 1e-9);
+  EXPECT_NEAR(e.column("final_stress_ratio_std", "ensemble")[0], 0.1, 1e-9);
+  EXPECT_NEAR(e.column("strain_at_peak_std", "ensemble")[0], 0.0, 1e-12);
+  EXPECT_NEAR(e.column("hardening_std", "ensemble")[0], 0.0, 1e-9);  // the shift cancels
+  EXPECT_NEAR(e.column("max_dilatancy_mean", "ensemble")[0], 0.1 * hardening(0.2 - 0.004), 1e-9);
+  EXPECT_TRUE(std::isnan(e.column("peak_stress_ratio_std", "ensemble")[1]));
+  for (const auto& f : sweep_ensemble_figures()) {
+    EXPECT_GE(e.find(f + "_mean"), 0) << f;
+    EXPECT_GE(e.find(f + "_std"), 0) << f;
+  }
+  // The strain figure shades the +-1 std band: translucent blue (alpha 0.25
+  // over white) left of the legend.
+  const cv::Mat img = cv::imread(out.strain_png);
+  const core::Rgb shade{199, 221, 236};  // 0.75 * 255 + 0.25 * (31, 119, 180)
+  EXPECT_GT(count_colour(img(cv::Rect(0, 0, img.cols - 160, img.rows)), shade), 5000);
+  const cv::Mat dil = cv::imread(out.dilatancy_png);  // the mean line only (antialiased edges aside)
+  EXPECT_LT(count_colour(dil(cv::Rect(0, 0, dil.cols - 160, dil.rows)), shade), 500);
+}
+
+TEST(DemSweep, MeanAndStdSkipNonFiniteValues) {
+  const auto a = mean_and_std({1.0, 2.0, 3.0, kNaN});
+  EXPECT_DOUBLE_EQ(a.first, 2.0);
+  EXPECT_DOUBLE_EQ(a.second, 1.0);
+  EXPECT_TRUE(std::isnan(mean_and_std({5.0}).second));
+  EXPECT_TRUE(std::isnan(mean_and_std({kNaN}).first));
+}
+
 // A runner that records its calls and writes what a finished run leaves.
 struct FakeRunner {
   struct Call {

@@ -121,6 +121,10 @@ class Figure {
                 const std::vector<double>& dy, Rgb colour, double width_px = 1.0);
   /// Polyline in data coordinates (NaN breaks the line).
   void line(const std::vector<double>& x, const std::vector<double>& y, Rgb colour, double width_px = 2.0);
+  /// Filled band between lo(x) and hi(x) (an uncertainty band), translucent
+  /// with this opacity; a point with a NaN breaks the band.
+  void band(const std::vector<double>& x, const std::vector<double>& lo, const std::vector<double>& hi,
+            Rgb colour, double alpha = 0.25);
   /// Colour bar right of the plot with round ticks and the label (with
   /// units) along it; a "no data" swatch under it when a scalar layer of
   /// this map had NaN cells.

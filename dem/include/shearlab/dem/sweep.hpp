@@ -7,9 +7,10 @@
 //   o.output_dir = "sweep";
 //   auto s = dem::run_sweep(base_config, o);     // runs, plots, summary.csv
 //
-// Files in the output folder, for each case (N, sigma) the stem
-// "N<N>_<sigma>kPa" (sigma printed as an integer when integral, else with
-// up to 10 significant digits: "N12_30kPa", "N1_30.88kPa"):
+// Files in the output folder, for each case (N, sigma, seed k) the stem
+// "N<N>_<sigma>kPa" for the first seed and "N<N>_<sigma>kPa_s<k>" for seed
+// k >= 2 (sigma printed as an integer when integral, else with up to 10
+// significant digits: "N12_30kPa", "N1_30.88kPa", "N12_100kPa_s3"):
 //   <stem>.h5            the run (dem::run_direct_shear); its presence means
 //                        "finished": a later sweep skips the case
 //   <stem>.h5.ckpt       checkpoint of an unfinished run: a later sweep
@@ -23,7 +24,11 @@
 //                               panel per N, one line per sigma_n
 //   stress_ratio_dilatancy.png  Fig. 3: eta vs dilatancy dh/d(delta)
 //   (each figure also as .svg beside the .png)
-//   summary.csv                 one row per case (SweepRow)
+//                               (with several seeds of a case: their mean
+//                               and a +-1 std band, as the paper's figures)
+//   summary.csv                 one row per case and seed (SweepRow)
+//   ensemble.csv                one row per (N, sigma): the number of seeds,
+//                               mean and std of each figure of summary.csv
 #pragma once
 
 #include <functional>
@@ -43,6 +48,9 @@ struct SweepOptions {
   /// Normal stresses sigma_n, kPa, each > 0; duplicates are dropped. The
   /// paper's experiments span 30.88 to 100.75 kPa.
   std::vector<double> normal_stress_kPa{30, 60, 100};
+  /// Seeds per (N, sigma), >= 1: seed k runs with sample.seed = the base
+  /// config's seed + k - 1 (another grown sample, the same protocol).
+  int seeds = 1;
   /// Output folder, created if missing (required).
   std::string output_dir;
   /// Rerun every case, overwriting finished runs and ignoring checkpoints.
@@ -54,20 +62,22 @@ struct SweepOptions {
   double hardening_from_strain = 0.05;
 
   /// Throws one ConfigError naming every offending value by its flag (empty
-  /// matrix, N outside [1, 100000], sigma outside (0, 1e6] kPa, no output
-  /// folder, hardening_from_strain outside (0, 1]).
+  /// matrix, N outside [1, 100000], sigma outside (0, 1e6] kPa, seeds
+  /// outside [1, 1000], no output folder, hardening_from_strain outside
+  /// (0, 1]).
   void validate() const;
 };
 
 /// The options of SweepOptions (core/fields.hpp); set by flags, so messages
-/// name the flags (--N, --sigma-kpa, --hardening-from).
+/// name the flags (--N, --sigma-kpa, --seeds, --hardening-from).
 const core::Fields<SweepOptions>& sweep_fields();
 
 /// One cell of the matrix and its files.
 struct SweepCase {
   int beads_per_chain = 1;
   double normal_stress_kPa = 0;
-  std::string stem;          ///< "N12_30kPa"
+  int seed = 1;              ///< 1, 2, ...: the k-th seed of (N, sigma)
+  std::string stem;          ///< "N12_30kPa", "N12_30kPa_s2"
   std::string h5_path;       ///< <dir>/<stem>.h5
   std::string csv_path;      ///< <dir>/<stem>.csv
   std::string summary_path;  ///< <dir>/<stem>.summary.json
@@ -82,19 +92,21 @@ enum class SweepCaseState {
 
 /// "30", "30.88", "100.75": sigma in kPa as it appears in file names.
 std::string format_kpa(double kpa);
-/// "N12_30kPa".
-std::string sweep_stem(int beads_per_chain, double normal_stress_kPa);
-SweepCase sweep_case(const std::string& dir, int beads_per_chain, double normal_stress_kPa);
-/// The matrix in run order: N outer, sigma inner, each in the order given.
+/// "N12_30kPa" (seed 1), "N12_30kPa_s2".
+std::string sweep_stem(int beads_per_chain, double normal_stress_kPa, int seed = 1);
+SweepCase sweep_case(const std::string& dir, int beads_per_chain, double normal_stress_kPa, int seed = 1);
+/// The matrix in run order: N outer, sigma, then seed, each in the order
+/// given.
 std::vector<SweepCase> sweep_cases(const SweepOptions& o);
 SweepCaseState sweep_case_state(const SweepCase& c, bool force);
-/// Cases whose <stem>.csv is in dir, sorted by N then sigma (names that do
-/// not parse as a stem are ignored). Empty if dir is missing.
+/// Cases whose <stem>.csv is in dir, sorted by N, sigma, seed (names that
+/// do not parse as a stem are ignored). Empty if dir is missing.
 std::vector<SweepCase> find_sweep_cases(const std::string& dir);
 
 /// The base configuration with sample.beads_per_chain = N and
 /// shear.normal_stress_Pa = sigma * 1000 (rounded to 1 mPa so 30.88 kPa
-/// gives 30880 Pa exactly).
+/// gives 30880 Pa exactly); for seed k >= 2 also sample.seed = the base's
+/// seed (default 1) + k - 1.
 core::Json sweep_case_config(const core::Json& base_config, const SweepCase& c);
 
 /// How a sweep runs one case; injectable so the bookkeeping can be tested
@@ -115,6 +127,7 @@ SweepRunner direct_shear_runner();
 struct SweepRow {
   int beads_per_chain = 0;
   double normal_stress_kPa = 0;
+  int seed = 1;
   /// Bead count, from <stem>.summary.json.
   double beads = 0;
   /// Column packing_fraction of the first series row (start of shearing).
@@ -130,8 +143,10 @@ struct SweepRow {
   /// strain.
   double hardening = 0;
   /// Last finite dilatancy dh/d(delta) (the centred window leaves the last
-  /// rows NaN).
-  double final_dilatancy = 0;
+  /// rows NaN) and the largest.
+  double final_dilatancy = 0, max_dilatancy = 0;
+  /// Stress ratio at gamma = 0.2 (interpolated; NaN if the run ends before).
+  double stress_ratio_at_0_2 = 0;
   /// Largest column inertial_number (quasi-static: << 1e-3).
   double max_inertial_number = 0;
   /// Wall-clock time of the run, s, from <stem>.summary.json; of the last
@@ -142,13 +157,23 @@ struct SweepRow {
 /// Header of summary.csv, in order.
 const std::vector<std::string>& sweep_summary_columns();
 
+/// The figures ensemble.csv averages over the seeds of each (N, sigma): the
+/// columns of summary.csv from packing_fraction on; ensemble.csv holds N,
+/// normal_stress_kPa, seeds, then <figure>_mean and <figure>_std (sample
+/// standard deviation, n - 1; NaN for one seed) for each.
+const std::vector<std::string>& sweep_ensemble_figures();
+
+/// Mean and sample standard deviation of the finite values (NaN mean for
+/// none, NaN std for fewer than 2).
+std::pair<double, double> mean_and_std(const std::vector<double>& v);
+
 /// The row of a case from its CSV (and its summary.json if present).
 /// Throws InputError naming the CSV if it is missing, empty or lacks a
 /// column.
 SweepRow summarize_case(const SweepCase& c, double hardening_from_strain = 0.05);
 
 struct SweepOutputs {
-  std::string strain_png, dilatancy_png, summary_csv;
+  std::string strain_png, dilatancy_png, summary_csv, ensemble_csv;
   std::vector<SweepRow> rows;
 };
 

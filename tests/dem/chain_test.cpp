@@ -187,7 +187,7 @@ TEST(DemChain, BendingStopDashpotAddsItsClosedFormMoment) {
 TEST(DemChain, DefaultBendingStopHoldsThetaMaxUnderALoadOfOneHundredKilopascalsOnABead) {
   // Beads 0 and 1 clamped; bead 2 pulled normal to its bond by about the
   // mean contact force of a bead at 100 kPa (sigma d^2 = 0.4 N; 0.3 N, the largest load the gravity key
-  // allows) bends the default stop (k_theta = 0.25 N m/rad) by F L / k_theta beyond theta_max.
+  // allows) bends the default stop (k_theta = 0.35 N m/rad) by F L / k_theta beyond theta_max.
   Scene s;
   s.threads = 1;
   const double F = 0.3, L = 2 * kR + 1e-3, th0 = 41.0 * kPi / 180.0;
@@ -199,10 +199,10 @@ TEST(DemChain, DefaultBendingStopHoldsThetaMaxUnderALoadOfOneHundredKilopascalsO
   s.chains.lists = {{0, 1, 2}};
   s.local_damping = 0.3;
   Engine e(s);
-  EXPECT_EQ(e.scene().links.k_theta_Nm_rad, 0.25);
+  EXPECT_EQ(e.scene().links.k_theta_Nm_rad, 0.35);
   e.step(50000);
   // k (t - t_max) = F L' cos(t), L' the stretched link
-  const double k = 0.25, th_max = 40.0 * kPi / 180.0, Lnow = e.links()[1].distance_m;
+  const double k = 0.35, th_max = 40.0 * kPi / 180.0, Lnow = e.links()[1].distance_m;
   double lo = th_max, hi = kPi / 2;
   for (int it = 0; it < 100; ++it) {
     const double mid = 0.5 * (lo + hi);
@@ -216,6 +216,45 @@ TEST(DemChain, DefaultBendingStopHoldsThetaMaxUnderALoadOfOneHundredKilopascalsO
   EXPECT_EQ(st.fraction_beyond, 1.0);
   EXPECT_EQ(st.fraction_beyond_2deg, 0.0);
   EXPECT_NEAR(st.max_deg, got, 1e-9);
+}
+
+TEST(DemChain, ChainsHittingTheBendingStopConserveEnergyWithoutDamping) {
+  // Four 6-bead chains, zig-zag at 36 degrees, tumbling in free space with
+  // every dashpot off, so their bends swing onto the stop and back: its
+  // forces derive from its energy, so the total is conserved to the
+  // integrator's error.
+  Scene s;
+  s.threads = 1;
+  s.gravity_m_s2 = {0, 0, 0};
+  s.time.dt_safety = 0.01;  // error per stop contact ~ (omega dt)^2
+  s.contact.restitution = 1.0;
+  s.contact.mu_s = 0.0;
+  s.contact.tangential_damping_ratio = 0.0;
+  s.links.link_damping_ratio = 0.0;
+  s.links.bend_damping_ratio = 0.0;
+  const double L = 2 * kR + 0.5e-3, half = 18.0 * kPi / 180.0;
+  for (int c = 0; c < 4; ++c) {
+    std::vector<std::int64_t> list;
+    for (int k = 0; k < 6; ++k) {
+      list.push_back(static_cast<std::int64_t>(s.particles.positions_m.size()));
+      s.particles.positions_m.push_back({k * L * std::cos(half), (k % 2) * L * std::sin(half), c * 0.01});
+      s.particles.velocities_m_s.push_back(
+          {0.3 * std::sin(1.7 * k + c), 0.3 * std::cos(2.3 * k + c), 0.2 * std::sin(0.9 * k + 2 * c)});
+    }
+    s.chains.lists.push_back(list);
+  }
+  s.particles.radius_m = {kR};
+  Engine e(s);
+  EXPECT_EQ(e.bend_statistics().fraction_beyond, 0.0);  // all free at the start
+  const double e0 = e.energies().total();
+  double worst = 0, on_stop = 0;
+  for (int k = 0; k < 200; ++k) {
+    e.step(1000);
+    worst = std::max(worst, std::abs(e.energies().total() - e0));
+    on_stop = std::max(on_stop, e.bend_statistics().fraction_beyond);
+  }
+  EXPECT_GT(on_stop, 0.1);  // the bends really reach the stop
+  EXPECT_LT(worst, 1e-4 * e0);
 }
 
 TEST(DemChain, BendingBelowThetaMaxIsFree) {

@@ -174,8 +174,13 @@ const Fields<DirectShearTime>& time_fields() {
     using T = DirectShearTime;
     Fields<T> f;
     f.add("dt_s", &T::dt_s, "s", "Time step; 0 = dt_safety x the stability limit").range(closed(0, 1));
+    // The limit is one spring's; a bead of a dense packing touches up to ~6
+    // neighbours, whose highest mode is ~sqrt(6) faster: above ~0.4 the
+    // packing itself is unstable (at 0.9 the consolidation never settles).
     f.add("dt_safety", &T::dt_safety, "", "Fraction of the stability limit used when dt_s = 0")
-        .range(open_closed(0, 1));
+        .range(open_closed(0, 0.3).hint(
+            "the limit is one contact's; a bead of the dense sample touches up to 6, so steps above 0.3 "
+            "of it are unstable"));
     return f;
   }();
   return table;

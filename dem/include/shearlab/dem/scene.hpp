@@ -96,10 +96,11 @@ struct LinkLaw {
   double theta_max_deg = 40.0;
   /// Stiffness of the bending stop beyond theta_max, N m/rad, >= 0 (0:
   /// bending free). The default holds the 40 deg limit (fewer than 1 % of
-  /// bends beyond 42 deg) up to about 100 kPa with 2 mm beads: the rule is
-  /// k_theta >= 300 sigma_n d^3 (docs/dem.md, "Links and bends"). With k_n =
-  /// 1e5 N/m it sets the stable time step (1.37x more steps than k_n alone).
-  double k_theta_Nm_rad = 0.25;
+  /// bends beyond 42 deg, none beyond 45 deg) up to about 100 kPa with 2 mm
+  /// beads: the rule is k_theta >= 400 sigma_n d^3 (docs/dem.md, "Links and
+  /// bends"). With k_n = 1e5 N/m it sets the stable time step (1.62x more
+  /// steps than k_n alone).
+  double k_theta_Nm_rad = 0.35;
   /// Dashpot of the stop as a fraction of its critical value (ChainLinkLaw::
   /// bend_dashpot), in [0, 1].
   double bend_damping_ratio = 0.5;

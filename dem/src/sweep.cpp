@@ -173,6 +173,13 @@ std::pair<double, double> padded_range(const std::vector<const std::vector<doubl
   return {lo - pad * span, hi + pad * span};
 }
 
+// The order of cases everywhere: N, then sigma, then seed.
+bool case_before(const SweepCase& a, const SweepCase& b) {
+  if (a.beads_per_chain != b.beads_per_chain) return a.beads_per_chain < b.beads_per_chain;
+  return a.normal_stress_kPa != b.normal_stress_kPa ? a.normal_stress_kPa < b.normal_stress_kPa
+                                                    : a.seed < b.seed;
+}
+
 struct Panel {
   int beads_per_chain;
   /// Indices into the case list: one group per sigma (ascending), the
@@ -383,11 +390,7 @@ std::vector<SweepCase> find_sweep_cases(const std::string& dir) {
     if (c.stem + ".csv" != name) continue;
     out.push_back(c);
   }
-  std::sort(out.begin(), out.end(), [](const SweepCase& a, const SweepCase& b) {
-    if (a.beads_per_chain != b.beads_per_chain) return a.beads_per_chain < b.beads_per_chain;
-    return a.normal_stress_kPa != b.normal_stress_kPa ? a.normal_stress_kPa < b.normal_stress_kPa
-                                                      : a.seed < b.seed;
-  });
+  std::sort(out.begin(), out.end(), case_before);
   return out;
 }
 
@@ -478,13 +481,8 @@ SweepOutputs write_sweep_outputs(const std::vector<SweepCase>& cases, const std:
   // Panels by N, curves by sigma, both ascending; colours by sigma's rank.
   std::vector<std::size_t> order(cases.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    if (cases[a].beads_per_chain != cases[b].beads_per_chain)
-      return cases[a].beads_per_chain < cases[b].beads_per_chain;
-    return cases[a].normal_stress_kPa != cases[b].normal_stress_kPa
-               ? cases[a].normal_stress_kPa < cases[b].normal_stress_kPa
-               : cases[a].seed < cases[b].seed;
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return case_before(cases[a], cases[b]); });
   std::vector<Panel> panels;
   std::set<double> stress_set;
   for (std::size_t k : order) {

@@ -175,17 +175,19 @@ void ShearRig::drive(const Protocol& p) {
   e_.set_group_motion(lower_, {v * t / ramp_s_, 0, 0});
 }
 
-std::int64_t ShearRig::row_step(const Protocol& p, std::int64_t k) const {
-  // At least one step per row (a row averages the forces over its steps).
-  const std::int64_t s = std::max(k, steps_to(static_cast<double>(k) * o_.output.series_every_strain * G_.L));
+std::int64_t ShearRig::every_strain_step(const Protocol& p, std::int64_t k, double every_strain) const {
+  // At least k steps by the k-th (a row averages the forces over its steps).
+  const std::int64_t s = std::max(k, steps_to(static_cast<double>(k) * every_strain * G_.L));
   return std::min<std::int64_t>(p.shear_end_step, p.shear_start_step + s);
+}
+
+std::int64_t ShearRig::row_step(const Protocol& p, std::int64_t k) const {
+  return every_strain_step(p, k, o_.output.series_every_strain);
 }
 
 std::int64_t ShearRig::snapshot_step(const Protocol& p, std::int64_t k) const {
   if (o_.output.snapshot_every_strain <= 0) return k == 0 ? p.shear_start_step : p.shear_end_step;
-  const std::int64_t s =
-      std::max(k, steps_to(static_cast<double>(k) * o_.output.snapshot_every_strain * G_.L));
-  return std::min<std::int64_t>(p.shear_end_step, p.shear_start_step + s);
+  return every_strain_step(p, k, o_.output.snapshot_every_strain);
 }
 
 std::vector<std::uint8_t> ShearRig::region_mask(double delta) const {

@@ -95,6 +95,10 @@ class ShearRig {
   Engine& e_;
   Geometry G_;
   int lower_, upper_, platen_;
+  /// Step of the k-th event every every_strain of shear strain (rows,
+  /// snapshots), capped at the end of shearing.
+  std::int64_t every_strain_step(const Protocol& p, std::int64_t k, double every_strain) const;
+
   double beads_volume_ = 0, area_ = 0, dt_ = 0, d_ = 0;
   double ramp_s_ = 0;      ///< duration of the speed ramp t_r
   bool at_speed_ = false;  ///< the ramp is over and the full speed set

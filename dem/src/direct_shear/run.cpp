@@ -115,12 +115,12 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
       }
   };
   // The bending stop holds theta_max within 2 deg only while it is stiff
-  // against the load: k_theta >= 400 sigma_n d^3 (docs/dem.md).
+  // against the load: k_theta >= kBendStopRatio sigma_n d^3 (docs/dem.md).
   const double d = 2 * P.geo().r, k_need = kBendStopRatio * o.shear.normal_stress_Pa * d * d * d;
   if (!sum.run.resumed && e.info().bends > 0 && o.links.k_theta_Nm_rad < k_need)
     warn("links.k_theta_Nm_rad = " + std::to_string(o.links.k_theta_Nm_rad) + " N m/rad is below " +
-         std::to_string(k_need) +
-         " = 400 sigma_n d^3: bends will pass theta_max by more than 2 degrees "
+         std::to_string(k_need) + " = " + std::to_string(static_cast<int>(kBendStopRatio)) +
+         " sigma_n d^3: bends will pass theta_max by more than 2 degrees "
          "(see the series' bend columns); raise links.k_theta_Nm_rad");
   const double I_nominal = P.inertial_number(o.shear.normal_stress_Pa);
   if (!sum.run.resumed && I_nominal > 1e-3)

@@ -114,8 +114,9 @@ struct ChainLinkLaw {
   /// stop pushes the bend back, it never pulls it further); F_i = -M
   /// dtheta/dx_i with dtheta/dcos = -1/sin(theta) (as LAMMPS
   /// angle_harmonic). dv1 = v_b - v_a, dv2 = v_c - v_b; c = bend_dashpot().
+  /// moment, when given, receives M (N m) of an acting bend.
   bool bend_forces(const double* u1, const double* u2, const double* dv1, const double* dv2, double c,
-                   double* fa, double* fc) const {
+                   double* fa, double* fc, double* moment = nullptr) const {
     const double l1 = length(u1), l2 = length(u2);
     const double cs = bend_cosine(u1, u2, l1, l2);
     if (cs >= cos_theta_max) return false;  // free bend: no acos needed
@@ -131,6 +132,7 @@ struct ChainLinkLaw {
       rate += gc[k] * dv2[k] - ga[k] * dv1[k];
     }
     const double M = std::max(0.0, k_theta * (th - theta_max) + c * rate);
+    if (moment) *moment = M;
     for (int k = 0; k < 3; ++k) {
       fa[k] = -M * ga[k];
       fc[k] = -M * gc[k];

@@ -277,6 +277,35 @@ std::string write_snapshot(core::H5File& f, const Engine& e, bool contacts) {
     f.write(lg + "/distance", ld);
     f.set_attr(lg + "/distance", "units", "m");
   }
+  const auto bends = e.bends();
+  if (!bends.empty()) {
+    // Every internal force on file: the stop's three-body forces close the
+    // stress split (dem analyze).
+    const std::string bg = g + "/bends";
+    f.create_group(bg);
+    f.set_attr(bg, "meaning", "bends beyond links.theta_max_deg, where the bending stop acts");
+    const std::size_t nb = bends.size();
+    std::vector<std::int64_t> tri;
+    std::vector<double> ang, mom, force;
+    tri.reserve(3 * nb);
+    force.reserve(9 * nb);
+    for (const auto& b : bends) {
+      tri.insert(tri.end(), {b.a, b.b, b.c});
+      ang.push_back(b.angle_deg);
+      mom.push_back(b.moment_Nm);
+      for (const Vec3* v : {&b.force_a_N, &b.force_b_N, &b.force_c_N})
+        force.insert(force.end(), v->begin(), v->end());
+    }
+    f.write(bg + "/triple", tri, {nb, 3});
+    f.set_attr(bg + "/triple", "meaning", "bead ids a, b, c in chain order, b the middle bead");
+    f.write(bg + "/angle", ang);
+    f.set_attr(bg + "/angle", "units", "deg");
+    f.write(bg + "/moment", mom);
+    f.set_attr(bg + "/moment", "units", "N m");
+    f.write(bg + "/force", force, {nb, 3, 3});
+    f.set_attr(bg + "/force", "units", "N");
+    f.set_attr(bg + "/force", "meaning", "[bend, bead a/b/c, xyz]: force on each bead (they sum to zero)");
+  }
   return g;
 }
 

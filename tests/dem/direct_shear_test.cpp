@@ -18,7 +18,9 @@
 #include "shearlab/core/csv.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/hdf5.hpp"
+#include "shearlab/dem/analyze.hpp"
 #include "shearlab/dem/engine.hpp"
+#include "shearlab/dem/run.hpp"
 
 using namespace shearlab;
 
@@ -281,6 +283,91 @@ TEST_F(QuickShear, SnapshotsMarkTheDeformationRegion) {
   }
   EXPECT_GT(inside, mask.size() / 5);
   EXPECT_LT(inside, mask.size());
+}
+
+TEST_F(QuickShear, SnapshotsRecordTheActingBendsWithForcesThatSumToZero) {
+  auto f = core::H5File::open(file("quick.h5"));
+  const std::string g = "/snapshots/" + f.list("/snapshots").back();
+  ASSERT_TRUE(f.exists(g + "/bends/force"));
+  const auto force = f.read_double(g + "/bends/force");
+  const auto angle = f.read_double(g + "/bends/angle");
+  const auto tri = f.read_int64(g + "/bends/triple");
+  const auto cidx = f.read_int32(g + "/chain_index");
+  const auto cid = f.read_int32(g + "/chain_id");
+  ASSERT_GT(angle.size(), 0u);
+  ASSERT_EQ(force.size(), 9 * angle.size());
+  for (std::size_t k = 0; k < angle.size(); ++k) {
+    EXPECT_GT(angle[k], 40.0);  // beyond theta_max, where the stop acts
+    for (int d = 0; d < 3; ++d)
+      EXPECT_NEAR(force[9 * k + d] + force[9 * k + 3 + d] + force[9 * k + 6 + d], 0.0, 1e-12);
+    const auto a = tri[3 * k], b = tri[3 * k + 1], c = tri[3 * k + 2];
+    EXPECT_EQ(cid[a], cid[b]);
+    EXPECT_EQ(cid[c], cid[b]);
+    EXPECT_EQ(std::abs(cidx[a] - cidx[b]), 1);
+    EXPECT_EQ(std::abs(cidx[c] - cidx[b]), 1);
+  }
+}
+
+TEST_F(QuickShear, AnalyzeWritesEveryShearSnapshotAndItsRegionStressIsNearThePlaten) {
+  test::TempDir tmp;
+  dem::AnalyzeOptions o;
+  o.quiet = true;
+  o.png = true;
+  const auto out = dem::analyze_run(file("quick.h5"), tmp.path(), o);
+  EXPECT_EQ(out.states, 3u);  // gamma = 0, 0.05, 0.1
+  EXPECT_EQ(out.pngs.size(), 7u);
+  for (const auto& p : out.pngs) EXPECT_TRUE(test::exists(p)) << p;
+  const auto t = core::read_csv(out.summary_csv);
+  ASSERT_EQ(t.rows(), 3u);
+  const auto& ratio = t.column("total_zz_over_platen", "summary.csv");
+  const auto& links = t.column("links", "summary.csv");
+  const auto& rot = t.column("rotation_mean_rad", "summary.csv");
+  EXPECT_EQ(rot[0], 0.0);  // rotations count from gamma = 0
+  for (std::size_t r = 0; r < 3; ++r) {
+    // The region (12 of the sample's 14.6 mm, its side walls' friction
+    // included) carries the platen's stress: measured 0.95-1.20.
+    EXPECT_GT(ratio[r], 0.8) << r;
+    EXPECT_LT(ratio[r], 1.4) << r;
+    EXPECT_GT(links[r], 0);
+  }
+  EXPECT_GT(rot[2], rot[1]);
+  // the parts add up to the total
+  const auto& total = t.column("total_zz_Pa", "summary.csv");
+  for (std::size_t r = 0; r < 3; ++r) {
+    double sum = 0;
+    for (const char* c : {"frictional_zz_Pa", "link_zz_Pa", "bending_zz_Pa", "wall_zz_Pa"})
+      sum += t.column(c, "summary.csv")[r];
+    EXPECT_NEAR(sum, total[r], 1e-9 * std::abs(total[r]));
+  }
+  auto h = core::H5File::open(out.h5);
+  h.require_schema("shearlab.dem.analysis", 1);
+  EXPECT_EQ(h.list("/states").size(), 3u);
+  EXPECT_EQ(h.table_columns("/summary"), t.header);
+  // nothing is overwritten without force
+  EXPECT_THROW(dem::analyze_run(file("quick.h5"), tmp.path(), o), OutputError);
+  o.force = true;
+  EXPECT_NO_THROW(dem::analyze_run(file("quick.h5"), tmp.path(), o));
+}
+
+TEST(DemAnalyzeInput, APlainEngineRunIsRefusedInOneLine) {
+  test::TempDir tmp;
+  dem::Scene sc;
+  sc.threads = 1;
+  sc.particles.positions_m = {{0, 0, 1e-3}};
+  sc.particles.radius_m = {1e-3};
+  sc.time.steps = 10;
+  dem::RunOptions r;
+  r.output_path = tmp / "plain.h5";
+  r.progress = false;
+  dem::run_scene(sc, core::Json::object(), r);
+  try {
+    dem::analyze_run(tmp / "plain.h5", tmp / "an", dem::AnalyzeOptions{});
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a direct shear run"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);
+  }
+  EXPECT_FALSE(test::exists(tmp / "an/analysis.h5"));
 }
 
 TEST(DirectShear, RestartMidShearReproducesTheUninterruptedCurve) {

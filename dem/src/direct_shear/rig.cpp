@@ -190,14 +190,18 @@ std::int64_t ShearRig::snapshot_step(const Protocol& p, std::int64_t k) const {
   return every_strain_step(p, k, o_.output.snapshot_every_strain);
 }
 
-std::vector<std::uint8_t> ShearRig::region_mask(double delta) const {
+std::array<double, 4> ShearRig::region_bounds(double delta) const {
   const double zc = bottom_z() + 0.5 * (G_.z_gap_lo + G_.z_gap_hi);
   const double hh = 0.5 * o_.shear.region_thickness_diameters * d_;
-  const double x0 = std::max(0.0, delta), x1 = G_.L + std::min(0.0, delta);
+  return {std::max(0.0, delta), G_.L + std::min(0.0, delta), zc - hh, zc + hh};
+}
+
+std::vector<std::uint8_t> ShearRig::region_mask(double delta) const {
+  const auto [x0, x1, z0, z1] = region_bounds(delta);
   std::vector<std::uint8_t> m(e_.size());
   for (std::size_t i = 0; i < e_.size(); ++i) {
     const auto q = e_.position(i);
-    m[i] = std::abs(q[2] - zc) <= hh && q[0] >= x0 && q[0] <= x1;
+    m[i] = q[2] >= z0 && q[2] <= z1 && q[0] >= x0 && q[0] <= x1;
   }
   return m;
 }

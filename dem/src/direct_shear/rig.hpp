@@ -4,6 +4,7 @@
 // (internal).
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -89,6 +90,8 @@ class ShearRig {
   /// region_thickness_diameters bead diameters thick centred on the gap,
   /// over the length where the halves overlap.
   std::vector<std::uint8_t> region_mask(double delta) const;
+  /// Its bounds in the engine's frame (m): {x_min, x_max, z_min, z_max}.
+  std::array<double, 4> region_bounds(double delta) const;
 
  private:
   const DirectShearOptions& o_;

@@ -75,6 +75,10 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
     const std::string g = detail::write_snapshot(f, e, o.output.contacts);
     f.set_attr(g, "shear_strain", delta / P.geo().L);
     f.set_attr(g, "shear_displacement_m", delta);
+    const auto rb = P.region_bounds(delta);
+    f.set_attr(g, "region_bounds_m", std::vector<double>(rb.begin(), rb.end()));
+    f.set_attr(g, "region_bounds_meaning",
+               "x_min, x_max, z_min, z_max of the deformation region, engine frame");
     if (!f.exists(g + "/in_deformation_region")) {
       f.write(g + "/in_deformation_region", P.region_mask(delta));
       f.set_attr(g + "/in_deformation_region", "meaning",

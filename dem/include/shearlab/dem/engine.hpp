@@ -55,6 +55,16 @@ struct LinkRecord {
   double force_N = 0;
 };
 
+/// A bend beyond links.theta_max_deg, acting as the bending stop: the
+/// three-body forces on its beads (they sum to zero), from the same law
+/// function the step uses (velocities of the last full step, like contacts).
+struct BendRecord {
+  std::int64_t a = 0, b = 0, c = 0;  ///< bead ids, b the middle bead (chain order a, b, c)
+  double angle_deg = 0;              ///< angle between the bonds b - a and c - b
+  double moment_Nm = 0;              ///< the stop's moment M >= 0
+  Vec3 force_a_N{0, 0, 0}, force_b_N{0, 0, 0}, force_c_N{0, 0, 0};
+};
+
 struct Energies {
   double kinetic_translational_J = 0;
   double kinetic_rotational_J = 0;
@@ -160,6 +170,9 @@ class Engine {
   Energies energies() const;
   std::vector<ContactRecord> contacts() const;
   std::vector<LinkRecord> links() const;
+  /// The bends that act now (beyond theta_max with a moment > 0), by the
+  /// middle bead's id; empty without chains or with k_theta = 0.
+  std::vector<BendRecord> bends() const;
   Snapshot snapshot() const;
   /// Number of touching bead-bead frictional contacts.
   std::size_t frictional_contact_count() const;

@@ -2,13 +2,14 @@
 // figures (docs/dem.md, "Sweep").
 //   shearlab dem sweep BASE.json -o DIR [--N 1,4,8,10,12,24] [--sigma-kpa 30,60,100]
 //                      [--seeds K] [--set key=value ...] [--threads T] [--force] [-q]
-//   shearlab dem sweep --plot-only -o DIR
+//   shearlab dem sweep --plot-only -o DIR [--analyze]
 #include <cstdio>
 #include <memory>
 
 #include "commands.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/fs.hpp"
+#include "shearlab/dem/analyze.hpp"
 #include "shearlab/dem/direct_shear.hpp"
 #include "shearlab/dem/sweep.hpp"
 
@@ -29,7 +30,22 @@ struct SweepArgs {
   bool force = false;
   bool quiet = false;
   bool plot_only = false;
+  bool analyze = false;
 };
+
+// --analyze: dem analyze on every finished run, then the micromechanics
+// across runs.
+void run_analysis(const SweepArgs& a) {
+  dem::AnalyzeOptions o;
+  o.png = true;
+  o.quiet = a.quiet;
+  o.force = a.force;
+  const auto out = dem::analyze_sweep(dem::find_sweep_cases(a.output), a.output, o);
+  if (!a.quiet)
+    std::fprintf(stderr, "[sweep] micromechanics of %zu runs (%zu analyzed now)\n", out.cases, out.analyzed);
+  std::printf("%s\n", out.csv.c_str());
+  for (const auto& p : out.pngs) std::printf("%s\n", p.c_str());
+}
 
 void print_outputs(const dem::SweepOutputs& o) {
   std::printf("%s\n%s\n%s\n%s\n", o.strain_png.c_str(), o.dilatancy_png.c_str(), o.summary_csv.c_str(),
@@ -73,6 +89,9 @@ void register_dem_sweep(CLI::App* dem_cmd) {
   cmd->add_flag("--force", a->force, "Rerun every case, overwriting finished runs and ignoring checkpoints");
   cmd->add_flag("--plot-only", a->plot_only,
                 "Only redraw the figures and summary.csv from the CSVs in the output folder");
+  cmd->add_flag("--analyze", a->analyze,
+                "Also run 'dem analyze' on every finished run (DIR/analysis/<stem>/, skipped when done) and "
+                "write micromechanics.csv, micromechanics.png and rev_split.png across the runs");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress lines");
   cmd->callback([a] {
     core::check_outputs({{a->output, core::OutputKind::Folder, "-o"}});
@@ -91,6 +110,7 @@ void register_dem_sweep(CLI::App* dem_cmd) {
         throw ConfigError("--plot-only reads the CSVs in -o DIR: drop the config '" + a->base + "'");
       core::check(a->hardening_from_strain > 0, "--hardening-from", a->hardening_from_strain, "> 0");
       print_outputs(dem::plot_sweep(a->output, a->hardening_from_strain));
+      if (a->analyze) run_analysis(*a);
       return;
     }
     if (a->base.empty())
@@ -118,6 +138,7 @@ void register_dem_sweep(CLI::App* dem_cmd) {
       std::fprintf(stderr, "[sweep] %zu runs: %zu ran, %zu resumed, %zu finished before\n", s.cases, s.ran,
                    s.resumed, s.skipped);
     print_outputs(s.outputs);
+    if (a->analyze) run_analysis(*a);
   });
 }
 

@@ -17,7 +17,8 @@ add_library(shearlab_dem
   src/sweep.cpp
   src/analyze/measures.cpp
   src/analyze/run.cpp
-  src/analyze/figures.cpp)
+  src/analyze/figures.cpp
+  src/analyze/sweep_analysis.cpp)
 add_library(shearlab::dem ALIAS shearlab_dem)
 target_include_directories(shearlab_dem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(shearlab_dem PUBLIC shearlab::core PRIVATE OpenMP::OpenMP_CXX)

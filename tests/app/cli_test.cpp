@@ -99,6 +99,8 @@ TEST(CliUsage, EveryUsageErrorIsOneLineWithThePrefixExitTwoAndItsHelp) {
       {"dem check", "dem check: scene is required", "shearlab dem check"},
       {"dem sweep", "dem sweep: --output is required", "shearlab dem sweep"},
       {"dem sweep b.json -o d --N 1,a", "dem sweep: --N = ", "shearlab dem sweep"},
+      {"dem analyze", "dem analyze: run is required", "shearlab dem analyze"},
+      {"dem analyze r.h5 -o d --bins x", "dem analyze: --bins = x is not an integer", "shearlab dem analyze"},
       {"config", "config: --defaults MODULE is required, MODULE one of synth, piv, strain, dem, direct_shear",
        "shearlab config"},
       {"config --defaults", "config: --defaults", "shearlab config"},

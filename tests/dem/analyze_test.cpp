@@ -232,6 +232,37 @@ TEST(DemAnalyze, PackingFractionCountsTheSpheresVolumeInsideTheSlab) {
   EXPECT_EQ(packing_fraction(beads({{5e-3, 2e-3, 2e-3}}), r), 0.0);  // centre outside in x
 }
 
+TEST(DemAnalyze, VelocityProfileOfATanhBandGivesItsClosedFormWidths) {
+  // v = (1 - tanh((z - z0) / w)) / 2: -dv/dz = sech^2 / (2 w), the width at
+  // level p is 2 w acosh(1 / sqrt(p))
+  const double w = 3e-3, z0 = 20e-3, dd = 1e-4;
+  std::vector<Vec3> p0, p1;
+  for (int i = 0; i < 30; ++i)
+    for (int k = 0; k < 400; ++k) {
+      const double x = (i + 0.5) * 1e-3, z = (k + 0.5) * 0.1e-3;
+      p0.push_back({x, 0, z});
+      p1.push_back({x + dd * 0.5 * (1 - std::tanh((z - z0) / w)), 0, z});
+    }
+  State a = beads(p0), b = beads(p1);
+  a.shear_displacement_m = 0.01;
+  b.shear_displacement_m = 0.01 + dd;
+  const Region r = box(0, 30e-3, 0, 1e-3, 17e-3, 23e-3);
+  const std::vector<double> levels = {0.3, 0.5, 0.7, 0.9};
+  const VelocityProfile v = velocity_profile(a, b, r, 0.5e-3, levels);
+  ASSERT_EQ(v.width_m.size(), 4u);
+  for (std::size_t k = 0; k < 4; ++k) {
+    const double expected = 2 * w * std::acosh(1 / std::sqrt(levels[k]));
+    EXPECT_NEAR(v.width_m[k], expected, 0.3e-3)
+        << levels[k];  // the bin (0.5 mm) limits it: measured <= 0.25 mm
+  }
+  EXPECT_NEAR(v.max_gradient_1_m, 1 / (2 * w), 0.02 / (2 * w));
+  EXPECT_NEAR(v.v.front(), 1.0, 1e-3);  // moving with the lower half at the bottom
+  EXPECT_NEAR(v.v.back(), 0.0, 1e-3);
+  // no shear between the states: no profile, NaN widths
+  const VelocityProfile none = velocity_profile(a, a, r, 0.5e-3, levels);
+  EXPECT_TRUE(std::isnan(none.width_m[0]));
+}
+
 TEST(DemAnalyze, BadContactIndicesAndBadRevSizesAreOneLineErrors) {
   State s = beads({{0, 0, 0}});
   s.frictional.push_back({0, 5, {0, 0, 1}, {0, 0, 1e-3}});

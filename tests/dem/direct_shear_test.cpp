@@ -315,7 +315,7 @@ TEST_F(QuickShear, AnalyzeWritesEveryShearSnapshotAndItsRegionStressIsNearThePla
   o.png = true;
   const auto out = dem::analyze_run(file("quick.h5"), tmp.path(), o);
   EXPECT_EQ(out.states, 3u);  // gamma = 0, 0.05, 0.1
-  EXPECT_EQ(out.pngs.size(), 7u);
+  EXPECT_EQ(out.pngs.size(), 8u);
   for (const auto& p : out.pngs) EXPECT_TRUE(test::exists(p)) << p;
   const auto t = core::read_csv(out.summary_csv);
   ASSERT_EQ(t.rows(), 3u);
@@ -347,6 +347,35 @@ TEST_F(QuickShear, AnalyzeWritesEveryShearSnapshotAndItsRegionStressIsNearThePla
   EXPECT_THROW(dem::analyze_run(file("quick.h5"), tmp.path(), o), OutputError);
   o.force = true;
   EXPECT_NO_THROW(dem::analyze_run(file("quick.h5"), tmp.path(), o));
+}
+
+TEST_F(QuickShear, SweepAnalysisNormalisesByTwelveAndSkipsAnalysedRuns) {
+  test::TempDir tmp;
+  // the quick run plays two cases of a sweep folder
+  for (const char* stem : {"N4_30kPa", "N12_30kPa"}) {
+    std::filesystem::copy_file(file("quick.h5"), tmp / (std::string(stem) + ".h5"));
+    std::filesystem::copy_file(file("quick.csv"), tmp / (std::string(stem) + ".csv"));
+  }
+  dem::AnalyzeOptions o;
+  o.quiet = true;
+  o.png = true;
+  auto out = dem::analyze_sweep(dem::find_sweep_cases(tmp.path()), tmp.path(), o);
+  EXPECT_EQ(out.cases, 2u);
+  EXPECT_EQ(out.analyzed, 2u);
+  for (const auto& p : out.pngs) EXPECT_TRUE(test::exists(p)) << p;
+  const auto t = core::read_csv(out.csv);
+  ASSERT_EQ(t.rows(), 2u);
+  const auto& n = t.column("N", "micromechanics.csv");
+  const auto& norm = t.column("link_force_normalised_terminal", "micromechanics.csv");
+  const auto& ratio = t.column("tension_start_over_end_terminal", "micromechanics.csv");
+  for (std::size_t r = 0; r < 2; ++r) {
+    // the same run under both names: |normalised| = 1 for both
+    EXPECT_NEAR(std::abs(norm[r]), 1.0, 1e-12) << n[r];
+    EXPECT_TRUE(std::isfinite(ratio[r]));
+  }
+  EXPECT_TRUE(test::exists(tmp / "analysis/N4_30kPa/analysis.h5"));
+  out = dem::analyze_sweep(dem::find_sweep_cases(tmp.path()), tmp.path(), o);
+  EXPECT_EQ(out.analyzed, 0u);  // done before: only aggregated again
 }
 
 TEST(DemAnalyzeInput, APlainEngineRunIsRefusedInOneLine) {

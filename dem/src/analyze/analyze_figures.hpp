@@ -25,6 +25,7 @@ struct FigureInputs {
   std::vector<AlongProfile> profiles;
   std::vector<std::vector<RevStress>> revs;
   std::vector<ZncRelation> znc;
+  std::vector<VelocityProfile> velocity;
   const core::CsvTable* conv = nullptr;  ///< rev_convergence.csv
   Network initial_network, terminal_network;
   Region initial_region, terminal_region;

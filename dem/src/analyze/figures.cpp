@@ -108,9 +108,10 @@ void draw_network(const Network& n, const Region& r, double L, double H, double 
 
 std::vector<std::string> draw_figures(const FigureInputs& in, const std::string& dir, bool force) {
   std::vector<std::string> out;
-  const std::vector<std::string> names = {"links_along.png",     "rotation_along.png",  "znc.png",
-                                          "rev_stress.png",      "rev_convergence.png", "network_initial.png",
-                                          "network_terminal.png"};
+  const std::vector<std::string> names = {
+      "links_along.png",      "rotation_along.png",  "znc.png",
+      "rev_stress.png",       "rev_convergence.png", "network_initial.png",
+      "network_terminal.png", "velocity_profile.png"};
   for (const auto& n : names) core::guard_output(dir + "/" + n, force);
   const std::size_t last = in.profiles.size() - 1;
   const auto& p0 = in.profiles.front();
@@ -220,6 +221,46 @@ std::vector<std::string> draw_figures(const FigureInputs& in, const std::string&
                in.network_radius_m_per_N, in.strain.front(), dir + "/" + names[5]);
   draw_network(in.terminal_network, in.terminal_region, in.box_length_m, in.box_depth_m,
                in.network_radius_m_per_N, in.strain[last], dir + "/" + names[6]);
+  {  // the bulk velocity profile and its gradient, state by state
+    std::vector<const std::vector<double>*> zs, gs;
+    for (const auto& v : in.velocity)
+      if (!v.z_m.empty()) {
+        zs.push_back(&v.z_m);
+        gs.push_back(&v.gradient_1_m);
+      }
+    std::vector<std::vector<double>> zmm_all;
+    for (const auto* z : zs) zmm_all.push_back(scaled(*z, 1e3));
+    std::vector<const std::vector<double>*> zp;
+    for (const auto& z : zmm_all) zp.push_back(&z);
+    const auto zr = range_of(zp, true);
+    std::vector<std::vector<double>> gmm;
+    for (const auto* g : gs) gmm.push_back(scaled(*g, 1e-3));
+    std::vector<const std::vector<double>*> gp;
+    for (const auto& g : gmm) gp.push_back(&g);
+    const auto gr = range_of(gp, true);
+    core::Figure a(-0.1, 1.1, zr.first, zr.second, kW / 2 + 120, true, kH);
+    a.title("v#dx#u / v#dshear#u, middle third");
+    a.axes("v#dx#u / v#dshear#u", "z (mm)", 1.0, true);
+    core::Figure b(0, gr.second, zr.first, zr.second, kW / 2 + 120, true, kH);
+    b.title("-dv/dz (1/mm)");
+    b.axes("-d(v#dx#u/v#dshear#u)/dz (1/mm)", "z (mm)", 1.0, true);
+    std::vector<core::Figure::LegendEntry> legend;
+    std::size_t drawn = 0;
+    for (std::size_t s = 0; s < in.velocity.size(); ++s) {
+      const auto& v = in.velocity[s];
+      if (v.z_m.empty()) continue;
+      const double t =
+          in.velocity.size() > 1 ? static_cast<double>(s) / static_cast<double>(in.velocity.size() - 1) : 1;
+      const core::Rgb c{static_cast<std::uint8_t>(90 + 110 * t), static_cast<std::uint8_t>(90 - 30 * t),
+                        static_cast<std::uint8_t>(200 - 160 * t)};
+      a.line(v.v, zmm_all[drawn], c);
+      b.line(gmm[drawn], zmm_all[drawn], c);
+      ++drawn;
+      legend.push_back({c, strain_label(in.strain[s]), core::Figure::LegendKind::Line});
+    }
+    if (!legend.empty()) b.legend(legend);
+    core::save_panels({&a, &b}, 2, dir + "/" + names[7]);
+  }
   for (const auto& n : names) out.push_back(dir + "/" + n);
   return out;
 }

@@ -393,6 +393,75 @@ Persistence persistence(const State& s) {
   return out;
 }
 
+VelocityProfile velocity_profile(const State& from, const State& to, const Region& r, double bin_m,
+                                 const std::vector<double>& levels) {
+  if (!(bin_m > 0))
+    throw ConfigError("velocity profile bins must be > 0 m (got " + std::to_string(bin_m) + ")");
+  if (from.size() != to.size())
+    throw InputError("states '" + from.name + "' and '" + to.name + "' hold different beads");
+  VelocityProfile p;
+  p.levels = levels;
+  const double dd = to.shear_displacement_m - from.shear_displacement_m;
+  if (!(std::abs(dd) > 0) || to.size() == 0) {
+    p.width_m.assign(levels.size(), kNaN);
+    return p;
+  }
+  const double L = r.length_m(), x0 = r.x_min_m + L / 3, x1 = r.x_max_m - L / 3;
+  double zlo = std::numeric_limits<double>::infinity(), zhi = -zlo;
+  for (const auto& q : to.position_m) {
+    zlo = std::min(zlo, q[2]);
+    zhi = std::max(zhi, q[2]);
+  }
+  const auto nb = static_cast<std::size_t>(std::floor((zhi - zlo) / bin_m)) + 1;
+  std::vector<double> sum(nb, 0.0);
+  p.beads.assign(nb, 0);
+  for (std::size_t i = 0; i < to.size(); ++i) {
+    const Vec3& q = to.position_m[i];
+    if (q[0] < x0 || q[0] > x1) continue;
+    const auto k = std::min(nb - 1, static_cast<std::size_t>((q[2] - zlo) / bin_m));
+    sum[k] += (q[0] - from.position_m[i][0]) / dd;
+    ++p.beads[k];
+  }
+  for (std::size_t k = 0; k < nb; ++k) {
+    p.z_m.push_back(zlo + (static_cast<double>(k) + 0.5) * bin_m);
+    p.v.push_back(mean_or_nan(sum[k], p.beads[k]));
+  }
+  p.gradient_1_m.assign(nb, kNaN);
+  for (std::size_t k = 0; k < nb; ++k) {
+    const std::size_t a = k > 0 ? k - 1 : k, b = k + 1 < nb ? k + 1 : k;
+    if (a == b || !std::isfinite(p.v[a]) || !std::isfinite(p.v[b])) continue;
+    p.gradient_1_m[k] = -(p.v[b] - p.v[a]) / (p.z_m[b] - p.z_m[a]);
+  }
+  std::size_t peak = nb;
+  for (std::size_t k = 0; k < nb; ++k)
+    if (std::isfinite(p.gradient_1_m[k]) && (peak == nb || p.gradient_1_m[k] > p.gradient_1_m[peak]))
+      peak = k;
+  if (peak == nb || !(p.gradient_1_m[peak] > 0)) {
+    p.width_m.assign(levels.size(), kNaN);
+    return p;
+  }
+  p.max_gradient_1_m = p.gradient_1_m[peak];
+  const auto& g = p.gradient_1_m;
+  for (double lev : levels) {
+    const double th = lev * p.max_gradient_1_m;
+    // walk from the peak to the last bin above, then interpolate to the
+    // crossing with the first bin below (the end bin where data stops)
+    auto end = [&](int dir) {
+      std::size_t k = peak;
+      while (true) {
+        const long nk = static_cast<long>(k) + dir;
+        if (nk < 0 || nk >= static_cast<long>(nb) || !std::isfinite(g[static_cast<std::size_t>(nk)]))
+          return p.z_m[k];
+        const auto n = static_cast<std::size_t>(nk);
+        if (g[n] < th) return p.z_m[k] + (p.z_m[n] - p.z_m[k]) * (g[k] - th) / (g[k] - g[n]);
+        k = n;
+      }
+    };
+    p.width_m.push_back(end(+1) - end(-1));
+  }
+  return p;
+}
+
 double packing_fraction(const State& s, const Region& r) {
   const double V = r.volume_m3();
   if (!(V > 0)) return kNaN;

@@ -182,6 +182,7 @@ struct Result {
   std::vector<RevStress> revs;
   double platen_stress_Pa = kNaN, series_stress_Pa = kNaN;
   std::size_t bends_acting = 0;
+  VelocityProfile velocity;  ///< from the previous state (none for the first)
 };
 
 double zz(const Tensor3& t) { return t[8]; }
@@ -305,6 +306,18 @@ void write_state(core::H5File& f, const State& s, const Result& r, const BeadMom
   f.write(zg + "/std_adjacent_link_force", r.znc.std_N);
   f.set_attr(zg + "/std_adjacent_link_force", "units", "N");
   if (!r.pers.correlation.empty()) f.write(g + "/bond_correlation", r.pers.correlation);
+  if (!r.velocity.z_m.empty()) {
+    const std::string vg = g + "/velocity_profile";
+    f.write(vg + "/z", r.velocity.z_m);
+    f.set_attr(vg + "/z", "units", "m");
+    f.write(vg + "/v", r.velocity.v);
+    f.set_attr(vg + "/v", "meaning", "mean x displacement since the previous state / the lower half's");
+    f.write(vg + "/gradient", r.velocity.gradient_1_m);
+    f.set_attr(vg + "/gradient", "units", "1/m");
+    f.write(vg + "/beads", sz(r.velocity.beads));
+    f.set_attr(vg, "levels", r.velocity.levels);
+    f.set_attr(vg, "width_m", r.velocity.width_m);
+  }
   // network: one line per frictional contact and link
   const std::string ng = g + "/network";
   const std::size_t m = net.force_N.size();
@@ -371,6 +384,13 @@ void write_xmf(const std::string& h5_path, const std::string& xmf_path) {
   core::write_text_atomic(xmf_path, x.str());
 }
 
+/// "30" for 0.3: a level as a percentage in column names.
+std::string level_name(double p) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", 100 * p);
+  return b;
+}
+
 /// Units of table columns from their names' suffixes (_N, _Pa, _m, _rad,
 /// _d bead diameters), "1" for counts and ratios.
 std::vector<std::string> units_of(const std::vector<std::string>& names) {
@@ -399,6 +419,11 @@ void AnalyzeOptions::validate() const {
   for (double v : rev_convergence_diameters)
     if (!(v > 0)) bad("REV convergence lengths must be > 0 bead diameters (got " + std::to_string(v) + ")");
   if (bins < 1 || bins > 1000) bad("--bins must be in [1, 1000] (got " + std::to_string(bins) + ")");
+  if (!(velocity_bin_diameters > 0))
+    bad("velocity profile bins must be > 0 bead diameters (got " + std::to_string(velocity_bin_diameters) +
+        ")");
+  for (double p : zone_levels)
+    if (!(p > 0 && p <= 1)) bad("shear-zone levels must be in (0, 1] (got " + std::to_string(p) + ")");
   if (initiation != "moving" && initiation != "fixed")
     bad("--initiation must be 'moving' or 'fixed' (got '" + initiation + "')");
   if (!(network_radius_m_per_N >= 0))
@@ -428,8 +453,9 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
   out.h5 = dir + "/analysis.h5";
   out.xmf = dir + "/analysis.xmf";
   out.summary_csv = dir + "/summary.csv";
-  const std::vector<std::string> csv_names = {"profiles.csv", "rev.csv", "znc.csv", "rev_convergence.csv",
-                                              "bond_correlation.csv"};
+  const std::vector<std::string> csv_names = {
+      "profiles.csv",         "rev.csv", "znc.csv", "rev_convergence.csv", "bond_correlation.csv",
+      "velocity_profiles.csv"};
   for (const auto& c : csv_names) out.csvs.push_back(dir + "/" + c);
   core::ensure_dir(dir);
   for (const auto& p : std::vector<std::string>{out.h5, out.xmf, out.summary_csv})
@@ -454,14 +480,14 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
   h.set_attr("/", "stress_sign", "compression positive (Love-Weber, per-bead partition)");
   h.create_group("/states");
 
-  std::unique_ptr<State> ref, last;
+  std::shared_ptr<State> ref, prev;  // the gamma = 0 state and the one before this
   std::vector<Result> results;
   core::Progress progress("analyze", static_cast<double>(snaps.size()), "states", !o.quiet);
   const auto t0 = std::chrono::steady_clock::now();
   double bead_d = 0;
   for (const auto& sname : snaps) {
     const std::string g = "/snapshots/" + sname;
-    auto s = std::make_unique<State>(read_state(f, g));
+    auto s = std::make_shared<State>(read_state(f, g));
     if (bead_d == 0) {
       double rs = 0;
       for (double r : s->radius_m) rs += r;
@@ -484,6 +510,10 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
     r.whole = region_stress(*s, w, r.region);
     r.revs = rev_stresses(*s, w, r.region, o.rev_length_diameters * bead_d, o.rev_stride_diameters * bead_d);
     r.bends_acting = s->bends.size();
+    if (prev)
+      r.velocity = velocity_profile(*prev, *s, r.region, o.velocity_bin_diameters * bead_d, o.zone_levels);
+    else
+      r.velocity.width_m.assign(o.zone_levels.size(), kNaN);
     const auto z = non_covalent_coordination(*s);
     double zs = 0;
     std::size_t zn = 0;
@@ -507,17 +537,15 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
     }
     write_state(h, *s, r, w, z, adjacent_link_force(*s), rot, network_of(*s), o.network_radius_m_per_N);
     results.push_back(std::move(r));
-    if (!ref)
-      ref = std::move(s);
-    else
-      last = std::move(s);
+    if (!ref) ref = s;
+    prev = s;
     progress.advance();
   }
   progress.finish();
   out.states = results.size();
   out.seconds_per_state = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
                           static_cast<double>(results.size());
-  const State& term = last ? *last : *ref;
+  const State& term = *prev;
   const Result& rterm = results.back();
 
   // REV size: the spread of the REV stresses along the terminal region
@@ -589,37 +617,41 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
                 "platen_stress_Pa",
                 "series_normal_stress_Pa",
                 "total_zz_over_platen"};
+  for (double lev : o.zone_levels) sum.header.push_back("zone_width_" + level_name(lev) + "_d");
+  sum.header.push_back("max_velocity_gradient_1_m");
   sum.columns.assign(sum.header.size(), {});
   for (const auto& r : results) {
-    const std::vector<double> row = {r.strain,
-                                     static_cast<double>(r.step),
-                                     static_cast<double>(r.links_all.links),
-                                     r.links_all.mean_N,
-                                     r.links_all.mean_tensile_N,
-                                     r.links_all.tensile_fraction,
-                                     static_cast<double>(r.links_region.links),
-                                     r.links_region.mean_N,
-                                     r.links_region.mean_tensile_N,
-                                     r.links_region.tensile_fraction,
-                                     r.links_region.max_tension_N,
-                                     r.mean_znc_region,
-                                     r.packing,
-                                     r.rotation.mean_rad,
-                                     r.rotation.centroid,
-                                     r.rotation.asymmetry,
-                                     r.pers.length_m,
-                                     r.pers.length_m / bead_d,
-                                     r.pers.bond_length_m,
-                                     static_cast<double>(r.bends_acting),
-                                     zz(r.whole.part[0]),
-                                     zz(r.whole.part[1]),
-                                     zz(r.whole.part[2]),
-                                     zz(r.whole.part[3]),
-                                     zz(r.whole.total),
-                                     r.whole.total[2],
-                                     r.platen_stress_Pa,
-                                     r.series_stress_Pa,
-                                     zz(r.whole.total) / r.platen_stress_Pa};
+    std::vector<double> row = {r.strain,
+                               static_cast<double>(r.step),
+                               static_cast<double>(r.links_all.links),
+                               r.links_all.mean_N,
+                               r.links_all.mean_tensile_N,
+                               r.links_all.tensile_fraction,
+                               static_cast<double>(r.links_region.links),
+                               r.links_region.mean_N,
+                               r.links_region.mean_tensile_N,
+                               r.links_region.tensile_fraction,
+                               r.links_region.max_tension_N,
+                               r.mean_znc_region,
+                               r.packing,
+                               r.rotation.mean_rad,
+                               r.rotation.centroid,
+                               r.rotation.asymmetry,
+                               r.pers.length_m,
+                               r.pers.length_m / bead_d,
+                               r.pers.bond_length_m,
+                               static_cast<double>(r.bends_acting),
+                               zz(r.whole.part[0]),
+                               zz(r.whole.part[1]),
+                               zz(r.whole.part[2]),
+                               zz(r.whole.part[3]),
+                               zz(r.whole.total),
+                               r.whole.total[2],
+                               r.platen_stress_Pa,
+                               r.series_stress_Pa,
+                               zz(r.whole.total) / r.platen_stress_Pa};
+    for (double w : r.velocity.width_m) row.push_back(w / bead_d);
+    row.push_back(r.velocity.max_gradient_1_m);
     for (std::size_t c = 0; c < row.size(); ++c) sum.columns[c].push_back(row[c]);
   }
 
@@ -640,7 +672,9 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
                 "total_xz_Pa",      "total_xx_Pa"};
   znc.header = {"shear_strain", "z_nc", "beads", "mean_adjacent_link_force_N", "std_adjacent_link_force_N"};
   corr.header = {"shear_strain", "s", "correlation"};
-  for (auto* t : {&prof, &rev, &znc, &corr}) t->columns.assign(t->header.size(), {});
+  core::CsvTable vel;
+  vel.header = {"shear_strain", "z_m", "beads", "v", "gradient_1_m"};
+  for (auto* t : {&prof, &rev, &znc, &corr, &vel}) t->columns.assign(t->header.size(), {});
   auto push = [](core::CsvTable& t, const std::vector<double>& row) {
     for (std::size_t c = 0; c < row.size(); ++c) t.columns[c].push_back(row[c]);
   };
@@ -658,6 +692,9 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
                  r.znc.mean_N[k], r.znc.std_N[k]});
     for (std::size_t k = 0; k < r.pers.correlation.size(); ++k)
       push(corr, {r.strain, static_cast<double>(k), r.pers.correlation[k]});
+    for (std::size_t k = 0; k < r.velocity.z_m.size(); ++k)
+      push(vel, {r.strain, r.velocity.z_m[k], static_cast<double>(r.velocity.beads[k]), r.velocity.v[k],
+                 r.velocity.gradient_1_m[k]});
   }
   h.write_table("/summary", sum.header, sum.columns, units_of(sum.header));
   h.write_table("/rev_convergence", conv.header, conv.columns, units_of(conv.header));
@@ -670,6 +707,7 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
   core::write_csv(out.csvs[2], znc);
   core::write_csv(out.csvs[3], conv);
   core::write_csv(out.csvs[4], corr);
+  core::write_csv(out.csvs[5], vel);
 
   if (o.png) {
     FigureInputs fi;
@@ -683,6 +721,7 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
       fi.revs.push_back(r.revs);
       fi.znc.push_back(r.znc);
       fi.platen_stress_Pa.push_back(r.platen_stress_Pa);
+      fi.velocity.push_back(r.velocity);
     }
     fi.conv = &conv;
     fi.initial_network = network_of(*ref);

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "shearlab/dem/engine.hpp"
+#include "shearlab/dem/sweep.hpp"
 
 namespace shearlab::dem {
 
@@ -178,13 +179,33 @@ Persistence persistence(const State& s);
 /// counts with its exact volume between z_min and z_max (spherical caps).
 double packing_fraction(const State& s, const Region& r);
 
+/// Horizontal displacement of the beads between two states over the
+/// height (the bulk view of the paper's Fig. 4): beads in the middle third
+/// of the region's length (all y), binned in z; v = mean x displacement /
+/// the lower half's displacement between the states (1 moving with the
+/// lower half, 0 with the upper). gradient = -dv/dz by central differences
+/// (one-sided at the ends), the shear zone's width at level p the extent of
+/// the contiguous run of bins with gradient >= p max that holds the maximum,
+/// its ends interpolated linearly (strain's definition, on one column).
+struct VelocityProfile {
+  std::vector<double> z_m, v, gradient_1_m;
+  std::vector<std::size_t> beads;
+  double max_gradient_1_m = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> levels, width_m;
+};
+VelocityProfile velocity_profile(const State& from, const State& to, const Region& region, double bin_m,
+                                 const std::vector<double>& levels);
+
 /// Options of `shearlab dem analyze` (docs/dem.md, "Micromechanics").
 struct AnalyzeOptions {
   double rev_length_diameters =
       6.0;  ///< REV length along the region, bead diameters (default: as thick as the region)
   double rev_stride_diameters = 1.0;  ///< REV centres every this many diameters
   std::vector<double> rev_convergence_diameters = {1, 2, 3, 4, 6, 8, 12};
-  int bins = 10;                      ///< L/L0 bins of the profiles
+  int bins = 10;                        ///< L/L0 bins of the profiles
+  double velocity_bin_diameters = 0.5;  ///< z bins of the velocity profile, bead diameters
+  std::vector<double> zone_levels = {0.3, 0.5, 0.7,
+                                     0.9};  ///< shear-zone width levels (fractions of the max gradient)
   std::string initiation = "moving";  ///< "moving": L/L0 = 0 at the moving half's trailing wall; "fixed": at
                                       ///< the fixed half's far wall
   double network_radius_m_per_N = 6.3e-5;  ///< cylinder radius per newton of force (the paper's Fig. 6 scale)
@@ -206,5 +227,22 @@ struct AnalyzeOutputs {
 /// png, figures. Throws InputError (no snapshots, no contacts, not a direct
 /// shear run) or OutputError (outputs exist without force).
 AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir, const AnalyzeOptions& o);
+
+struct SweepAnalysisOutputs {
+  std::string csv;                ///< DIR/micromechanics.csv: one row per case
+  std::vector<std::string> pngs;  ///< micromechanics.png, rev_split.png
+  std::size_t cases = 0, analyzed = 0;
+};
+
+/// analyze_run() on every finished case (its <stem>.h5) into
+/// DIR/analysis/<stem>/ (skipped when its summary.csv exists, unless
+/// o.force), then micromechanics.csv and the figures across the cases: the
+/// mean link force normalised by the N = 12 terminal mean at the same
+/// sigma, the tension near L/L0 = 0 (0-0.2) over that near 1 (0.8-1), the
+/// Z_nc slope, the rotation asymmetry, the shear-zone widths, the REV split
+/// at the region's ends (docs/dem.md). Throws InputError without finished
+/// cases.
+SweepAnalysisOutputs analyze_sweep(const std::vector<SweepCase>& cases, const std::string& dir,
+                                   const AnalyzeOptions& o);
 
 }  // namespace shearlab::dem

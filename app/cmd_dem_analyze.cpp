@@ -45,6 +45,10 @@ void register_dem_analyze(CLI::App* dem_cmd) {
   cmd->add_option("--network-radius-per-N", a->o.network_radius_m_per_N,
                   "Force-network line radius per newton, m/N (the paper's Fig. 6: 6.3e-5)")
       ->capture_default_str();
+  cmd->add_option("--network-slab-d", a->o.network_slab_diameters,
+                  "Network figures: draw the lines within this y slab (bead diameters) about the box's "
+                  "mid-plane; 0 = all (the XDMF always holds all)")
+      ->capture_default_str();
   cmd->add_flag("--png", a->o.png, "Also draw the figures (PNG + SVG)");
   cmd->add_flag("--force", a->o.force, "Overwrite existing outputs in DIR");
   cmd->add_flag("-q,--quiet", a->o.quiet, "No progress line");

@@ -24,6 +24,6 @@ echo "== strain: $OUT/piv.h5 -> $OUT/strain.h5" >&2
 echo "== DEM direct shear (reduced box, N = 1 and 4): $OUT/dem/" >&2
 # The sweep skips finished runs and continues interrupted ones, so a second
 # call only redraws the figures.
-"$BIN" dem sweep data_samples/dem/quick.json -o "$OUT/dem" --N 1,4 --sigma-kpa 30 --threads 1
+"$BIN" dem sweep data_samples/dem/quick.json -o "$OUT/dem" --N 1,4 --sigma-kpa 30 --threads 1 --analyze
 
 echo "shearlab: results in $OUT/ (piv.h5, strain.h5, piv_png/, strain_png/, dem/)" >&2

@@ -84,6 +84,14 @@ def check_grid(grid, base, files):
         if conn != (n, 4) or len(pts) != 2 or pts[1] != 3:
             raise ValueError("Quadrilateral topology %s / geometry %s" % (conn, pts))
         node_shape = (pts[0],)
+    elif kind == "Polyline":
+        n = int(top.get("NumberOfElements"))
+        per = int(top.get("NodesPerElement"))
+        conn = check_item(top.find("DataItem"), base, files)
+        pts = check_item(items[0], base, files)
+        if conn != (n, per) or len(pts) != 2 or pts[1] != 3:
+            raise ValueError("Polyline topology %s / geometry %s" % (conn, pts))
+        node_shape = (pts[0],)
     else:
         raise ValueError("unexpected topology %s" % kind)
     for a in grid.findall("Attribute"):
@@ -91,7 +99,7 @@ def check_grid(grid, base, files):
         lead = shape[:len(node_shape)]
         if a.get("Center", "Node") == "Node" and lead != node_shape:
             raise ValueError("attribute %s has shape %s, the grid %s" % (a.get("Name"), shape, node_shape))
-        if a.get("Center") == "Cell" and kind == "Quadrilateral" and shape[0] != n:
+        if a.get("Center") == "Cell" and kind in ("Quadrilateral", "Polyline") and shape[0] != n:
             raise ValueError("cell attribute %s has %d cells, the grid %d" % (a.get("Name"), shape[0], n))
 
 

@@ -78,6 +78,26 @@ TEST(DemAnalyze, OneStretchedLinkGivesATensileStressInTheLinkPartOnly) {
   EXPECT_DOUBLE_EQ(ls.tensile_fraction, 1.0);
 }
 
+TEST(DemAnalyze, LinkForceHistogramIsANormalisedDensityOverPlusMinusTheLargestForce) {
+  State s = beads({{0, 0, 0}, {2e-3, 0, 0}, {4e-3, 0, 0}, {6e-3, 0, 0}, {8e-3, 0, 0}});
+  const double f[4] = {-1.0, -0.4, 0.3, 0.9};
+  for (int k = 0; k < 4; ++k) s.links.push_back({k + 1, k, f[k], {2e-3, 0, 0}});
+  const Histogram h = link_force_histogram(s, nullptr, 4);
+  ASSERT_EQ(h.count.size(), 4u);
+  EXPECT_DOUBLE_EQ(h.lo.front(), -1.0);
+  EXPECT_DOUBLE_EQ(h.hi.back(), 1.0);
+  EXPECT_EQ(h.count, (std::vector<std::size_t>{1, 1, 1, 1}));
+  double integral = 0;
+  for (std::size_t k = 0; k < 4; ++k) integral += h.pdf[k] * (h.hi[k] - h.lo[k]);
+  EXPECT_NEAR(integral, 1.0, 1e-12);
+  // a region holding the first two links only
+  const Region first_two = box(-1e-3, 3.5e-3, -1e-3, 1e-3, -1e-3, 1e-3);
+  const Histogram r = link_force_histogram(s, &first_two, 2);
+  EXPECT_EQ(r.count, (std::vector<std::size_t>{2, 0}));  // -1 and -0.4
+  EXPECT_DOUBLE_EQ(r.lo.front(), -1.0);
+  EXPECT_TRUE(link_force_histogram(beads({{0, 0, 0}}), nullptr, 4).count.empty());  // no links
+}
+
 TEST(DemAnalyze, ABendsThreeBodyForcesGiveSumOfFTimesXSplitInThirds) {
   const double l = 2e-3, h = 0.5e-3, F = 0.3;
   State s = beads({{-l, 0, h}, {0, 0, 0}, {l, 0, h}});

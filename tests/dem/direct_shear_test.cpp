@@ -315,7 +315,7 @@ TEST_F(QuickShear, AnalyzeWritesEveryShearSnapshotAndItsRegionStressIsNearThePla
   o.png = true;
   const auto out = dem::analyze_run(file("quick.h5"), tmp.path(), o);
   EXPECT_EQ(out.states, 3u);  // gamma = 0, 0.05, 0.1
-  EXPECT_EQ(out.pngs.size(), 8u);
+  EXPECT_EQ(out.pngs.size(), 9u);
   for (const auto& p : out.pngs) EXPECT_TRUE(test::exists(p)) << p;
   const auto t = core::read_csv(out.summary_csv);
   ASSERT_EQ(t.rows(), 3u);
@@ -343,6 +343,10 @@ TEST_F(QuickShear, AnalyzeWritesEveryShearSnapshotAndItsRegionStressIsNearThePla
   h.require_schema("shearlab.dem.analysis", 1);
   EXPECT_EQ(h.list("/states").size(), 3u);
   EXPECT_EQ(h.table_columns("/summary"), t.header);
+  if (test::h5py_unavailable().empty()) {  // every reference of the sidecar (beads and network lines)
+    const auto x = test::check_xdmf({out.xmf});
+    EXPECT_EQ(x.exit_code, 0) << x.out << x.err;
+  }
   // nothing is overwritten without force
   EXPECT_THROW(dem::analyze_run(file("quick.h5"), tmp.path(), o), OutputError);
   o.force = true;

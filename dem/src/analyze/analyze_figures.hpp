@@ -20,12 +20,14 @@ struct Network {
 };
 
 struct FigureInputs {
-  double bead_d_m = 0.002, box_length_m = 0, box_depth_m = 0, network_radius_m_per_N = 6.3e-5;
+  double bead_d_m = 0.002, box_length_m = 0, box_depth_m = 0, network_radius_m_per_N = 6.3e-5,
+         network_slab_m = 0;
   std::vector<double> strain, platen_stress_Pa;  ///< per state
   std::vector<AlongProfile> profiles;
   std::vector<std::vector<RevStress>> revs;
   std::vector<ZncRelation> znc;
   std::vector<VelocityProfile> velocity;
+  std::vector<Histogram> hist;
   const core::CsvTable* conv = nullptr;  ///< rev_convergence.csv
   Network initial_network, terminal_network;
   Region initial_region, terminal_region;

@@ -52,7 +52,8 @@ std::vector<double> scaled(const std::vector<double>& v, double f) {
 }
 
 void draw_network(const Network& n, const Region& r, double L, double H, double radius_per_N, double strain,
-                  const std::string& path) {
+                  double slab_m, const std::string& path) {
+  const double yc = 0.5 * (r.y_min_m + r.y_max_m);
   double x0 = std::min(0.0, r.x_min_m), x1 = std::max(L, r.x_max_m), z1 = H;
   for (const auto& p : n.a) {
     x0 = std::min(x0, p[0]);
@@ -61,8 +62,13 @@ void draw_network(const Network& n, const Region& r, double L, double H, double 
   }
   const int width_px = 1100;
   core::Figure fig(x0, x1, 0.0, z1, width_px, true);
-  fig.title("force network, " + strain_label(strain) + " (x-z projection; line width 2 x " +
-            std::to_string(radius_per_N).substr(0, 7) + " m/N x |F|)");
+  char scale[160];
+  if (slab_m > 0)
+    std::snprintf(scale, sizeof scale, " (|y - %.3g mm| < %.3g mm; line width 2 x %.2g m/N x |F|)", yc * 1e3,
+                  0.5 * slab_m * 1e3, radius_per_N);
+  else
+    std::snprintf(scale, sizeof scale, " (all y; line width 2 x %.2g m/N x |F|)", radius_per_N);
+  fig.title("force network, " + strain_label(strain) + scale);
   fig.axes("x (mm)", "z (mm)", 1e-3);
   const double px_per_m = width_px / (x1 - x0);
   // Lines grouped by colour and width (0.5 px steps): a Figure segment call
@@ -80,9 +86,10 @@ void draw_network(const Network& n, const Region& r, double L, double H, double 
     const int colour = n.kind[k] == 0 ? 0 : (F < 0 ? 2 : 1);  // frictional, link compressive, link tensile
     const double w = 2 * radius_per_N * std::abs(F) * px_per_m;
     if (w < 0.25) continue;  // below a quarter pixel: not drawn
-    auto& g = groups[{colour, std::max(1, static_cast<int>(std::lround(2 * w)))}];
     const Vec3& a = n.a[k];
     const Vec3& b = n.b[k];
+    if (slab_m > 0 && std::abs(0.5 * (a[1] + b[1]) - yc) > 0.5 * slab_m) continue;
+    auto& g = groups[{colour, std::max(1, static_cast<int>(std::lround(2 * w)))}];
     g.x.push_back(0.5 * (a[0] + b[0]));
     g.y.push_back(0.5 * (a[2] + b[2]));
     g.dx.push_back(0.5 * (a[0] - b[0]));
@@ -109,9 +116,9 @@ void draw_network(const Network& n, const Region& r, double L, double H, double 
 std::vector<std::string> draw_figures(const FigureInputs& in, const std::string& dir, bool force) {
   std::vector<std::string> out;
   const std::vector<std::string> names = {
-      "links_along.png",      "rotation_along.png",  "znc.png",
-      "rev_stress.png",       "rev_convergence.png", "network_initial.png",
-      "network_terminal.png", "velocity_profile.png"};
+      "links_along.png",      "rotation_along.png",   "znc.png",
+      "rev_stress.png",       "rev_convergence.png",  "network_initial.png",
+      "network_terminal.png", "velocity_profile.png", "link_force_distribution.png"};
   for (const auto& n : names) core::guard_output(dir + "/" + n, force);
   const std::size_t last = in.profiles.size() - 1;
   const auto& p0 = in.profiles.front();
@@ -218,9 +225,9 @@ std::vector<std::string> draw_figures(const FigureInputs& in, const std::string&
     a.save(dir + "/" + names[4]);
   }
   draw_network(in.initial_network, in.initial_region, in.box_length_m, in.box_depth_m,
-               in.network_radius_m_per_N, in.strain.front(), dir + "/" + names[5]);
+               in.network_radius_m_per_N, in.strain.front(), in.network_slab_m, dir + "/" + names[5]);
   draw_network(in.terminal_network, in.terminal_region, in.box_length_m, in.box_depth_m,
-               in.network_radius_m_per_N, in.strain[last], dir + "/" + names[6]);
+               in.network_radius_m_per_N, in.strain[last], in.network_slab_m, dir + "/" + names[6]);
   {  // the bulk velocity profile and its gradient, state by state
     std::vector<const std::vector<double>*> zs, gs;
     for (const auto& v : in.velocity)
@@ -260,6 +267,26 @@ std::vector<std::string> draw_figures(const FigureInputs& in, const std::string&
     }
     if (!legend.empty()) b.legend(legend);
     core::save_panels({&a, &b}, 2, dir + "/" + names[7]);
+  }
+  {  // link force distribution, initial and terminal
+    auto centres = [](const Histogram& h) {
+      std::vector<double> c;
+      for (std::size_t k = 0; k < h.lo.size(); ++k) c.push_back(0.5 * (h.lo[k] + h.hi[k]));
+      return c;
+    };
+    const auto& h0 = in.hist.front();
+    const auto& h1 = in.hist[last];
+    const auto c0 = centres(h0), c1 = centres(h1);
+    const auto xr = range_of({&c0, &c1}, false);
+    const auto yr = range_of({&h0.pdf, &h1.pdf}, true);
+    core::Figure a(xr.first, xr.second, 0, yr.second, kW, true, kH);
+    a.title("link forces in the region");
+    a.axes("link force (N; > 0 compressive, < 0 tensile)", "probability density (1/N)", 1.0, true);
+    a.line(c0, h0.pdf, kInitial);
+    a.line(c1, h1.pdf, kTerminal);
+    a.legend(
+        {{kInitial, g0, core::Figure::LegendKind::Line}, {kTerminal, g1, core::Figure::LegendKind::Line}});
+    a.save(dir + "/" + names[8]);
   }
   for (const auto& n : names) out.push_back(dir + "/" + n);
   return out;

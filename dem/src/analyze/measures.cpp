@@ -31,6 +31,16 @@ void check_id(const State& s, std::int64_t id, const char* what) {
 
 double mean_or_nan(double sum, std::size_t n) { return n ? sum / static_cast<double>(n) : kNaN; }
 
+/// True when the link's midpoint lies in the region (always without one).
+bool link_in(const State& s, const State::Link& l, const Region* region) {
+  check_id(s, l.a, "a link");
+  check_id(s, l.b, "a link");
+  if (!region) return true;
+  const Vec3& a = s.position_m[l.a];
+  const Vec3& b = s.position_m[l.b];
+  return region->contains({0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])});
+}
+
 }  // namespace
 
 const char* stress_part_name(StressPart p) {
@@ -161,7 +171,7 @@ std::vector<RevStress> rev_stresses(const State& s, const BeadMoments& w, const 
     return out;
   }
   const double first = r.x_min_m + 0.5 * rev_length_m, last = r.x_max_m - 0.5 * rev_length_m;
-  const int n = static_cast<int>(std::floor((last - first) / stride_m + 1e-9)) + 1;
+  const int n = static_cast<int>(std::floor((last - first) / stride_m + 1e-6)) + 1;
   for (int k = 0; k < n; ++k) {
     const double c = first + k * stride_m;
     out.push_back(rev_over(s, w, r, c - 0.5 * rev_length_m, c + 0.5 * rev_length_m));
@@ -174,13 +184,7 @@ LinkStatistics link_statistics(const State& s, const Region* region) {
   LinkStatistics st;
   double sum = 0, sum_t = 0, sum_c = 0;
   for (const auto& l : s.links) {
-    if (region) {
-      check_id(s, l.a, "a link");
-      check_id(s, l.b, "a link");
-      const Vec3& a = s.position_m[l.a];
-      const Vec3& b = s.position_m[l.b];
-      if (!region->contains({0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])})) continue;
-    }
+    if (!link_in(s, l, region)) continue;
     ++st.links;
     sum += l.force_N;
     if (l.force_N < 0) {
@@ -197,6 +201,31 @@ LinkStatistics link_statistics(const State& s, const Region* region) {
   st.mean_compressive_N = mean_or_nan(sum_c, st.compressive);
   st.tensile_fraction = st.links ? static_cast<double>(st.tensile) / static_cast<double>(st.links) : kNaN;
   return st;
+}
+
+Histogram link_force_histogram(const State& s, const Region* region, int bins) {
+  if (bins < 1) throw ConfigError("histogram bins must be >= 1 (got " + std::to_string(bins) + ")");
+  Histogram h;
+  std::vector<double> f;
+  double m = 0;
+  for (const auto& l : s.links)
+    if (link_in(s, l, region)) {
+      f.push_back(l.force_N);
+      m = std::max(m, std::abs(l.force_N));
+    }
+  if (f.empty() || !(m > 0)) return h;
+  const double w = 2 * m / bins;
+  h.count.assign(static_cast<std::size_t>(bins), 0);
+  for (double x : f)
+    ++h.count[std::min<std::size_t>(static_cast<std::size_t>(bins) - 1,
+                                    static_cast<std::size_t>((x + m) / w))];
+  for (int k = 0; k < bins; ++k) {
+    h.lo.push_back(-m + k * w);
+    h.hi.push_back(-m + (k + 1) * w);
+    h.pdf.push_back(static_cast<double>(h.count[static_cast<std::size_t>(k)]) /
+                    (static_cast<double>(f.size()) * w));
+  }
+  return h;
 }
 
 std::vector<int> non_covalent_coordination(const State& s) {

@@ -24,7 +24,8 @@ namespace shearlab::dem {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr int kPlatenWall = 11;  // /direct_shear wall_names: "11 platen"
+constexpr int kPlatenWall = 11;     // /direct_shear wall_names: "11 platen"
+constexpr int kHistogramBins = 41;  // odd: the slack links (F = 0) get a bin centred on 0
 
 std::vector<Vec3> read_vec3(const core::H5File& f, const std::string& path, std::size_t n) {
   std::vector<std::size_t> dims;
@@ -183,6 +184,7 @@ struct Result {
   double platen_stress_Pa = kNaN, series_stress_Pa = kNaN;
   std::size_t bends_acting = 0;
   VelocityProfile velocity;  ///< from the previous state (none for the first)
+  Histogram hist;            ///< link forces in the region
 };
 
 double zz(const Tensor3& t) { return t[8]; }
@@ -229,6 +231,11 @@ void write_state(core::H5File& f, const State& s, const Result& r, const BeadMom
                  const Network& net, double radius_per_N) {
   const std::string g = "/states/" + s.name;
   f.create_group(g);
+  // A dataset with its unit attribute.
+  auto wu = [&f](const std::string& path, const auto& data, const char* unit) {
+    f.write(path, data);
+    f.set_attr(path, "units", unit);
+  };
   f.set_attr(g, "step", r.step);
   f.set_attr(g, "time_s", s.time_s);
   f.set_attr(g, "shear_strain", r.strain);
@@ -239,10 +246,8 @@ void write_state(core::H5File& f, const State& s, const Result& r, const BeadMom
   write_vec3(f, g + "/beads/position", s.position_m, "m");
   std::vector<std::int32_t> zi(z.begin(), z.end());
   f.write(g + "/beads/z_nc", zi);
-  f.write(g + "/beads/adjacent_link_force", adj);
-  f.set_attr(g + "/beads/adjacent_link_force", "units", "N");
-  f.write(g + "/beads/rotation_since_shear", rot);
-  f.set_attr(g + "/beads/rotation_since_shear", "units", "rad");
+  wu(g + "/beads/adjacent_link_force", adj, "N");
+  wu(g + "/beads/rotation_since_shear", rot, "rad");
   std::vector<double> along(s.size(), kNaN), szz(s.size());
   std::vector<std::uint8_t> in(s.size(), 0);
   for (std::size_t i = 0; i < s.size(); ++i) {
@@ -257,8 +262,7 @@ void write_state(core::H5File& f, const State& s, const Result& r, const BeadMom
   f.write(g + "/beads/along", along);
   f.set_attr(g + "/beads/along", "meaning", "L/L0 of beads in the deformation region, NaN elsewhere");
   f.write(g + "/beads/in_region", in);
-  f.write(g + "/beads/moment_zz", szz);
-  f.set_attr(g + "/beads/moment_zz", "units", "N m");
+  wu(g + "/beads/moment_zz", szz, "N m");
   f.set_attr(g + "/beads/moment_zz", "meaning", "zz of the bead's Love-Weber moment, all parts");
   // REVs
   const std::string rg = g + "/rev";
@@ -271,10 +275,8 @@ void write_state(core::H5File& f, const State& s, const Result& r, const BeadMom
     nb.push_back(static_cast<std::int64_t>(v.beads));
   }
   f.write(rg + "/along", ra);
-  f.write(rg + "/x_lo", lo);
-  f.set_attr(rg + "/x_lo", "units", "m");
-  f.write(rg + "/x_hi", hi);
-  f.set_attr(rg + "/x_hi", "units", "m");
+  wu(rg + "/x_lo", lo, "m");
+  wu(rg + "/x_hi", hi, "m");
   f.write(rg + "/beads", nb);
   for (int q = 0; q < kStressParts; ++q)
     write_tensors(f, rg + "/" + stress_part_name(static_cast<StressPart>(q)), r.revs, q);
@@ -287,33 +289,32 @@ void write_state(core::H5File& f, const State& s, const Result& r, const BeadMom
   auto sz = [](const std::vector<std::size_t>& v) { return std::vector<std::int64_t>(v.begin(), v.end()); };
   f.write(pg + "/links", sz(r.profile.links));
   f.write(pg + "/beads", sz(r.profile.beads));
-  f.write(pg + "/link_mean_force", r.profile.link_mean_N);
-  f.set_attr(pg + "/link_mean_force", "units", "N");
-  f.write(pg + "/link_mean_tension", r.profile.link_mean_tensile_N);
-  f.set_attr(pg + "/link_mean_tension", "units", "N");
+  wu(pg + "/link_mean_force", r.profile.link_mean_N, "N");
+  wu(pg + "/link_mean_tension", r.profile.link_mean_tensile_N, "N");
   f.write(pg + "/tensile_fraction", r.profile.tensile_fraction);
-  f.write(pg + "/rotation", r.profile.rotation_rad);
-  f.set_attr(pg + "/rotation", "units", "rad");
-  f.write(pg + "/rotation_y", r.profile.rotation_y_rad);
-  f.set_attr(pg + "/rotation_y", "units", "rad");
+  wu(pg + "/rotation", r.profile.rotation_rad, "rad");
+  wu(pg + "/rotation_y", r.profile.rotation_y_rad, "rad");
   f.write(pg + "/z_nc", r.profile.z_nc);
   // Z_nc relation
   const std::string zg = g + "/znc";
   f.write(zg + "/z_nc", std::vector<std::int32_t>(r.znc.z_nc.begin(), r.znc.z_nc.end()));
   f.write(zg + "/beads", sz(r.znc.beads));
-  f.write(zg + "/mean_adjacent_link_force", r.znc.mean_N);
-  f.set_attr(zg + "/mean_adjacent_link_force", "units", "N");
-  f.write(zg + "/std_adjacent_link_force", r.znc.std_N);
-  f.set_attr(zg + "/std_adjacent_link_force", "units", "N");
+  wu(zg + "/mean_adjacent_link_force", r.znc.mean_N, "N");
+  wu(zg + "/std_adjacent_link_force", r.znc.std_N, "N");
   if (!r.pers.correlation.empty()) f.write(g + "/bond_correlation", r.pers.correlation);
+  if (!r.hist.count.empty()) {
+    const std::string hg = g + "/link_force_histogram";
+    wu(hg + "/lo", r.hist.lo, "N");
+    wu(hg + "/hi", r.hist.hi, "N");
+    f.write(hg + "/count", sz(r.hist.count));
+    wu(hg + "/pdf", r.hist.pdf, "1/N");
+  }
   if (!r.velocity.z_m.empty()) {
     const std::string vg = g + "/velocity_profile";
-    f.write(vg + "/z", r.velocity.z_m);
-    f.set_attr(vg + "/z", "units", "m");
+    wu(vg + "/z", r.velocity.z_m, "m");
     f.write(vg + "/v", r.velocity.v);
     f.set_attr(vg + "/v", "meaning", "mean x displacement since the previous state / the lower half's");
-    f.write(vg + "/gradient", r.velocity.gradient_1_m);
-    f.set_attr(vg + "/gradient", "units", "1/m");
+    wu(vg + "/gradient", r.velocity.gradient_1_m, "1/m");
     f.write(vg + "/beads", sz(r.velocity.beads));
     f.set_attr(vg, "levels", r.velocity.levels);
     f.set_attr(vg, "width_m", r.velocity.width_m);
@@ -335,11 +336,9 @@ void write_state(core::H5File& f, const State& s, const Result& r, const BeadMom
   if (m > 0) {
     write_vec3(f, ng + "/points", pts, "m");
     f.write(ng + "/lines", lines, {m, 2});
-    f.write(ng + "/force", net.force_N);
-    f.set_attr(ng + "/force", "units", "N");
+    wu(ng + "/force", net.force_N, "N");
     f.set_attr(ng + "/force", "sign", "> 0 compressive, < 0 tensile");
-    f.write(ng + "/radius", rad);
-    f.set_attr(ng + "/radius", "units", "m");
+    wu(ng + "/radius", rad, "m");
     f.write(ng + "/kind", net.kind);
     f.set_attr(ng + "/kind", "kind_names", "0 frictional contact, 1 link");
   }
@@ -426,6 +425,8 @@ void AnalyzeOptions::validate() const {
     if (!(p > 0 && p <= 1)) bad("shear-zone levels must be in (0, 1] (got " + std::to_string(p) + ")");
   if (initiation != "moving" && initiation != "fixed")
     bad("--initiation must be 'moving' or 'fixed' (got '" + initiation + "')");
+  if (!(network_slab_diameters >= 0))
+    bad("--network-slab-d must be >= 0 bead diameters (got " + std::to_string(network_slab_diameters) + ")");
   if (!(network_radius_m_per_N >= 0))
     bad("--network-radius-per-N must be >= 0 m/N (got " + std::to_string(network_radius_m_per_N) + ")");
 }
@@ -453,9 +454,13 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
   out.h5 = dir + "/analysis.h5";
   out.xmf = dir + "/analysis.xmf";
   out.summary_csv = dir + "/summary.csv";
-  const std::vector<std::string> csv_names = {
-      "profiles.csv",         "rev.csv", "znc.csv", "rev_convergence.csv", "bond_correlation.csv",
-      "velocity_profiles.csv"};
+  const std::vector<std::string> csv_names = {"profiles.csv",
+                                              "rev.csv",
+                                              "znc.csv",
+                                              "rev_convergence.csv",
+                                              "bond_correlation.csv",
+                                              "velocity_profiles.csv",
+                                              "link_force_histogram.csv"};
   for (const auto& c : csv_names) out.csvs.push_back(dir + "/" + c);
   core::ensure_dir(dir);
   for (const auto& p : std::vector<std::string>{out.h5, out.xmf, out.summary_csv})
@@ -502,6 +507,7 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
     const BeadMoments w = bead_moments(*s);
     r.links_all = link_statistics(*s);
     r.links_region = link_statistics(*s, &r.region);
+    r.hist = link_force_histogram(*s, &r.region, kHistogramBins);
     r.profile = along_profile(*s, r.region, o.bins, reference);
     r.rotation = rotation_symmetry(*s, r.region, reference);
     r.znc = znc_relation(*s, &r.region);
@@ -672,9 +678,10 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
                 "total_xz_Pa",      "total_xx_Pa"};
   znc.header = {"shear_strain", "z_nc", "beads", "mean_adjacent_link_force_N", "std_adjacent_link_force_N"};
   corr.header = {"shear_strain", "s", "correlation"};
-  core::CsvTable vel;
+  core::CsvTable vel, hist;
   vel.header = {"shear_strain", "z_m", "beads", "v", "gradient_1_m"};
-  for (auto* t : {&prof, &rev, &znc, &corr, &vel}) t->columns.assign(t->header.size(), {});
+  hist.header = {"shear_strain", "lo_N", "hi_N", "count", "pdf_1_N"};
+  for (auto* t : {&prof, &rev, &znc, &corr, &vel, &hist}) t->columns.assign(t->header.size(), {});
   auto push = [](core::CsvTable& t, const std::vector<double>& row) {
     for (std::size_t c = 0; c < row.size(); ++c) t.columns[c].push_back(row[c]);
   };
@@ -692,6 +699,8 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
                  r.znc.mean_N[k], r.znc.std_N[k]});
     for (std::size_t k = 0; k < r.pers.correlation.size(); ++k)
       push(corr, {r.strain, static_cast<double>(k), r.pers.correlation[k]});
+    for (std::size_t k = 0; k < r.hist.count.size(); ++k)
+      push(hist, {r.strain, r.hist.lo[k], r.hist.hi[k], static_cast<double>(r.hist.count[k]), r.hist.pdf[k]});
     for (std::size_t k = 0; k < r.velocity.z_m.size(); ++k)
       push(vel, {r.strain, r.velocity.z_m[k], static_cast<double>(r.velocity.beads[k]), r.velocity.v[k],
                  r.velocity.gradient_1_m[k]});
@@ -702,12 +711,9 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
   h5tmp.commit();
   write_xmf(out.h5, out.xmf);
   core::write_csv(out.summary_csv, sum);
-  core::write_csv(out.csvs[0], prof);
-  core::write_csv(out.csvs[1], rev);
-  core::write_csv(out.csvs[2], znc);
-  core::write_csv(out.csvs[3], conv);
-  core::write_csv(out.csvs[4], corr);
-  core::write_csv(out.csvs[5], vel);
+  // in the order of csv_names
+  const std::vector<const core::CsvTable*> tables = {&prof, &rev, &znc, &conv, &corr, &vel, &hist};
+  for (std::size_t k = 0; k < tables.size(); ++k) core::write_csv(out.csvs.at(k), *tables[k]);
 
   if (o.png) {
     FigureInputs fi;
@@ -715,6 +721,7 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
     fi.box_length_m = box.L;
     fi.box_depth_m = box.H;
     fi.network_radius_m_per_N = o.network_radius_m_per_N;
+    fi.network_slab_m = o.network_slab_diameters * bead_d;
     for (const auto& r : results) {
       fi.strain.push_back(r.strain);
       fi.profiles.push_back(r.profile);
@@ -722,6 +729,7 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
       fi.znc.push_back(r.znc);
       fi.platen_stress_Pa.push_back(r.platen_stress_Pa);
       fi.velocity.push_back(r.velocity);
+      fi.hist.push_back(r.hist);
     }
     fi.conv = &conv;
     fi.initial_network = network_of(*ref);

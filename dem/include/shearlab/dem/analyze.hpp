@@ -126,6 +126,14 @@ struct LinkStatistics {
 /// Over the links whose midpoint lies in the region (region = nullptr: all).
 LinkStatistics link_statistics(const State& s, const Region* region = nullptr);
 
+/// Distribution of the link forces in the region: `bins` equal bins over
+/// [-m, m], m the largest |F| (count and probability density, 1/N).
+struct Histogram {
+  std::vector<double> lo, hi, pdf;
+  std::vector<std::size_t> count;
+};
+Histogram link_force_histogram(const State& s, const Region* region, int bins);
+
 /// Binned profiles along L/L0 (bins equal bins over [0, 1]).
 struct AlongProfile {
   std::vector<double> along_lo, along_hi;
@@ -209,6 +217,8 @@ struct AnalyzeOptions {
   std::string initiation = "moving";  ///< "moving": L/L0 = 0 at the moving half's trailing wall; "fixed": at
                                       ///< the fixed half's far wall
   double network_radius_m_per_N = 6.3e-5;  ///< cylinder radius per newton of force (the paper's Fig. 6 scale)
+  double network_slab_diameters =
+      4.0;  ///< network figure: lines within this y slab about the box's mid-plane (0: all)
   bool png = false;
   bool force = false;
   bool quiet = false;

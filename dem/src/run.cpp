@@ -328,7 +328,8 @@ void write_xdmf(const std::string& h5_path, const std::string& xmf_path) {
       << "\"/>\n<Geometry GeometryType=\"XYZ\">\n"
       << item(g + "/position") << "</Geometry>\n";
     for (const char* v : {"velocity", "angular_velocity", "rotation"}) x << attribute(g, v, "Vector", "Node");
-    for (const char* v : {"radius", "bend_angle", "chain_id", "chain_index", "in_deformation_region"})
+    for (const char* v :
+         {"radius", "bend_angle", "chain_id", "chain_index", "in_deformation_region", "region_along"})
       if (f.exists(g + "/" + v)) x << attribute(g, v, "Scalar", "Node");
     x << "</Grid>\n";
   }

@@ -279,6 +279,91 @@ void smooth(const Grid& g, std::vector<double>& u, std::vector<double>& v, doubl
   v.swap(ov);
 }
 
+/// Least-squares plane a + b j + c i of a field on a grid (NaN skipped).
+struct Plane {
+  double a = 0, b = 0, c = 0;
+  double at(int i, int j) const { return a + b * j + c * i; }
+};
+Plane fit_plane(const Grid& g, const std::vector<double>& f) {
+  double m[3][3] = {}, rhs[3] = {};
+  for (int i = 0; i < g.ny; ++i)
+    for (int j = 0; j < g.nx; ++j) {
+      const double val = f[std::size_t(i) * g.nx + j];
+      if (std::isnan(val)) continue;
+      const double basis[3] = {1.0, double(j), double(i)};
+      for (int r = 0; r < 3; ++r) {
+        rhs[r] += basis[r] * val;
+        for (int c = 0; c < 3; ++c) m[r][c] += basis[r] * basis[c];
+      }
+    }
+  auto det = [](const double a[3][3]) {
+    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+           a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+           a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+  };
+  const double d = det(m);
+  double coef[3] = {0, 0, 0};
+  for (int c = 0; c < 3 && std::abs(d) > 0; ++c) {  // Cramer's rule
+    double a[3][3];
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 3; ++k) a[r][k] = k == c ? rhs[r] : m[r][k];
+    coef[c] = det(a) / d;
+  }
+  return {coef[0], coef[1], coef[2]};
+}
+
+/// True when a field is a plane plus noise that is uncorrelated from node to
+/// node, judged on the nodes `sub` apart (windows that do not overlap, where
+/// the measurement noise is nearly white): the lag-1 autocorrelation of its
+/// deviation from the least-squares plane (u and v pooled) is below 0.25.
+/// Measured 0.01-0.08 for uniform shifts, noisy shifts and a linear shear;
+/// 0.54-0.92 for a tanh band, DIC Sample 14's sine waves and a real wake.
+bool plane_plus_noise(const Grid& g, const std::vector<double>& u, const std::vector<double>& v, int sub) {
+  Grid sg = g;
+  sg.nx = (g.nx + sub - 1) / sub;
+  sg.ny = (g.ny + sub - 1) / sub;
+  if (sg.nx < 4 || sg.ny < 4) return false;
+  double num = 0, den = 0;
+  for (const auto* f : {&u, &v}) {
+    std::vector<double> s(sg.size());
+    for (int i = 0; i < sg.ny; ++i)
+      for (int j = 0; j < sg.nx; ++j)
+        s[std::size_t(i) * sg.nx + j] = (*f)[std::size_t(i * sub) * g.nx + j * sub];
+    const Plane pl = fit_plane(sg, s);
+    for (int i = 0; i < sg.ny; ++i)
+      for (int j = 0; j < sg.nx; ++j) s[std::size_t(i) * sg.nx + j] -= pl.at(i, j);
+    for (int i = 0; i < sg.ny; ++i)
+      for (int j = 0; j < sg.nx; ++j) {
+        const double r0 = s[std::size_t(i) * sg.nx + j];
+        if (std::isnan(r0)) continue;
+        den += r0 * r0;
+        if (j + 1 < sg.nx && !std::isnan(s[std::size_t(i) * sg.nx + j + 1]))
+          num += 0.5 * r0 * s[std::size_t(i) * sg.nx + j + 1];
+        if (i + 1 < sg.ny && !std::isnan(s[std::size_t(i + 1) * sg.nx + j]))
+          num += 0.5 * r0 * s[std::size_t(i + 1) * sg.nx + j];
+      }
+  }
+  return den > 0 && num / den < 0.25;
+}
+
+/// Smooths the deviation of a field from its least-squares plane, so the
+/// plane (a uniform shift, a linear shear) passes unchanged, borders too.
+void smooth_about_plane(const Grid& g, std::vector<double>& u, std::vector<double>& v, double sigma,
+                        int threads) {
+  const Plane pu = fit_plane(g, u), pv = fit_plane(g, v);
+  for (int i = 0; i < g.ny; ++i)
+    for (int j = 0; j < g.nx; ++j) {
+      u[std::size_t(i) * g.nx + j] -= pu.at(i, j);
+      v[std::size_t(i) * g.nx + j] -= pv.at(i, j);
+    }
+  smooth(g, u, v, sigma, threads);
+  for (int i = 0; i < g.ny; ++i)
+    for (int j = 0; j < g.nx; ++j) {
+      u[std::size_t(i) * g.nx + j] += pu.at(i, j);
+      v[std::size_t(i) * g.nx + j] += pv.at(i, j);
+    }
+}
+
 /// Copies the ws x ws window with top-left (c0, r0) from img into dst,
 /// clamping reads to the image.
 inline void copy_window(const core::ImageF& img, int c0, int r0, int ws, float* dst) {
@@ -630,7 +715,20 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
         prev.u[k] = 0.0;
         prev.v[k] = 0.0;
       }
-    if (opt.predictor_smoothing > 0.0) smooth(g, prev.u, prev.v, opt.predictor_smoothing, nt);
+    if (opt.predictor_smoothing > 0.0) {
+      // At the final size a field that is a plane plus white noise holds
+      // nothing more to resolve: its noise is smoothed 4x harder (about the
+      // plane), so iterating does not feed it back. A coarser pass's
+      // predictor, and any field with structure, keep predictor_smoothing.
+      const int sub = std::max(1, (ws + g.step - 1) / g.step);
+      if (opt.predictor_smoothing_auto && p + 1 >= nbase && plane_plus_noise(g, prev.u, prev.v, sub)) {
+        sum.passes.back().predictor_smoothing = 4 * opt.predictor_smoothing;
+        smooth_about_plane(g, prev.u, prev.v, 4 * opt.predictor_smoothing, nt);
+      } else {
+        sum.passes.back().predictor_smoothing = opt.predictor_smoothing;
+        smooth(g, prev.u, prev.v, opt.predictor_smoothing, nt);
+      }
+    }
   }
 
   if (opt.final_smoothing > 0.0) smooth(cur.grid, cur.u, cur.v, opt.final_smoothing, nt);

@@ -150,6 +150,9 @@ const core::Fields<PivOptions>& piv_fields() {
     f.add("predictor_smoothing", &O::predictor_smoothing, "grid spacings",
           "Gaussian smoothing sigma of the predictor between passes; 0 = off")
         .range(closed(0.3, 10).or_off(0));
+    f.add("predictor_smoothing_auto", &O::predictor_smoothing_auto, "",
+          "At the final window size, smooth a field that is a plane plus white noise 4x harder about "
+          "its plane; false = predictor_smoothing always");
     f.add("final_smoothing", &O::final_smoothing, "grid spacings",
           "Gaussian smoothing sigma of the final field; 0 = off")
         .range(closed(0.3, 10).or_off(0));

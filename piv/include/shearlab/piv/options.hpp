@@ -168,6 +168,16 @@ struct PivOptions {
   /// (Schrijer & Scarano 2008). The residual of the next pass restores the
   /// detail, so the final field is not smoothed by it. 0 = off, else [0.3, 10].
   double predictor_smoothing = 1.0;
+  /// In the passes at the final window size, a field that is a plane plus
+  /// white noise (the lag-1 autocorrelation of its deviation from the
+  /// least-squares plane, on the nodes of non-overlapping windows, below
+  /// 0.25) gets that deviation smoothed with 4 x predictor_smoothing and the
+  /// plane kept exactly: it has nothing more to resolve, and iterating would
+  /// feed its noise back (with the fixed sigma, 2 extra passes raised the rms
+  /// error of a noisy shift by 13 %; now they lower it). Fields with structure
+  /// keep predictor_smoothing and the resolution of the iterations.
+  /// docs/piv.md, "Iterations that converge".
+  bool predictor_smoothing_auto = true;
   /// Gaussian smoothing of the final field, sigma in grid spacings; smoothed
   /// vectors keep their valid flag. 0 = off, else [0.3, 10].
   double final_smoothing = 0.0;

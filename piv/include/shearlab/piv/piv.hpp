@@ -82,11 +82,12 @@ Grid make_grid(int window, int step, const Mask& mask);
 /// What one pass did.
 struct PassReport {
   int window_px = 0;
-  int vectors = 0;             ///< nodes of the pass grid
-  int masked = 0;              ///< not computed because of the mask
-  int rejected = 0;            ///< failed a limit or the median test
-  int replaced = 0;            ///< of the rejected, filled by replacement
-  double rms_change_px = 0.0;  ///< rms residual correction of this pass (0 for pass 0)
+  int vectors = 0;                   ///< nodes of the pass grid
+  int masked = 0;                    ///< not computed because of the mask
+  int rejected = 0;                  ///< failed a limit or the median test
+  int replaced = 0;                  ///< of the rejected, filled by replacement
+  double rms_change_px = 0.0;        ///< rms residual correction of this pass (0 for pass 0)
+  double predictor_smoothing = 0.0;  ///< sigma (grid spacings) of the predictor this pass made for the next
   double seconds = 0.0;
 };
 

@@ -1,7 +1,7 @@
 // shearlab dem analyze: the micromechanics of a direct shear run (docs/dem.md,
 // "Micromechanics").
 //   shearlab dem analyze RUN.h5 -o DIR [--png] [--rev-length-d 6] [--rev-stride-d 1] [--bins 10]
-//                        [--initiation moving|fixed] [--network-radius-per-N 6.3e-5] [--force] [-q]
+//                        [--initiation fixed|moving] [--network-radius-per-N 6.3e-5] [--force] [-q]
 #include <cstdio>
 #include <memory>
 
@@ -39,8 +39,8 @@ void register_dem_analyze(CLI::App* dem_cmd) {
       ->capture_default_str();
   cmd->add_option("--bins", a->o.bins, "L/L0 bins of the profiles")->capture_default_str();
   cmd->add_option("--initiation", a->o.initiation,
-                  "Which end is L/L0 = 0: 'moving' (the moving lower half's trailing wall) or 'fixed' (the "
-                  "fixed upper half's far wall)")
+                  "Which end is L/L0 = 0: 'fixed' (the fixed upper half's far wall, where the chains jam and "
+                  "pull) or 'moving' (the moving lower half's trailing wall)")
       ->capture_default_str();
   cmd->add_option("--network-radius-per-N", a->o.network_radius_m_per_N,
                   "Force-network line radius per newton, m/N (the paper's Fig. 6: 6.3e-5)")

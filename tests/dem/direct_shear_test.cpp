@@ -283,7 +283,7 @@ TEST_F(QuickShear, SnapshotsMarkTheDeformationRegion) {
   }
   EXPECT_GT(inside, mask.size() / 5);
   EXPECT_LT(inside, mask.size());
-  // L/L0 of each bead inside, from the moving half's trailing wall
+  // L/L0 of each bead inside, from the fixed half's far wall (delta > 0: x_max)
   const auto along = f.read_double(g + "/region_along");
   const auto rb = f.attr_doubles(g, "region_bounds_m");
   ASSERT_EQ(rb.size(), 4u);
@@ -292,7 +292,7 @@ TEST_F(QuickShear, SnapshotsMarkTheDeformationRegion) {
       EXPECT_TRUE(std::isnan(along[i]));
       continue;
     }
-    EXPECT_NEAR(along[i], (pos[3 * i] - rb[0]) / (rb[1] - rb[0]), 1e-12);
+    EXPECT_NEAR(along[i], (rb[1] - pos[3 * i]) / (rb[1] - rb[0]), 1e-12);
     EXPECT_GE(along[i], 0.0);
     EXPECT_LE(along[i], 1.0);
   }

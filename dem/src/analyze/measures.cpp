@@ -171,7 +171,9 @@ std::vector<RevStress> rev_stresses(const State& s, const BeadMoments& w, const 
     return out;
   }
   const double first = r.x_min_m + 0.5 * rev_length_m, last = r.x_max_m - 0.5 * rev_length_m;
-  const int n = static_cast<int>(std::floor((last - first) / stride_m + 1e-6)) + 1;
+  // 1e-3: rounding in the bounds may let the last REV overhang by 0.1 % of
+  // a stride, never drop it.
+  const int n = static_cast<int>(std::floor((last - first) / stride_m + 1e-3)) + 1;
   for (int k = 0; k < n; ++k) {
     const double c = first + k * stride_m;
     out.push_back(rev_over(s, w, r, c - 0.5 * rev_length_m, c + 0.5 * rev_length_m));

@@ -86,15 +86,19 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
       f.set_attr(g + "/in_deformation_region", "meaning",
                  "1: centre inside the deformation region (see /direct_shear region_* attributes)");
       // L/L0 from the initiation, dem analyze's default convention: the
-      // moving lower half's trailing wall (docs/dem.md, "Micromechanics").
+      // fixed upper half's far wall, where the chains jam and pull (docs/dem.md,
+      // "Micromechanics").
       std::vector<double> along(mask.size(), std::numeric_limits<double>::quiet_NaN());
-      const double x0 = delta >= 0 ? rb[0] : rb[1], len = delta >= 0 ? rb[1] - rb[0] : rb[0] - rb[1];
+      const double len = rb[1] - rb[0];
       for (std::size_t i = 0; i < mask.size(); ++i)
-        if (mask[i]) along[i] = (e.position(i)[0] - x0) / len;
+        if (mask[i]) {
+          const double x = e.position(i)[0];
+          along[i] = delta >= 0 ? (rb[1] - x) / len : (x - rb[0]) / len;
+        }
       f.write(g + "/region_along", along);
       f.set_attr(g + "/region_along", "meaning",
-                 "L/L0 of the beads in the deformation region from the moving half's trailing wall (0) "
-                 "to the fixed half's far wall (1); NaN outside");
+                 "L/L0 of the beads in the deformation region from the fixed half's far wall (0) to "
+                 "the moving half's trailing wall (1); NaN outside");
     }
   };
   // Warnings are printed also with -q (it hides progress, not problems).

@@ -214,8 +214,11 @@ struct AnalyzeOptions {
   double velocity_bin_diameters = 0.5;  ///< z bins of the velocity profile, bead diameters
   std::vector<double> zone_levels = {0.3, 0.5, 0.7,
                                      0.9};  ///< shear-zone width levels (fractions of the max gradient)
-  std::string initiation = "moving";  ///< "moving": L/L0 = 0 at the moving half's trailing wall; "fixed": at
-                                      ///< the fixed half's far wall
+  /// Which end is L/L0 = 0: "fixed" (default), the fixed upper half's far
+  /// wall, where the full-size N = 12 run jams (Z_nc highest) and its links
+  /// pull hardest, as the paper describes the initiation; "moving", the
+  /// moving lower half's trailing wall.
+  std::string initiation = "fixed";
   double network_radius_m_per_N = 6.3e-5;  ///< cylinder radius per newton of force (the paper's Fig. 6 scale)
   double network_slab_diameters =
       4.0;  ///< network figure: lines within this y slab about the box's mid-plane (0: all)

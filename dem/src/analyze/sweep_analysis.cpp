@@ -59,6 +59,7 @@ struct CaseResult {
   double g0 = kNaN, g1 = kNaN;  // initial and terminal strain
   std::map<std::string, double> v;
   std::vector<double> rev_along, rev_frictional_kPa, rev_link_kPa;
+  std::vector<double> znc, znc_force_N;  // terminal: mean adjacent link force per Z_nc
 };
 
 CaseResult collect(const SweepCase& c, const std::string& adir) {
@@ -107,6 +108,11 @@ CaseResult collect(const SweepCase& c, const std::string& adir) {
       szf += n[k] * (z[k] - sz / sw) * (f[k] - sf / sw);
     }
     r.v["znc_slope_N@terminal"] = sw > 0 && szz > 0 ? szf / szz : kNaN;
+    for (auto k : rows)
+      if (n[k] >= 10) {  // a mean over fewer beads is noise
+        r.znc.push_back(z[k]);
+        r.znc_force_N.push_back(f[k]);
+      }
   }
   const auto rev = core::read_csv(adir + "/rev.csv");
   {
@@ -311,6 +317,32 @@ SweepAnalysisOutputs analyze_sweep(const std::vector<SweepCase>& cases, const st
   pl.legend(legend);
   out.pngs.push_back(dir + "/rev_split.png");
   core::save_panels({&pf, &pl}, 2, out.pngs.back());
+
+  // (i) the adjacent link force against Z_nc per N, at the highest sigma
+  std::vector<std::vector<double>> zx, zy;
+  for (const auto& r : res)
+    if (r.c.normal_stress_kPa == sig && r.c.seed == 1 && !r.znc.empty()) {
+      zx.push_back(r.znc);
+      zy.push_back(r.znc_force_N);
+    }
+  if (!zx.empty()) {
+    const auto xr = finite_range(zx, true), yr = finite_range(zy, false);
+    core::Figure pz(0, xr.second, std::min(yr.first, 0.0), std::max(yr.second, 0.0), kW, true, kH);
+    pz.title("adjacent link force against Z#dnc#u, " + format_kpa(sig) + " kPa, terminal");
+    pz.axes("Z#dnc#u (frictional contacts)", "mean adjacent link force (N; < 0 tensile)", 1.0, true);
+    pz.line({0, xr.second}, {0, 0}, {120, 120, 120}, 1.0);
+    std::vector<core::Figure::LegendEntry> zl;
+    std::size_t q = 0;
+    for (const auto& r : res)
+      if (r.c.normal_stress_kPa == sig && r.c.seed == 1 && !r.znc.empty()) {
+        const core::Rgb col = kPalette[(q++ + 1) % 10];
+        pz.line(r.znc, r.znc_force_N, col, 2.0);
+        zl.push_back({col, "N = " + std::to_string(r.c.beads_per_chain), core::Figure::LegendKind::Line});
+      }
+    pz.legend(zl);
+    out.pngs.push_back(dir + "/znc_by_N.png");
+    pz.save(out.pngs.back());
+  }
   out.cases = res.size();
   return out;
 }

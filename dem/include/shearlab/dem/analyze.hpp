@@ -243,7 +243,7 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
 
 struct SweepAnalysisOutputs {
   std::string csv;                ///< DIR/micromechanics.csv: one row per case
-  std::vector<std::string> pngs;  ///< micromechanics.png, rev_split.png
+  std::vector<std::string> pngs;  ///< micromechanics.png, rev_split.png, znc_by_N.png (with chains)
   std::size_t cases = 0, analyzed = 0;
 };
 

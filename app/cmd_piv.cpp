@@ -131,6 +131,16 @@ void run(const PivArgs& a) {
           s.resumed ? (" (resumed, " + std::to_string(s.pairs_skipped) + " already done)").c_str() : "",
           s.vectors, s.valid, s.replaced, s.seconds);
   }
+  // Printed also with -q: it is a problem with the result, not progress.
+  if (s.beyond_quarter > 0) {
+    const int w = s.first_window_px;
+    std::fprintf(stderr,
+                 "shearlab piv: warning: %zu first-pass vectors move more than a quarter of the first %d px "
+                 "window (%.3g px): too few particle pairs stay inside it (the one-quarter rule), so those "
+                 "vectors may be wrong; start with a window of at least 4x the largest displacement, e.g. "
+                 "--windows %d,%d\n",
+                 s.beyond_quarter, w, 0.25 * w, 2 * w, w);
+  }
 }
 
 }  // namespace

@@ -54,6 +54,10 @@ void count(BatchSummary& s, const PivResult& r) {
   s.vectors += static_cast<std::size_t>(r.summary.vectors);
   s.valid += static_cast<std::size_t>(r.summary.valid);
   s.replaced += static_cast<std::size_t>(r.summary.replaced);
+  if (!r.summary.passes.empty()) {
+    s.beyond_quarter += static_cast<std::size_t>(r.summary.passes.front().beyond_quarter);
+    s.first_window_px = r.summary.passes.front().window_px;
+  }
 }
 
 core::PivHeader make_header(const Analyzer& an, const std::vector<std::string>& names, int w, int h,

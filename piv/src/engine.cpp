@@ -699,6 +699,10 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
         }
     }
     rep.rms_change_px = nres ? std::sqrt(res2 / nres) : 0.0;
+    // The one-quarter rule (Keane & Adrian 1990): beyond a quarter of the
+    // window too few particle pairs stay inside it for a reliable peak.
+    for (std::size_t k = 0; k < n; ++k)
+      if (cur.status[k] == kValid && std::hypot(cur.u[k], cur.v[k]) > 0.25 * ws) ++rep.beyond_quarter;
     rep.seconds = std::chrono::duration<double>(clock::now() - t_pass).count();
     sum.passes.push_back(rep);
 

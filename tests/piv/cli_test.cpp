@@ -239,3 +239,17 @@ TEST(PivCli, DefaultsPrintedByConfigAreAcceptedBack) {
   r = run_cli("piv " + pair_args() + " -o " + q(t / "f.csv") + " --config " + q(t / "piv.json") + kFast);
   EXPECT_EQ(r.exit_code, 0) << r.err;
 }
+
+TEST(PivCli, DisplacementsBeyondAQuarterOfTheFirstWindowAreWarnedAbout) {
+  test::TempDir t;
+  const std::string pair = q(syn("uniform_s5.3_A.png")) + " " + q(syn("uniform_s5.3_B.png"));
+  // 5.3 px > 16 / 4: warned, also with -q
+  auto r = run_cli("piv " + pair + " -o " + q(t / "a.csv") + " --windows 16 -q");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("quarter of the first 16 px window"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--windows 32,16"), std::string::npos) << r.err;
+  // 5.3 px < 32 / 4: silent
+  r = run_cli("piv " + pair + " -o " + q(t / "b.csv") + " --windows 32,16 -q");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find("quarter"), std::string::npos) << r.err;
+}

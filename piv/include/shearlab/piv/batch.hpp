@@ -40,6 +40,10 @@ struct BatchSummary {
   int pairs_skipped = 0;  ///< already in the file (resumed)
   int pairs_computed = 0;
   std::size_t vectors = 0, valid = 0, replaced = 0;
+  /// First-pass vectors longer than a quarter of the first window (the
+  /// one-quarter rule), summed over the pairs; first_window_px that window.
+  std::size_t beyond_quarter = 0;
+  int first_window_px = 0;
   double seconds = 0.0;
   bool resumed = false;
 };

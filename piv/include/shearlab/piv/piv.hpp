@@ -87,6 +87,7 @@ struct PassReport {
   int rejected = 0;                  ///< failed a limit or the median test
   int replaced = 0;                  ///< of the rejected, filled by replacement
   double rms_change_px = 0.0;        ///< rms residual correction of this pass (0 for pass 0)
+  int beyond_quarter = 0;            ///< valid vectors longer than a quarter of the window
   double predictor_smoothing = 0.0;  ///< sigma (grid spacings) of the predictor this pass made for the next
   double seconds = 0.0;
 };

@@ -10,6 +10,7 @@
 #include <functional>
 #include <random>
 
+#include "erf_particles.hpp"
 #include "shearlab/piv/accuracy.hpp"
 #include "shearlab/piv/piv.hpp"
 
@@ -19,46 +20,14 @@ using namespace shearlab::piv;
 namespace {
 
 constexpr int kSize = 320;
-using Field = std::function<void(double x, double y, double& u, double& v)>;
+using Field = piv::testing::DisplacementField;
 
-// Particles at x -/+ u/2 (u at the particle) in A and B.
 void render_pair(const Field& f, double noise_grey, unsigned seed, core::ImageF& A, core::ImageF& B) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> pos(-10.0, kSize + 10.0), inten(120.0, 250.0);
-  std::normal_distribution<double> diam(3.0, 0.6), noise(0.0, noise_grey);
-  for (auto* im : {&A, &B}) {
-    im->width = im->height = kSize;
-    im->data.assign(std::size_t(kSize) * kSize, 0.0f);
-  }
-  std::vector<double> a(std::size_t(kSize) * kSize, 0.0), b(a.size(), 0.0);
-  const int n = static_cast<int>(0.02 * kSize * kSize);
-  for (int p = 0; p < n; ++p) {
-    const double x = pos(rng), y = pos(rng);
-    const double s = std::clamp(diam(rng), 1.5, 6.0) / 4.0, I = inten(rng);
-    double u, v;
-    f(x, y, u, v);
-    for (int side = 0; side < 2; ++side) {
-      const double cx = x + (side ? 0.5 : -0.5) * u, cy = y + (side ? 0.5 : -0.5) * v;
-      auto& img = side ? b : a;
-      const int x0 = std::max(0, int(std::floor(cx - 4 * s))),
-                x1 = std::min(kSize - 1, int(std::ceil(cx + 4 * s)));
-      const int y0 = std::max(0, int(std::floor(cy - 4 * s))),
-                y1 = std::min(kSize - 1, int(std::ceil(cy + 4 * s)));
-      const double k = 1.0 / (std::sqrt(2.0) * s);
-      for (int r = y0; r <= y1; ++r) {
-        const double fy = std::erf((r + 0.5 - cy) * k) - std::erf((r - 0.5 - cy) * k);
-        for (int c = x0; c <= x1; ++c) {
-          const double fx = std::erf((c + 0.5 - cx) * k) - std::erf((c - 0.5 - cx) * k);
-          img[std::size_t(r) * kSize + c] += I * (M_PI / 2) * s * s * fx * fy;
-        }
-      }
-    }
-  }
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    const double na = noise_grey > 0 ? noise(rng) : 0.0, nb = noise_grey > 0 ? noise(rng) : 0.0;
-    A.data[k] = static_cast<float>(std::clamp(std::round(a[k] + na), 0.0, 255.0));
-    B.data[k] = static_cast<float>(std::clamp(std::round(b[k] + nb), 0.0, 255.0));
-  }
+  piv::testing::ErfPairOptions o;
+  o.size_px = kSize;
+  o.noise_grey = noise_grey;
+  o.seed = seed;
+  piv::testing::render_erf_pair(f, o, A, B);
 }
 
 struct Case {

@@ -735,6 +735,33 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
     }
   }
 
+  // The output keeps a median replacement only where it is surrounded by
+  // measured vectors: at least half of the hole's neighbours on the grid (and
+  // two) are valid. A larger gap (a void, a wall, a blank region) stays empty
+  // (NaN, valid 0, replaced 0) instead of being filled with invented vectors;
+  // the predictors above were filled everywhere, as they must be.
+  if (opt.replacement == Replacement::Median) {
+    const Grid& g = cur.grid;
+    for (int i = 0; i < g.ny; ++i)
+      for (int j = 0; j < g.nx; ++j) {
+        const std::size_t k = std::size_t(i) * g.nx + j;
+        if (!cur.replaced[k]) continue;
+        int around = 0, valid = 0;
+        for (int di = -1; di <= 1; ++di)
+          for (int dj = -1; dj <= 1; ++dj) {
+            const int ii = i + di, jj = j + dj;
+            if ((!di && !dj) || ii < 0 || jj < 0 || ii >= g.ny || jj >= g.nx) continue;
+            const auto st = cur.status[std::size_t(ii) * g.nx + jj];
+            if (st == kMasked) continue;
+            ++around;
+            valid += st == kValid;
+          }
+        if (valid >= 2 && 2 * valid >= around) continue;
+        cur.u[k] = kNaN;
+        cur.v[k] = kNaN;
+        cur.replaced[k] = 0;
+      }
+  }
   if (opt.final_smoothing > 0.0) smooth(cur.grid, cur.u, cur.v, opt.final_smoothing, nt);
 
   // The output field on the final grid.

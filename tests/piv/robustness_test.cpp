@@ -53,17 +53,22 @@ TEST(PivRobustness, HalfBlankImageKeepsTheGoodHalfAndRejectsTheBlank) {
     for (int c = 0; c < a.width / 2; ++c) a.at(r, c) = b.at(r, c) = 0.0f;
   const auto res = analyze(a, b, PivOptions{});
   const auto& f = res.field;
-  int good_right = 0, right = 0, valid_left = 0;
+  int good_right = 0, right = 0, valid_left = 0, invented_left = 0;
+  const auto& replaced = f.extra.at("replaced");
   for (std::size_t i = 0; i < f.ny(); ++i)
     for (std::size_t j = 0; j < f.nx(); ++j) {
       const std::size_t k = f.index(i, j);
       if (f.x[j] + 8 < 256) valid_left += f.valid[k];
+      // the blank half is a gap, not a hole among measured vectors: left
+      // empty, never filled with invented vectors
+      if (f.x[j] + 24 < 256) invented_left += replaced[k] != 0 || !std::isnan(f.u[k]);
       if (f.x[j] - 8 > 256) {
         ++right;
         good_right += f.valid[k] && std::abs(f.u[k] - 0.5) < 0.1 && std::abs(f.v[k] + 0.25) < 0.1;
       }
     }
   EXPECT_EQ(valid_left, 0);
+  EXPECT_EQ(invented_left, 0);
   EXPECT_GE(good_right, right * 95 / 100);
 }
 

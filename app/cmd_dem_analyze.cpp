@@ -54,7 +54,6 @@ void register_dem_analyze(CLI::App* dem_cmd) {
   cmd->add_flag("-q,--quiet", a->o.quiet, "No progress line");
   cmd->callback([a] {
     core::check_outputs({{a->output, core::OutputKind::Folder, "-o"}});
-    a->o.validate();
     const auto out = dem::analyze_run(a->run, a->output, a->o);
     if (!a->o.quiet)
       std::fprintf(stderr, "[analyze] %zu states, %.2f s per state\n", out.states, out.seconds_per_state);

@@ -145,6 +145,13 @@ Rgb invalid_rgb(Colormap map) {
   return map == Colormap::Greys ? Rgb{214, 176, 74} : Rgb{128, 128, 128};
 }
 
+Rgb category_rgb(std::size_t k) {
+  static const Rgb kTab10[] = {{31, 119, 180},  {255, 127, 14}, {44, 160, 44},   {214, 39, 40},
+                               {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {127, 127, 127},
+                               {188, 189, 34},  {23, 190, 207}};
+  return kTab10[k % (sizeof kTab10 / sizeof kTab10[0])];
+}
+
 std::pair<double, double> auto_range(const std::vector<double>& values, bool symmetric) {
   double lo = INFINITY, hi = -INFINITY;
   for (double v : values)

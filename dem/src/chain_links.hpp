@@ -173,16 +173,45 @@ struct ChainLinks {
   /// beads' masses and radii.
   void reduced_masses(const BeadState& s);
 
+  /// Bond vectors of bend k: u1 = b - a, u2 = c - b (kPer: minimum image,
+  /// for periodic domains).
+  template <bool kPer>
+  void bonds(const BeadState& s, const Domain& d, std::size_t k, double* u1, double* u2) const {
+    const std::int32_t p = ba[k], q = bb[k], r = bc[k];
+    u1[0] = s.x[q] - s.x[p];
+    u1[1] = s.y[q] - s.y[p];
+    u1[2] = s.z[q] - s.z[p];
+    u2[0] = s.x[r] - s.x[q];
+    u2[1] = s.y[r] - s.y[q];
+    u2[2] = s.z[r] - s.z[q];
+    if constexpr (kPer) {
+      d.min_image(u1[0], u1[1]);
+      d.min_image(u2[0], u2[1]);
+    }
+  }
+
   /// Angle of bend k, rad (0 = straight).
   double angle(const BeadState& s, const Domain& d, std::size_t k) const {
-    const std::int32_t p = ba[k], q = bb[k], r = bc[k];
-    double u1[3] = {s.x[q] - s.x[p], s.y[q] - s.y[p], s.z[q] - s.z[p]};
-    double u2[3] = {s.x[r] - s.x[q], s.y[r] - s.y[q], s.z[r] - s.z[q]};
-    d.min_image(u1[0], u1[1]);
-    d.min_image(u2[0], u2[1]);
+    double u1[3], u2[3];
+    bonds<true>(s, d, k, u1, u2);
     return std::acos(ChainLinkLaw::bend_cosine(u1, u2, ChainLinkLaw::length(u1), ChainLinkLaw::length(u2)));
   }
   BendStatistics bend_statistics(const BeadState& s, const Domain& d) const;
+
+  /// Three-body forces of bend k from the current state (ChainLinkLaw::
+  /// bend_forces with its bond vectors, their rates and its dashpot): the
+  /// step's pass and the bend records both call it. kPer: apply the minimum
+  /// image (periodic domains).
+  template <bool kPer>
+  bool forces_of_bend(const BeadState& s, const Domain& d, std::size_t k, double* fa, double* fc,
+                      double* moment = nullptr) const {
+    const std::int32_t p = ba[k], q = bb[k], r = bc[k];
+    double u1[3], u2[3];
+    bonds<kPer>(s, d, k, u1, u2);
+    const double dv1[3] = {s.vx[q] - s.vx[p], s.vy[q] - s.vy[p], s.vz[q] - s.vz[p]};
+    const double dv2[3] = {s.vx[r] - s.vx[q], s.vy[r] - s.vy[q], s.vz[r] - s.vz[q]};
+    return law.bend_forces(u1, u2, dv1, dv2, bend_c[k], fa, fc, moment);
+  }
 
   /// The link and bend pass: forces on positions only, added to F[0..2]
   /// (this thread's buffer). Called inside the step's parallel region: each
@@ -234,13 +263,8 @@ struct ChainLinks {
     std::int64_t nb = 0;
 #pragma omp for schedule(static) nowait
     for (std::int64_t k = 0; k < nbd; ++k) {
-      const std::int32_t p = ba[k], q = bb[k], r = bc[k];
-      double u1[3] = {s.x[q] - s.x[p], s.y[q] - s.y[p], s.z[q] - s.z[p]};
-      double u2[3] = {s.x[r] - s.x[q], s.y[r] - s.y[q], s.z[r] - s.z[q]};
-      if constexpr (kPer) {
-        d.min_image(u1[0], u1[1]);
-        d.min_image(u2[0], u2[1]);
-      }
+      double u1[3], u2[3];
+      bonds<kPer>(s, d, static_cast<std::size_t>(k), u1, u2);
       const double dot = u1[0] * u2[0] + u1[1] * u2[1] + u1[2] * u2[2];
       const double l11 = u1[0] * u1[0] + u1[1] * u1[1] + u1[2] * u1[2];
       const double l22 = u2[0] * u2[0] + u2[1] * u2[1] + u2[2] * u2[2];
@@ -249,16 +273,8 @@ struct ChainLinks {
     }
     for (std::int64_t c = 0; c < nb; ++c) {
       const std::int32_t k = act[c], p = ba[k], q = bb[k], r = bc[k];
-      double u1[3] = {s.x[q] - s.x[p], s.y[q] - s.y[p], s.z[q] - s.z[p]};
-      double u2[3] = {s.x[r] - s.x[q], s.y[r] - s.y[q], s.z[r] - s.z[q]};
-      if constexpr (kPer) {
-        d.min_image(u1[0], u1[1]);
-        d.min_image(u2[0], u2[1]);
-      }
-      const double dv1[3] = {s.vx[q] - s.vx[p], s.vy[q] - s.vy[p], s.vz[q] - s.vz[p]};
-      const double dv2[3] = {s.vx[r] - s.vx[q], s.vy[r] - s.vy[q], s.vz[r] - s.vz[q]};
       double fa[3], fc[3];
-      if (!law.bend_forces(u1, u2, dv1, dv2, bend_c[k], fa, fc)) continue;
+      if (!forces_of_bend<kPer>(s, d, static_cast<std::size_t>(k), fa, fc)) continue;
       for (int m = 0; m < 3; ++m) {
         F[m][p] += fa[m];
         F[m][r] += fc[m];

@@ -196,19 +196,12 @@ std::vector<BendRecord> Engine::bends() const {
   std::vector<BendRecord> out;
   if (!(cl.law.k_theta > 0)) return out;
   for (std::size_t k = 0; k < cl.ba.size(); ++k) {
-    const std::int32_t p = cl.ba[k], q = cl.bb[k], r = cl.bc[k];
-    double u1[3] = {m.b.x[q] - m.b.x[p], m.b.y[q] - m.b.y[p], m.b.z[q] - m.b.z[p]};
-    double u2[3] = {m.b.x[r] - m.b.x[q], m.b.y[r] - m.b.y[q], m.b.z[r] - m.b.z[q]};
-    m.dom.min_image(u1[0], u1[1]);
-    m.dom.min_image(u2[0], u2[1]);
-    const double dv1[3] = {m.b.vx[q] - m.b.vx[p], m.b.vy[q] - m.b.vy[p], m.b.vz[q] - m.b.vz[p]};
-    const double dv2[3] = {m.b.vx[r] - m.b.vx[q], m.b.vy[r] - m.b.vy[q], m.b.vz[r] - m.b.vz[q]};
     double fa[3], fc[3], M = 0;
-    if (!cl.law.bend_forces(u1, u2, dv1, dv2, cl.bend_c[k], fa, fc, &M) || !(M > 0)) continue;
+    if (!cl.forces_of_bend<true>(m.b, m.dom, k, fa, fc, &M) || !(M > 0)) continue;
     BendRecord rec;
-    rec.a = m.b.id[p];
-    rec.b = m.b.id[q];
-    rec.c = m.b.id[r];
+    rec.a = m.b.id[cl.ba[k]];
+    rec.b = m.b.id[cl.bb[k]];
+    rec.c = m.b.id[cl.bc[k]];
     rec.angle_deg = cl.angle(m.b, m.dom, k) * 180.0 / kPi;
     rec.moment_Nm = M;
     for (int d = 0; d < 3; ++d) {

@@ -27,12 +27,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kPanelPlotWidthPx = 420;
 constexpr int kPanelPlotHeightPx = 300;
 
-// One colour per normal stress, fixed by its rank among the sweep's
-// stresses (matplotlib's tab10), so a stress keeps its colour in every panel.
-const core::Rgb kPalette[] = {{31, 119, 180},  {255, 127, 14}, {44, 160, 44},   {214, 39, 40},
-                              {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {127, 127, 127},
-                              {188, 189, 34},  {23, 190, 207}};
-
 template <class T>
 std::vector<T> unique_in_order(const std::vector<T>& v) {
   std::vector<T> out;
@@ -242,7 +236,8 @@ void draw_figure(const std::vector<SweepCase>& cases, const std::vector<Series>&
       const SweepCase& c = cases[group.front()];
       const auto rank = static_cast<std::size_t>(
           std::find(stresses.begin(), stresses.end(), c.normal_stress_kPa) - stresses.begin());
-      const core::Rgb colour = kPalette[rank % (sizeof kPalette / sizeof kPalette[0])];
+      // a colour per stress by its rank, so a stress keeps it in every panel
+      const core::Rgb colour = core::category_rgb(rank);
       std::string label = format_kpa(c.normal_stress_kPa) + " kPa";
       if (group.size() == 1) {
         fig.line(series[group.front()].*x_of, series[group.front()].eta, colour, 2.0);

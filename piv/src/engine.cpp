@@ -1,6 +1,7 @@
 // The multi-pass window-deformation PIV engine (see piv.hpp for the method).
 #include <omp.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -285,31 +286,19 @@ struct Plane {
   double at(int i, int j) const { return a + b * j + c * i; }
 };
 Plane fit_plane(const Grid& g, const std::vector<double>& f) {
-  double m[3][3] = {}, rhs[3] = {};
+  Eigen::Matrix3d m = Eigen::Matrix3d::Zero();  // normal equations
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
   for (int i = 0; i < g.ny; ++i)
     for (int j = 0; j < g.nx; ++j) {
       const double val = f[std::size_t(i) * g.nx + j];
       if (std::isnan(val)) continue;
-      const double basis[3] = {1.0, double(j), double(i)};
-      for (int r = 0; r < 3; ++r) {
-        rhs[r] += basis[r] * val;
-        for (int c = 0; c < 3; ++c) m[r][c] += basis[r] * basis[c];
-      }
+      const Eigen::Vector3d basis(1.0, j, i);
+      m += basis * basis.transpose();
+      rhs += basis * val;
     }
-  auto det = [](const double a[3][3]) {
-    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
-           a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
-           a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
-  };
-  const double d = det(m);
-  double coef[3] = {0, 0, 0};
-  for (int c = 0; c < 3 && std::abs(d) > 0; ++c) {  // Cramer's rule
-    double a[3][3];
-    for (int r = 0; r < 3; ++r)
-      for (int k = 0; k < 3; ++k) a[r][k] = k == c ? rhs[r] : m[r][k];
-    coef[c] = det(a) / d;
-  }
-  return {coef[0], coef[1], coef[2]};
+  if (m.determinant() == 0) return {};  // fewer than 3 nodes, or all on a line
+  const Eigen::Vector3d c = m.ldlt().solve(rhs);
+  return {c[0], c[1], c[2]};
 }
 
 /// True when a field is a plane plus noise that is uncorrelated from node to

@@ -17,20 +17,23 @@ const core::Rgb kInitial{90, 90, 200}, kTerminal{200, 60, 40}, kGrey{120, 120, 1
     kBlack{0, 0, 0};
 
 std::pair<double, double> range_of(const std::vector<const std::vector<double>*>& vs, bool from_zero) {
-  double lo = from_zero ? 0.0 : std::numeric_limits<double>::infinity(), hi = from_zero ? 0.0 : -lo;
-  for (const auto* v : vs)
-    for (double x : *v)
-      if (std::isfinite(x)) {
-        lo = std::min(lo, x);
-        hi = std::max(hi, x);
-      }
-  if (!std::isfinite(lo) || !std::isfinite(hi)) return {0, 1};
-  if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) {
-    lo -= 0.5 * std::max(1e-9, std::abs(lo));
-    hi += 0.5 * std::max(1e-9, std::abs(hi));
-  }
-  const double pad = 0.06 * (hi - lo);
-  return {from_zero && lo >= 0 ? 0.0 : lo - pad, hi + pad};
+  return padded_range(vs, from_zero, 0.06);
+}
+
+/// Colour of the state at fraction t in [0, 1] of the run's states, blue
+/// (early) to red (late).
+core::Rgb state_rgb(double t) {
+  return {static_cast<std::uint8_t>(90 + 110 * t), static_cast<std::uint8_t>(90 - 30 * t),
+          static_cast<std::uint8_t>(200 - 160 * t)};
+}
+
+/// The initial and the terminal state's curves with their legend.
+void initial_and_terminal(core::Figure& f, const std::vector<double>& x0, const std::vector<double>& y0,
+                          const std::vector<double>& x1, const std::vector<double>& y1, const std::string& g0,
+                          const std::string& g1) {
+  f.line(x0, y0, kInitial);
+  f.line(x1, y1, kTerminal);
+  f.legend({{kInitial, g0, core::Figure::LegendKind::Line}, {kTerminal, g1, core::Figure::LegendKind::Line}});
 }
 
 std::vector<double> mids(const AlongProfile& p) {
@@ -113,6 +116,25 @@ void draw_network(const Network& n, const Region& r, double L, double H, double 
 
 }  // namespace
 
+std::pair<double, double> padded_range(const std::vector<const std::vector<double>*>& vs, bool from_zero,
+                                       double pad_fraction) {
+  double lo = from_zero ? 0.0 : std::numeric_limits<double>::infinity(), hi = from_zero ? 0.0 : -lo;
+  for (const auto* v : vs)
+    for (double x : *v)
+      if (std::isfinite(x)) {
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+      }
+  if (!std::isfinite(lo) || !std::isfinite(hi)) return {0, 1};
+  if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) {
+    const double half = lo != 0 ? 0.5 * std::abs(lo) : 0.5;
+    lo -= half;
+    hi += half;
+  }
+  const double pad = pad_fraction * (hi - lo);
+  return {from_zero && lo >= 0 ? 0.0 : lo - pad, hi + pad};
+}
+
 std::vector<std::string> draw_figures(const FigureInputs& in, const std::string& dir, bool force) {
   std::vector<std::string> out;
   const std::vector<std::string> names = {
@@ -131,17 +153,12 @@ std::vector<std::string> draw_figures(const FigureInputs& in, const std::string&
     core::Figure a(0, 1, yr.first, yr.second, kW, true, kH);
     a.title("mean tension of the tensile links along the region");
     a.axes("L/L#d0#u", "mean |F| of tensile links (N)", 1.0, true);
-    a.line(x, p0.link_mean_tensile_N, kInitial);
-    a.line(x, p1.link_mean_tensile_N, kTerminal);
-    a.legend({{kInitial, g0 + " (initial)", core::Figure::LegendKind::Line},
-              {kTerminal, g1 + " (terminal)", core::Figure::LegendKind::Line}});
+    initial_and_terminal(a, x, p0.link_mean_tensile_N, x, p1.link_mean_tensile_N, g0 + " (initial)",
+                         g1 + " (terminal)");
     core::Figure b(0, 1, 0, 1, kW, true, kH);
     b.title("share of links in tension");
     b.axes("L/L#d0#u", "tensile fraction", 1.0, true);
-    b.line(x, p0.tensile_fraction, kInitial);
-    b.line(x, p1.tensile_fraction, kTerminal);
-    b.legend(
-        {{kInitial, g0, core::Figure::LegendKind::Line}, {kTerminal, g1, core::Figure::LegendKind::Line}});
+    initial_and_terminal(b, x, p0.tensile_fraction, x, p1.tensile_fraction, g0, g1);
     core::save_panels({&a, &b}, 2, dir + "/" + names[0]);
   }
   {  // cumulative rotation since gamma = 0
@@ -154,8 +171,7 @@ std::vector<std::string> draw_figures(const FigureInputs& in, const std::string&
     std::vector<core::Figure::LegendEntry> legend;
     for (std::size_t s = 1; s < in.profiles.size(); ++s) {
       const double t = static_cast<double>(s) / static_cast<double>(std::max<std::size_t>(1, last));
-      const core::Rgb c{static_cast<std::uint8_t>(90 + 110 * t), static_cast<std::uint8_t>(90 - 30 * t),
-                        static_cast<std::uint8_t>(200 - 160 * t)};
+      const core::Rgb c = state_rgb(t);
       a.line(x, in.profiles[s].rotation_rad, c);
       legend.push_back({c, strain_label(in.strain[s]), core::Figure::LegendKind::Line});
     }
@@ -174,10 +190,7 @@ std::vector<std::string> draw_figures(const FigureInputs& in, const std::string&
     a.title("adjacent link force against Z#dnc#u (chain beads in the region)");
     a.axes("non-covalent coordination Z#dnc#u", "mean adjacent link force (N; < 0 tensile)", 1.0, true);
     a.line({xr.first, std::max(xr.second, 1.0)}, {0, 0}, kGrey, 1.0);
-    a.line(x0, z0.mean_N, kInitial);
-    a.line(x1, z1.mean_N, kTerminal);
-    a.legend(
-        {{kInitial, g0, core::Figure::LegendKind::Line}, {kTerminal, g1, core::Figure::LegendKind::Line}});
+    initial_and_terminal(a, x0, z0.mean_N, x1, z1.mean_N, g0, g1);
     a.save(dir + "/" + names[2]);
   }
   {  // REV stress split along the region, terminal state
@@ -258,8 +271,7 @@ std::vector<std::string> draw_figures(const FigureInputs& in, const std::string&
       if (v.z_m.empty()) continue;
       const double t =
           in.velocity.size() > 1 ? static_cast<double>(s) / static_cast<double>(in.velocity.size() - 1) : 1;
-      const core::Rgb c{static_cast<std::uint8_t>(90 + 110 * t), static_cast<std::uint8_t>(90 - 30 * t),
-                        static_cast<std::uint8_t>(200 - 160 * t)};
+      const core::Rgb c = state_rgb(t);
       a.line(v.v, zmm_all[drawn], c);
       b.line(gmm[drawn], zmm_all[drawn], c);
       ++drawn;
@@ -282,10 +294,7 @@ std::vector<std::string> draw_figures(const FigureInputs& in, const std::string&
     core::Figure a(xr.first, xr.second, 0, yr.second, kW, true, kH);
     a.title("link forces in the region");
     a.axes("link force (N; > 0 compressive, < 0 tensile)", "probability density (1/N)", 1.0, true);
-    a.line(c0, h0.pdf, kInitial);
-    a.line(c1, h1.pdf, kTerminal);
-    a.legend(
-        {{kInitial, g0, core::Figure::LegendKind::Line}, {kTerminal, g1, core::Figure::LegendKind::Line}});
+    initial_and_terminal(a, c0, h0.pdf, c1, h1.pdf, g0, g1);
     a.save(dir + "/" + names[8]);
   }
   for (const auto& n : names) out.push_back(dir + "/" + n);

@@ -31,14 +31,18 @@ void check_id(const State& s, std::int64_t id, const char* what) {
 
 double mean_or_nan(double sum, std::size_t n) { return n ? sum / static_cast<double>(n) : kNaN; }
 
-/// True when the link's midpoint lies in the region (always without one).
-bool link_in(const State& s, const State::Link& l, const Region* region) {
+Vec3 link_midpoint(const State& s, const State::Link& l) {
   check_id(s, l.a, "a link");
   check_id(s, l.b, "a link");
-  if (!region) return true;
   const Vec3& a = s.position_m[l.a];
   const Vec3& b = s.position_m[l.b];
-  return region->contains({0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])});
+  return {0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])};
+}
+
+/// True when the link's midpoint lies in the region (always without one).
+bool link_in(const State& s, const State::Link& l, const Region* region) {
+  const Vec3 mid = link_midpoint(s, l);
+  return !region || region->contains(mid);
 }
 
 }  // namespace
@@ -55,6 +59,31 @@ const char* stress_part_name(StressPart p) {
       return "wall";
   }
   return "?";
+}
+
+void State::add_interaction(ContactKind kind, std::int64_t a, std::int64_t b, const Vec3& force_N,
+                            const Vec3& branch_m) {
+  if (kind == ContactKind::Link) {
+    const double l = norm(branch_m);
+    const double F =
+        l > 0 ? (force_N[0] * branch_m[0] + force_N[1] * branch_m[1] + force_N[2] * branch_m[2]) / l : 0.0;
+    links.push_back({a, b, F, branch_m});
+  } else {
+    (kind == ContactKind::Wall ? walls : frictional).push_back({a, b, force_N, branch_m});
+  }
+}
+
+Region deformation_region(const std::array<double, 4>& bounds_m, double width_m, double delta_m,
+                          const std::string& initiation) {
+  Region r;
+  r.x_min_m = bounds_m[0];
+  r.x_max_m = bounds_m[1];
+  r.z_min_m = bounds_m[2];
+  r.z_max_m = bounds_m[3];
+  r.y_min_m = 0;
+  r.y_max_m = width_m;
+  r.initiation_at_x_min = (initiation == "moving") == (delta_m >= 0);
+  return r;
 }
 
 State capture_state(const Engine& e, const std::string& name) {
@@ -74,18 +103,12 @@ State capture_state(const Engine& e, const std::string& name) {
   s.radius_m = sn.radius_m;
   s.chain_id = sn.chain_id;
   s.chain_index = sn.chain_index;
-  for (const auto& c : e.contacts()) {
-    const Vec3 f{c.normal_force_N[0] + c.tangential_force_N[0], c.normal_force_N[1] + c.tangential_force_N[1],
-                 c.normal_force_N[2] + c.tangential_force_N[2]};
-    if (c.kind == ContactKind::Link) {
-      const double l = norm(c.branch_m);
-      const double fn =
-          l > 0 ? (f[0] * c.branch_m[0] + f[1] * c.branch_m[1] + f[2] * c.branch_m[2]) / l : 0.0;
-      s.links.push_back({c.a, c.b, fn, c.branch_m});
-    } else {
-      (c.kind == ContactKind::Wall ? s.walls : s.frictional).push_back({c.a, c.b, f, c.branch_m});
-    }
-  }
+  for (const auto& c : e.contacts())
+    s.add_interaction(
+        c.kind, c.a, c.b,
+        {c.normal_force_N[0] + c.tangential_force_N[0], c.normal_force_N[1] + c.tangential_force_N[1],
+         c.normal_force_N[2] + c.tangential_force_N[2]},
+        c.branch_m);
   s.bends = e.bends();
   return s;
 }
@@ -134,12 +157,12 @@ RevStress rev_over(const State& s, const BeadMoments& w, const Region& r, double
   out.x_lo_m = lo;
   out.x_hi_m = hi;
   out.along = r.along(0.5 * (lo + hi));
-  const double V = (hi - lo) * (r.y_max_m - r.y_min_m) * (r.z_max_m - r.z_min_m);
+  Region rev = r;  // the slab [lo, hi] of the region
+  rev.x_min_m = lo;
+  rev.x_max_m = hi;
+  const double V = rev.volume_m3();
   for (std::size_t i = 0; i < s.size(); ++i) {
-    const Vec3& p = s.position_m[i];
-    if (p[0] < lo || p[0] > hi || p[1] < r.y_min_m || p[1] > r.y_max_m || p[2] < r.z_min_m ||
-        p[2] > r.z_max_m)
-      continue;
+    if (!rev.contains(s.position_m[i])) continue;
     ++out.beads;
     for (int q = 0; q < kStressParts; ++q)
       for (int k = 0; k < 9; ++k) out.part[q][k] += w.w[i][q][k];
@@ -291,11 +314,7 @@ AlongProfile along_profile(const State& s, const Region& r, int bins, const Stat
   std::vector<double> lsum(nb, 0), tsum(nb, 0), rsum(nb, 0), rysum(nb, 0), zsum(nb, 0);
   std::vector<std::size_t> tn(nb, 0);
   for (const auto& l : s.links) {
-    check_id(s, l.a, "a link");
-    check_id(s, l.b, "a link");
-    const Vec3& a = s.position_m[l.a];
-    const Vec3& b = s.position_m[l.b];
-    const Vec3 mid{0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])};
+    const Vec3 mid = link_midpoint(s, l);
     if (!r.contains(mid)) continue;
     const int k = bin_of(r.along(mid[0]), bins);
     if (k < 0) continue;
@@ -328,6 +347,12 @@ AlongProfile along_profile(const State& s, const Region& r, int bins, const Stat
     p.z_nc.push_back(mean_or_nan(zsum[k], p.beads[k]));
   }
   return p;
+}
+
+std::vector<double> rotation_since(const State& s, const State* reference) {
+  std::vector<double> mag, ry;
+  rotations(s, reference, mag, ry);
+  return mag;
 }
 
 RotationSymmetry rotation_symmetry(const State& s, const Region& r, const State* reference) {

@@ -62,25 +62,11 @@ State read_state(const core::H5File& f, const std::string& g) {
              br = read_vec3(f, cg + "/branch", m);
   if (pair.size() != 2 * m) throw InputError("'" + f.path() + "': " + cg + "/pair is not [M, 2]");
   for (std::size_t k = 0; k < m; ++k) {
-    const Vec3 force{fn[k][0] + ft[k][0], fn[k][1] + ft[k][1], fn[k][2] + ft[k][2]};
-    const std::int64_t a = pair[2 * k], b = pair[2 * k + 1];
-    switch (kind[k]) {
-      case 0:
-        s.frictional.push_back({a, b, force, br[k]});
-        break;
-      case 1: {
-        const double l = std::sqrt(br[k][0] * br[k][0] + br[k][1] * br[k][1] + br[k][2] * br[k][2]);
-        const double F = l > 0 ? (force[0] * br[k][0] + force[1] * br[k][1] + force[2] * br[k][2]) / l : 0.0;
-        s.links.push_back({a, b, F, br[k]});
-        break;
-      }
-      case 2:
-        s.walls.push_back({a, b, force, br[k]});
-        break;
-      default:
-        throw InputError("'" + f.path() + "': " + cg + "/kind holds " + std::to_string(kind[k]) +
-                         " (0 frictional, 1 link, 2 wall expected)");
-    }
+    if (kind[k] > static_cast<std::uint8_t>(ContactKind::Wall))
+      throw InputError("'" + f.path() + "': " + cg + "/kind holds " + std::to_string(kind[k]) +
+                       " (0 frictional, 1 link, 2 wall expected)");
+    s.add_interaction(static_cast<ContactKind>(kind[k]), pair[2 * k], pair[2 * k + 1],
+                      {fn[k][0] + ft[k][0], fn[k][1] + ft[k][1], fn[k][2] + ft[k][2]}, br[k]);
   }
   const std::string bg = g + "/bends";
   if (f.exists(bg)) {
@@ -111,8 +97,7 @@ State read_state(const core::H5File& f, const std::string& g) {
 
 /// The run's facts analyze needs.
 struct Box {
-  double L = 0, W = 0, d = 0, region_z_min = 0, region_z_max = 0, H = 0;
-  bool bends_recorded = true;  // files before 2026-12-22 lack /bends
+  double L = 0, W = 0, region_z_min = 0, region_z_max = 0, H = 0;
   std::vector<double> series_strain, series_sigma;
 };
 
@@ -135,26 +120,17 @@ Box read_box(const core::H5File& f) {
   return b;
 }
 
-Region region_of(const core::H5File& f, const std::string& g, const Box& b, double delta, bool moving) {
-  Region r;
-  r.y_min_m = 0;
-  r.y_max_m = b.W;
+Region region_of(const core::H5File& f, const std::string& g, const Box& b, double delta,
+                 const std::string& initiation) {
+  std::array<double, 4> bounds;
   if (f.has_attr(g, "region_bounds_m")) {
     const auto v = f.attr_doubles(g, "region_bounds_m");
     if (v.size() != 4) throw InputError("'" + f.path() + "': " + g + " region_bounds_m is not 4 numbers");
-    r.x_min_m = v[0];
-    r.x_max_m = v[1];
-    r.z_min_m = v[2];
-    r.z_max_m = v[3];
+    bounds = {v[0], v[1], v[2], v[3]};
   } else {  // older runs: the box frame (the lower half back at z = 0 after tapping)
-    r.x_min_m = std::max(0.0, delta);
-    r.x_max_m = b.L + std::min(0.0, delta);
-    r.z_min_m = b.region_z_min;
-    r.z_max_m = b.region_z_max;
+    bounds = {std::max(0.0, delta), b.L + std::min(0.0, delta), b.region_z_min, b.region_z_max};
   }
-  // The lower half moves +x (delta > 0): its trailing wall is at x_min.
-  r.initiation_at_x_min = moving == (delta >= 0);
-  return r;
+  return deformation_region(bounds, b.W, delta, initiation);
 }
 
 double interpolate(const std::vector<double>& x, const std::vector<double>& y, double at) {
@@ -486,6 +462,7 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
   h.create_group("/states");
 
   std::shared_ptr<State> ref, prev;  // the gamma = 0 state and the one before this
+  BeadMoments prev_w;                // prev's moments (the terminal state's after the loop)
   std::vector<Result> results;
   core::Progress progress("analyze", static_cast<double>(snaps.size()), "states", !o.quiet);
   const auto t0 = std::chrono::steady_clock::now();
@@ -502,9 +479,9 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
     r.name = s->name;
     r.step = s->step;
     r.strain = s->shear_strain;
-    r.region = region_of(f, g, box, s->shear_displacement_m, o.initiation == "moving");
+    r.region = region_of(f, g, box, s->shear_displacement_m, o.initiation);
     const State* reference = ref ? ref.get() : s.get();
-    const BeadMoments w = bead_moments(*s);
+    BeadMoments w = bead_moments(*s);
     r.links_all = link_statistics(*s);
     r.links_region = link_statistics(*s, &r.region);
     r.hist = link_force_histogram(*s, &r.region, kHistogramBins);
@@ -535,16 +512,12 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
     const double area = (box.L - std::abs(s->shear_displacement_m)) * box.W;
     r.platen_stress_Pa = -fz / area;  // the platen pushes the beads down
     r.series_stress_Pa = interpolate(box.series_strain, box.series_sigma, r.strain);
-    std::vector<double> rot(s->size());
-    for (std::size_t i = 0; i < s->size(); ++i) {
-      Vec3 dd = s->rotation_rad[i];
-      for (int k = 0; k < 3; ++k) dd[k] -= reference->rotation_rad[i][k];
-      rot[i] = std::sqrt(dd[0] * dd[0] + dd[1] * dd[1] + dd[2] * dd[2]);
-    }
-    write_state(h, *s, r, w, z, adjacent_link_force(*s), rot, network_of(*s), o.network_radius_m_per_N);
+    write_state(h, *s, r, w, z, adjacent_link_force(*s), rotation_since(*s, reference), network_of(*s),
+                o.network_radius_m_per_N);
     results.push_back(std::move(r));
     if (!ref) ref = s;
     prev = s;
+    prev_w = std::move(w);
     progress.advance();
   }
   progress.finish();
@@ -564,7 +537,7 @@ AnalyzeOutputs analyze_run(const std::string& run_h5, const std::string& out_dir
                  "platen_stress_Pa"};
   conv.columns.assign(conv.header.size(), {});
   {
-    const BeadMoments w = bead_moments(term);
+    const BeadMoments& w = prev_w;
     for (double ld : o.rev_convergence_diameters) {
       const auto revs = rev_stresses(term, w, rterm.region, ld * bead_d, o.rev_stride_diameters * bead_d);
       auto stats = [&](int part) {

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <map>
 
+#include "analyze_figures.hpp"
 #include "shearlab/core/csv.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/fs.hpp"
@@ -20,9 +21,6 @@ namespace shearlab::dem {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-const core::Rgb kPalette[] = {{31, 119, 180},  {255, 127, 14}, {44, 160, 44},   {214, 39, 40},
-                              {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {127, 127, 127},
-                              {188, 189, 34},  {23, 190, 207}};
 constexpr int kW = 420, kH = 300;
 
 /// Rows of a table whose column `key` equals value.
@@ -135,20 +133,9 @@ CaseResult collect(const SweepCase& c, const std::string& adir) {
 }
 
 std::pair<double, double> finite_range(const std::vector<std::vector<double>>& vs, bool zero) {
-  double lo = zero ? 0 : INFINITY, hi = zero ? 0 : -INFINITY;
-  for (const auto& v : vs)
-    for (double x : v)
-      if (std::isfinite(x)) {
-        lo = std::min(lo, x);
-        hi = std::max(hi, x);
-      }
-  if (!std::isfinite(lo)) return {0, 1};
-  if (hi - lo < 1e-12) {
-    lo -= 0.5;
-    hi += 0.5;
-  }
-  const double pad = 0.08 * (hi - lo);
-  return {lo - (zero && lo == 0 ? 0 : pad), hi + pad};
+  std::vector<const std::vector<double>*> p;
+  for (const auto& v : vs) p.push_back(&v);
+  return padded_range(p, zero, 0.08);
 }
 
 }  // namespace
@@ -266,7 +253,7 @@ SweepAnalysisOutputs analyze_sweep(const std::vector<SweepCase>& cases, const st
     for (double s : stresses)
       for (std::size_t q = 0; q < figs.size(); ++q, ++k) {
         const auto [x, y] = series(s, figs[q]);
-        const core::Rgb c = kPalette[k % 10];
+        const core::Rgb c = core::category_rgb(k);
         fig.line(x, y, c, 2.0);
         legend.push_back({c, format_kpa(s) + " kPa" + (labels[q].empty() ? "" : ", " + labels[q]),
                           core::Figure::LegendKind::Line});
@@ -309,7 +296,7 @@ SweepAnalysisOutputs analyze_sweep(const std::vector<SweepCase>& cases, const st
   std::size_t k = 0;
   for (const auto& r : res)
     if (r.c.normal_stress_kPa == sig && r.c.seed == 1) {
-      const core::Rgb col = kPalette[k++ % 10];
+      const core::Rgb col = core::category_rgb(k++);
       pf.line(r.rev_along, r.rev_frictional_kPa, col, 2.0);
       pl.line(r.rev_along, r.rev_link_kPa, col, 2.0);
       legend.push_back({col, "N = " + std::to_string(r.c.beads_per_chain), core::Figure::LegendKind::Line});
@@ -335,7 +322,7 @@ SweepAnalysisOutputs analyze_sweep(const std::vector<SweepCase>& cases, const st
     std::size_t q = 0;
     for (const auto& r : res)
       if (r.c.normal_stress_kPa == sig && r.c.seed == 1 && !r.znc.empty()) {
-        const core::Rgb col = kPalette[(q++ + 1) % 10];
+        const core::Rgb col = core::category_rgb(q++ + 1);
         pz.line(r.znc, r.znc_force_N, col, 2.0);
         zl.push_back({col, "N = " + std::to_string(r.c.beads_per_chain), core::Figure::LegendKind::Line});
       }

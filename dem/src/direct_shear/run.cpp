@@ -15,6 +15,7 @@
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/fs.hpp"
 #include "shearlab/core/progress.hpp"
+#include "shearlab/dem/analyze.hpp"
 #include "shearlab/dem/direct_shear.hpp"
 
 namespace shearlab::dem {
@@ -85,16 +86,12 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
       f.write(g + "/in_deformation_region", mask);
       f.set_attr(g + "/in_deformation_region", "meaning",
                  "1: centre inside the deformation region (see /direct_shear region_* attributes)");
-      // L/L0 from the initiation, dem analyze's default convention: the
-      // fixed upper half's far wall, where the chains jam and pull (docs/dem.md,
-      // "Micromechanics").
+      // L/L0 from the initiation, dem analyze's default convention (the
+      // fixed upper half's far wall, docs/dem.md, "Micromechanics").
+      const Region region = deformation_region(rb, P.geo().W, delta);
       std::vector<double> along(mask.size(), std::numeric_limits<double>::quiet_NaN());
-      const double len = rb[1] - rb[0];
       for (std::size_t i = 0; i < mask.size(); ++i)
-        if (mask[i]) {
-          const double x = e.position(i)[0];
-          along[i] = delta >= 0 ? (rb[1] - x) / len : (x - rb[0]) / len;
-        }
+        if (mask[i]) along[i] = region.along(e.position(i)[0]);
       f.write(g + "/region_along", along);
       f.set_attr(g + "/region_along", "meaning",
                  "L/L0 of the beads in the deformation region from the fixed half's far wall (0) to "

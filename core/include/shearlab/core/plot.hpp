@@ -47,6 +47,11 @@ Rgb colormap_rgb(Colormap map, double t);
 /// for Viridis and Diverging, ochre for Greys.
 Rgb invalid_rgb(Colormap map);
 
+/// Line colours for cases told apart by colour (the sweep's normal stresses,
+/// chain lengths): ten distinct hues (matplotlib's "tab10"), repeating
+/// after the tenth.
+Rgb category_rgb(std::size_t k);
+
 /// Finite min/max of values; symmetric gives [-m, m] with m = max |v|.
 /// Returns {0, 1} if no finite value (and widens a zero-width range).
 std::pair<double, double> auto_range(const std::vector<double>& values, bool symmetric = false);

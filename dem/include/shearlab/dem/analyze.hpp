@@ -55,6 +55,11 @@ struct State {
   std::vector<BendRecord> bends;  ///< acting bends and their three-body forces
 
   std::size_t size() const { return position_m.size(); }
+  /// Files one interaction as a snapshot records it (ContactRecord's
+  /// convention): a frictional or wall contact as it is, a link as its
+  /// scalar force along the branch.
+  void add_interaction(ContactKind kind, std::int64_t a, std::int64_t b, const Vec3& force_N,
+                       const Vec3& branch_m);
 };
 
 /// The engine's current state as a State (forces as a snapshot records them).
@@ -78,6 +83,15 @@ struct Region {
            p[2] <= z_max_m;
   }
 };
+
+/// The deformation region of a direct shear snapshot from its bounds
+/// {x_min, x_max, z_min, z_max} (m, engine frame), the box width and the
+/// shear displacement delta. The lower half moves along +x for delta >= 0,
+/// so its trailing wall is at x_min and the fixed half's far wall at x_max;
+/// initiation "fixed" puts L/L0 = 0 at the latter, "moving" at the former
+/// (AnalyzeOptions::initiation). The snapshots' region_along uses "fixed".
+Region deformation_region(const std::array<double, 4>& bounds_m, double width_m, double delta_m,
+                          const std::string& initiation = "fixed");
 
 /// The parts of the stress: frictional contacts, chain links, bends (the
 /// bending stop's three-body forces) and the box walls.
@@ -146,6 +160,10 @@ struct AlongProfile {
 /// reference: the state rotations are measured from (gamma = 0 of the
 /// shear); nullptr: from the start of the run.
 AlongProfile along_profile(const State& s, const Region& r, int bins, const State* reference);
+
+/// |rotation since the reference| of every bead, rad (reference = nullptr:
+/// since the start of the run).
+std::vector<double> rotation_since(const State& s, const State* reference);
 
 /// Rotation symmetry along the region: centroid = sum along |theta| / sum
 /// |theta| (0.5 for symmetric), asymmetry = (R1 - R2) / (R1 + R2) with R1,

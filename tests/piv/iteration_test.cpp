@@ -9,6 +9,7 @@
 #include <cmath>
 #include <functional>
 #include <random>
+#include <string>
 
 #include "erf_particles.hpp"
 #include "shearlab/piv/accuracy.hpp"
@@ -66,6 +67,12 @@ std::vector<double> errors_by_iterations(const Case& c, bool automatic) {
   return out;
 }
 
+std::string sequence(const std::vector<double>& e) {
+  std::string out;
+  for (double x : e) out += (out.empty() ? "" : " ") + std::to_string(x);
+  return out;
+}
+
 }  // namespace
 
 TEST(PivIterations, RmsErrorNeverGrowsWithExtraPassesOnFourIndependentPairs) {
@@ -73,15 +80,18 @@ TEST(PivIterations, RmsErrorNeverGrowsWithExtraPassesOnFourIndependentPairs) {
     const auto e = errors_by_iterations(c, true);
     for (std::size_t k = 1; k < e.size(); ++k)
       EXPECT_LE(e[k], e[k - 1] * 1.005) << c.name << ": " << e[k - 1] << " -> " << e[k];
-    RecordProperty(std::string(c.name) + "_rms_px_0_1_2_4",
-                   std::to_string(e[0]) + " " + std::to_string(e[1]) + " " + std::to_string(e[2]) + " " +
-                       std::to_string(e[3]));
+    RecordProperty(std::string(c.name) + "_rms_px_0_1_2_4", sequence(e));
   }
 }
 
 // Why the automatic smoothing: with a fixed sigma of one grid spacing the
-// iterations feed the noise of a noisy shift back into the predictor.
+// iterations feed the noise of a noisy shift back into the predictor. The
+// fixed-sigma errors of every case are recorded beside (docs/piv.md's table:
+// piv_tests --gtest_filter='PivIterations.*' --gtest_output=json:it.json).
 TEST(PivIterations, WithAFixedPredictorSigmaTheNoisyShiftGetsWorseWithIterations) {
+  for (const auto& c : cases())
+    RecordProperty(std::string(c.name) + "_fixed_sigma_rms_px_0_1_2_4",
+                   sequence(errors_by_iterations(c, false)));
   const auto e = errors_by_iterations(cases()[3], false);
   EXPECT_GT(e[3], e[0] * 1.05) << e[0] << " -> " << e[3];
 }

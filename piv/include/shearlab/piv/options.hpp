@@ -174,7 +174,7 @@ struct PivOptions {
   /// 0.25) gets that deviation smoothed with 4 x predictor_smoothing and the
   /// plane kept exactly: it has nothing more to resolve, and iterating would
   /// feed its noise back (with the fixed sigma, 2 extra passes raised the rms
-  /// error of a noisy shift by 13 %; now they lower it). Fields with structure
+  /// error of a noisy shift by 12 %; now they lower it). Fields with structure
   /// keep predictor_smoothing and the resolution of the iterations.
   /// docs/piv.md, "Iterations that converge".
   bool predictor_smoothing_auto = true;

@@ -7,13 +7,16 @@
 #include "shearlab/core/fs.hpp"
 #include "shearlab/dem/direct_shear.hpp"
 #include "shearlab/dem/scene.hpp"
+#include "shearlab/dem/wall_view.hpp"
 #include "shearlab/piv/options.hpp"
 #include "shearlab/strain/options.hpp"
 #include "shearlab/synth/synth.hpp"
 
 namespace shearlab::app {
 
-std::vector<std::string> config_modules() { return {"synth", "piv", "strain", "dem", "direct_shear"}; }
+std::vector<std::string> config_modules() {
+  return {"synth", "piv", "strain", "dem", "direct_shear", "render"};
+}
 
 namespace {
 
@@ -43,6 +46,7 @@ std::vector<core::FieldInfo> config_keys(const std::string& module) {
   if (module == "strain") rows = strain::strain_fields().describe();
   if (module == "dem") rows = dem::scene_fields().describe();
   if (module == "direct_shear") rows = dem::direct_shear_fields().describe();
+  if (module == "render") rows = dem::render_fields().describe();
   const core::Json defaults = default_config(module);
   if (rows.empty()) {  // a module without a field table yet: keys and defaults only
     std::vector<std::string> keys;
@@ -89,6 +93,7 @@ core::Json default_config(const std::string& module) {
   if (module == "strain") return strain::to_json(strain::StrainOptions{});
   if (module == "dem") return dem::to_json(dem::Scene{});
   if (module == "direct_shear") return dem::to_json(dem::DirectShearOptions{});
+  if (module == "render") return dem::to_json(dem::RenderOptions{});
   throw ConfigError("unknown module '" + module + "': use one of " + module_list());
 }
 

@@ -102,7 +102,8 @@ dem::Scene load_scene(const DemArgs& a, core::Json& config) {
 void register_dem(CLI::App& root) {
   auto* dem_cmd = root.add_subcommand(
       "dem",
-      "Simulate beads and bead chains (DEM): run or check a scene, sweep direct shear tests, analyze a run");
+      "Simulate beads and bead chains (DEM): run or check a scene, sweep direct shear tests, analyze a run, "
+      "render its wall view");
   dem_cmd->footer(
       "Details: docs/dem.md. Example: shearlab dem run data_samples/dem/quick.json -o quick.h5 --csv "
       "quick.csv");
@@ -197,6 +198,7 @@ void register_dem(CLI::App& root) {
   });
   register_dem_sweep(dem_cmd);
   register_dem_analyze(dem_cmd);
+  register_dem_render(dem_cmd);
 }
 
 }  // namespace shearlab::app

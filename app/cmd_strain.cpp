@@ -15,6 +15,8 @@
 #include "shearlab/core/fs.hpp"
 #include "shearlab/core/piv_file.hpp"
 #include "shearlab/core/xdmf.hpp"
+#include "shearlab/dem/run.hpp"
+#include "shearlab/dem/wall_view.hpp"
 #include "shearlab/strain/output.hpp"
 #include "shearlab/strain/shear_zone.hpp"
 #include "shearlab/strain/strain.hpp"
@@ -82,6 +84,11 @@ void keep_freed_memory() {
 #endif
 }
 
+bool is_dem_run(const std::string& path) {
+  const core::H5File f = core::H5File::open(path);
+  return f.has_attr("/", "schema") && f.attr_string("/", "schema") == dem::kDemSchema;
+}
+
 void run_strain(const StrainArgs& a) {
   // Where the results go is checked first: a run must not fail at its end.
   core::check_outputs(
@@ -97,7 +104,9 @@ void run_strain(const StrainArgs& a) {
   const bool in_h5 = in_ext == ".h5" || in_ext == ".hdf5", in_csv = in_ext == ".csv";
   const bool out_h5 = out_ext == ".h5" || out_ext == ".hdf5", out_csv = out_ext == ".csv";
   if (!in_h5 && !in_csv)
-    throw InputError("'" + a.input + "': the input must be a PIV file (.h5) or one field as CSV (.csv)");
+    throw InputError(
+        "'" + a.input +
+        "': the input must be a PIV file (.h5), a DEM direct shear run (.h5) or one field as CSV (.csv)");
   if (!core::file_exists(a.input)) throw InputError("'" + a.input + "' does not exist: check the path");
   if (in_h5 && !out_h5)
     throw ConfigError("-o '" + a.output + "': a PIV sequence gives an HDF5 file, name it .h5");
@@ -144,12 +153,22 @@ void run_strain(const StrainArgs& a) {
     return;
   }
 
-  const core::PivHeader header = core::read_piv_header(a.input);
-  const std::vector<core::PivPair> pairs = core::read_piv_pairs(a.input);
+  // A DEM direct shear run is read through its wall view: the truth field
+  // of the default camera (dem render's), the same schema PIV writes.
+  core::PivHeader header;
+  std::vector<core::PivPair> pairs;
+  if (is_dem_run(a.input)) {
+    dem::WallTruth t = dem::wall_truth(dem::read_wall_view(a.input), dem::RenderOptions{}, !a.quiet);
+    header = std::move(t.header);
+    pairs = std::move(t.pairs);
+  } else {
+    header = core::read_piv_header(a.input);
+    pairs = core::read_piv_pairs(a.input);
+  }
   core::Calibration cal = header.calibration;
   if (o.calibration.mm_per_px > 0) cal.mm_per_px = o.calibration.mm_per_px;
   if (o.calibration.frame_interval_s > 0) cal.frame_interval_s = o.calibration.frame_interval_s;
-  info.source_kind = "piv";
+  info.source_kind = is_dem_run(a.input) ? "dem_wall_truth" : "piv";
   info.length_unit = "px";
   info.mm_per_unit = cal.mm_per_px;
   info.frame_interval_s = cal.frame_interval_s;
@@ -193,10 +212,13 @@ void register_strain(CLI::App& root) {
       "Examples:\n"
       "  shearlab strain piv.h5 -o strain.h5 --png maps/ --window time_s:780:1560\n"
       "  shearlab strain field.csv -o out.csv --set strain.gradient.method=central_difference\n"
+      "  shearlab strain run.h5 -o dem_strain.h5   (a DEM run: the true motion its wall view shows)\n"
       "All settings: 'shearlab config --defaults strain'; docs/strain.md.");
   auto a = std::make_shared<StrainArgs>();
   cmd->add_option("input", a->input,
-                  "PIV file (.h5, schema shearlab.piv) or one field as CSV (x,y,u,v[,valid])")
+                  "PIV file (.h5, schema shearlab.piv; also dem render's truth.h5), a DEM direct shear run "
+                  "(.h5 with a wall view: its truth field at the default camera) or one field as CSV "
+                  "(x,y,u,v[,valid])")
       ->required();
   cmd->add_option("-o,--output", a->output,
                   "Output: .h5 (strain file, docs/hdf5_schema.md; name.xdmf beside it opens in ParaView) or, "

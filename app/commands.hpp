@@ -20,6 +20,8 @@ void register_dem(CLI::App& root);
 void register_dem_sweep(CLI::App* dem_cmd);
 /// `shearlab dem analyze` (app/cmd_dem_analyze.cpp), added under the dem command.
 void register_dem_analyze(CLI::App* dem_cmd);
+/// `shearlab dem render` (app/cmd_dem_render.cpp), added under the dem command.
+void register_dem_render(CLI::App* dem_cmd);
 
 /// Prints a CLI11 parse error (unknown option or command, missing or
 /// malformed argument) as one line "shearlab: error: <what>; see

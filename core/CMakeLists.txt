@@ -9,6 +9,7 @@ add_library(shearlab_core
   src/csv.cpp
   src/plot.cpp
   src/field.cpp
+  src/image_io.cpp
   src/piv_file.cpp
   src/xdmf.cpp)
 add_library(shearlab::core ALIAS shearlab_core)

@@ -14,6 +14,10 @@ add_library(shearlab_dem
   src/direct_shear/rig.cpp
   src/direct_shear/series.cpp
   src/direct_shear/run.cpp
+  src/direct_shear/wall_record.cpp
+  src/wall/view.cpp
+  src/wall/render.cpp
+  src/wall/truth.cpp
   src/sweep.cpp
   src/analyze/measures.cpp
   src/analyze/run.cpp

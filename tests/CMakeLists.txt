@@ -33,7 +33,7 @@ function(shearlab_add_test name)
   endif()
 endfunction()
 
-foreach(m core synth piv strain dem app fuzz)
+foreach(m core synth piv strain dem compare app fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${m}/CMakeLists.txt)
     add_subdirectory(${m})
   endif()

@@ -8,42 +8,11 @@
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/fs.hpp"
 #include "shearlab/core/hdf5.hpp"
+#include "shearlab/core/image_io.hpp"
 #include "shearlab/core/progress.hpp"
 #include "shearlab/synth/synth.hpp"
 
 namespace shearlab::synth {
-
-std::string encode_image(const std::string& path, const core::ImageF& image, int bit_depth) {
-  if (bit_depth != 8 && bit_depth != 16)
-    throw OutputError("cannot write '" + path + "': bit depth " + std::to_string(bit_depth) +
-                      " is not 8 or 16");
-  const double top = bit_depth == 16 ? 65535.0 : 255.0;
-  cv::Mat m(image.height, image.width, bit_depth == 16 ? CV_16UC1 : CV_8UC1);
-  for (int i = 0; i < image.height; ++i)
-    for (int j = 0; j < image.width; ++j) {
-      double v = std::clamp(static_cast<double>(image.at(i, j)), 0.0, top);
-      auto q = static_cast<unsigned>(v + 0.5);
-      if (bit_depth == 16)
-        m.at<std::uint16_t>(i, j) = static_cast<std::uint16_t>(q);
-      else
-        m.at<std::uint8_t>(i, j) = static_cast<std::uint8_t>(q);
-    }
-  // Encoded in memory and written by core's checked writer: libpng never
-  // touches the disk, so a full disk is our one line, not its "Write Error".
-  std::vector<unsigned char> bytes;
-  bool ok = false;
-  try {
-    ok = cv::imencode(core::extension_lower(path), m, bytes);
-  } catch (const cv::Exception& e) {
-    throw OutputError("cannot encode image '" + path + "': " + one_line(e.what()));
-  }
-  if (!ok || bytes.empty()) throw OutputError("cannot encode image '" + path + "': name it .png or .tif");
-  return std::string(bytes.begin(), bytes.end());
-}
-
-void write_image(const std::string& path, const core::ImageF& image, int bit_depth) {
-  core::write_bytes_atomic(path, encode_image(path, image, bit_depth));
-}
 
 namespace {
 
@@ -97,7 +66,7 @@ SynthSummary write_sequence(const SynthConfig& config, const std::string& dir, b
     if (k > 0) advance_scene(config.image, config.field, scene, k, &summary);
     const std::string& temp = start_output(names[k]);
     core::write_file_checked(
-        temp, encode_image(names[k], render_frame(config.image, scene, k), config.image.bit_depth));
+        temp, core::encode_image(names[k], render_frame(config.image, scene, k), config.image.bit_depth));
     scenes.push_back(scene);
     progress.advance();
   }

@@ -13,6 +13,7 @@
 
 #include "shearlab/dem/direct_shear.hpp"
 #include "shearlab/dem/scene.hpp"
+#include "shearlab/dem/wall_view.hpp"
 #include "shearlab/piv/options.hpp"
 #include "shearlab/strain/options.hpp"
 #include "shearlab/synth/synth.hpp"
@@ -160,6 +161,8 @@ std::vector<Module> modules() {
                  return dem::to_json(o);
                },
                rules(dem::direct_shear_fields()), dem::direct_shear_fields().keys()});
+  m.push_back({"render", [](const Json& j) { return dem::to_json(dem::render_options_from_json(j)); },
+               rules(dem::render_fields()), dem::render_fields().keys()});
   return m;
 }
 

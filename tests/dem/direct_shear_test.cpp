@@ -12,15 +12,21 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 #include "../test_util.hpp"
 #include "golden.hpp"
+#include "shearlab/compare/profile.hpp"
 #include "shearlab/core/csv.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/hdf5.hpp"
+#include "shearlab/core/piv_file.hpp"
 #include "shearlab/dem/analyze.hpp"
 #include "shearlab/dem/engine.hpp"
 #include "shearlab/dem/run.hpp"
+#include "shearlab/dem/wall_view.hpp"
+#include "shearlab/piv/options.hpp"
+#include "shearlab/piv/piv.hpp"
 
 using namespace shearlab;
 
@@ -606,4 +612,142 @@ TEST(DirectShear, PourThatDoesNotSettleIsAnErrorUnlessTheConfigSaysContinue) {
                                  " --set preparation.on_timeout=maybe");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("direct_shear.preparation.on_timeout"), std::string::npos) << bad.err;
+}
+
+// The wall view (issue 13): frame 0 is the beads within the layer at the
+// start of shearing, frames follow at a constant frame rate (a camera's),
+// and every recorded bead lies within the layer's depth of the wall.
+TEST_F(QuickShear, WallViewRecordsTheLayerBehindTheTransparentWallAtAConstantFrameRate) {
+  const dem::WallView v = dem::read_wall_view(file("quick.h5"));
+  core::Json config;
+  const auto o = quick_options(config);
+  EXPECT_EQ(v.wall, "y_min");
+  EXPECT_DOUBLE_EQ(v.depth_m, 1.5 * 2 * o.sample.radius_m);
+  // 0.1 strain at 0.001 per frame (of time at full speed) and frame 0; the
+  // ramp takes twice as long over its 0.005: 5 frames more.
+  ASSERT_GE(v.frames.size(), 104u);
+  ASSERT_LE(v.frames.size(), 106u);
+  const std::int64_t steps = v.frames[1].step - v.frames[0].step;
+  for (std::size_t k = 1; k < v.frames.size(); ++k) {
+    EXPECT_EQ(v.frames[k].step - v.frames[k - 1].step, steps) << "frame " << k;
+    EXPECT_NEAR(v.frames[k].time_s - v.frames[k - 1].time_s, v.frame_interval_s, 1e-12);
+    EXPECT_GT(v.frames[k].shear_strain, v.frames[k - 1].shear_strain);
+  }
+  // At full speed a frame is 0.001 of strain.
+  const auto& last = v.frames.back();
+  EXPECT_NEAR(last.shear_strain - v.frames[v.frames.size() - 2].shear_strain, 0.001, 2e-5);
+  for (const auto& f : v.frames) {
+    ASSERT_GT(f.size(), 20u);
+    std::set<std::int64_t> ids(f.id.begin(), f.id.end());
+    EXPECT_EQ(ids.size(), f.size());
+    for (std::size_t b = 0; b < f.size(); ++b) EXPECT_LE(std::abs(f.position_m[3 * b + 1]), v.depth_m);
+  }
+  // Frame 0 is the snapshot at gamma = 0 seen through the layer.
+  core::H5File h = core::H5File::open(file("quick.h5"));
+  std::string first;
+  for (const auto& name : h.list("/snapshots"))
+    if (h.has_attr("/snapshots/" + name, "shear_strain") &&
+        h.attr_double("/snapshots/" + name, "shear_strain") == 0.0)
+      first = name;
+  ASSERT_FALSE(first.empty());
+  const auto pos = h.read_double("/snapshots/" + first + "/position");
+  std::set<std::int64_t> in_layer;
+  for (std::size_t i = 0; i < pos.size() / 3; ++i)
+    if (std::abs(pos[3 * i + 1]) <= v.depth_m) in_layer.insert(static_cast<std::int64_t>(i));
+  EXPECT_EQ(in_layer, std::set<std::int64_t>(v.frames[0].id.begin(), v.frames[0].id.end()));
+}
+
+// PIV of the wall renders against the DEM's own truth (issue 13, part 2): the
+// normalised velocity profile of the quick run, over gamma 0.05-0.1 (the
+// quick run ends at 0.1; the paper's window 0.15-0.16 is past it), from PIV
+// with the beads preset agrees with the truth's within 0.1 of the shear
+// speed on every row, and the vectors within 0.15 px rms.
+TEST_F(QuickShear, PivOfTheWallRendersFollowsTheTruthVelocityProfile) {
+  const dem::WallView view = dem::read_wall_view(file("quick.h5"));
+  dem::RenderOptions r;
+  r.every_frames = 5;  // 0.005 strain between frames: ~0.6 px at the lower half
+  r.strain_min = 0.05;
+  r.strain_max = 0.1;
+  const piv::PivOptions po = piv::options_from_json(piv::preset_json("beads"));
+  r.truth.window_px = po.windows_px.back();
+  r.truth.step_px = po.step_px(po.windows_px.size() - 1);
+  const dem::WallTruth truth = dem::wall_truth(view, r);
+  const auto sel = dem::selected_frames(view, r);
+  ASSERT_GE(sel.size(), 8u);
+  std::vector<core::PivPair> measured;
+  double err2 = 0;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k + 1 < sel.size(); ++k) {
+    const auto a = dem::render_wall_frame(view, sel[k], r.camera);
+    const auto b = dem::render_wall_frame(view, sel[k + 1], r.camera);
+    core::PivPair p = truth.pairs[k];
+    p.field = piv::analyze(a.image, b.image, po).field;
+    const auto& t = truth.pairs[k].field;
+    ASSERT_EQ(p.field.nx(), t.nx());
+    ASSERT_EQ(p.field.ny(), t.ny());
+    for (std::size_t i = 0; i < t.size(); ++i)
+      if (t.valid[i] && p.field.valid[i]) {
+        err2 += std::pow(p.field.u[i] - t.u[i], 2) + std::pow(p.field.v[i] - t.v[i], 2);
+        ++n;
+      }
+    measured.push_back(std::move(p));
+  }
+  ASSERT_GT(n, 100u);
+  const double rms = std::sqrt(err2 / n);
+  std::vector<std::size_t> all(measured.size());
+  for (std::size_t k = 0; k < all.size(); ++k) all[k] = k;
+  const auto pt = compare::velocity_profile(truth.header, truth.pairs, all);
+  const auto pm = compare::velocity_profile(truth.header, measured, all);
+  double worst = 0;
+  std::size_t rows = 0;
+  for (std::size_t r2 = 0; r2 < pt.y_px.size(); ++r2) {
+    if (!std::isfinite(pt.vx_norm[r2]) || !std::isfinite(pm.vx_norm[r2])) continue;
+    worst = std::max(worst, std::abs(pt.vx_norm[r2] - pm.vx_norm[r2]));
+    ++rows;
+  }
+  std::printf(
+      "PIV (beads preset) of the quick renders: vector rms error %.4f px over %zu vectors; profile: "
+      "largest difference %.4f v_shear over %zu rows\n",
+      rms, n, worst, rows);
+  EXPECT_GE(rows, 5u);
+  EXPECT_LT(worst, 0.1);
+  EXPECT_LT(rms, 0.15);
+  // The truth profile runs from the held half (~0) to the moving one (~1).
+  EXPECT_LT(pt.vx_norm[0], 0.2);
+}
+
+// The command line: render, refuse to overwrite, and strain reading both the
+// truth and the run itself.
+TEST_F(QuickShear, RenderCliWritesFramesAndATruthThatStrainReads) {
+  test::TempDir d;
+  const std::string run = file("quick.h5");
+  auto r = test::run_cli("dem render " + run + " -o " + d / "frames" + " --every 10 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(test::exists(d / "frames/frame_000000.png"));
+  EXPECT_TRUE(test::exists(d / "frames/frame_000010.png"));
+  EXPECT_FALSE(test::exists(d / "frames/frame_000011.png"));  // 105 frames, every 10th
+  EXPECT_TRUE(test::exists(d / "frames/truth_beads.csv"));
+  const auto header = core::read_piv_header(d / "frames/truth.h5");
+  EXPECT_EQ(header.frame_files.size(), 11u);
+  EXPECT_EQ(core::read_piv_pairs(d / "frames/truth.h5").size(), 10u);
+  // render.json is a configuration render reads back.
+  r = test::run_cli("dem render " + run + " -o " + d / "again" + " --config " + d / "frames/render.json" +
+                    " --every 10 -q");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  // Nothing is overwritten without --force.
+  r = test::run_cli("dem render " + run + " -o " + d / "frames" + " --every 10 -q");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
+  r = test::run_cli("strain " + d / "frames/truth.h5" + " -o " + d / "truth_strain.h5 -q");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_cli("strain " + run + " -o " + d / "run_strain.h5 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(core::H5File::open(d / "run_strain.h5").attr_string("/", "source_kind"), "dem_wall_truth");
+  // Bad input: one line naming the problem.
+  r = test::run_cli("dem render " + run + " -o " + d / "x" + " --strain 0.5:0.6 -q");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("strain_min"), std::string::npos) << r.err;
+  r = test::run_cli("dem render " + run + " -o " + d / "y" + " --strain abc -q");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("LO:HI"), std::string::npos) << r.err;
 }

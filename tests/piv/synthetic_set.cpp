@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "shearlab/core/fs.hpp"
+#include "shearlab/core/image_io.hpp"
 #include "shearlab/synth/synth.hpp"
 
 namespace shearlab::piv::testing {
@@ -65,8 +66,8 @@ void render(const Case& c, const std::string& dir) {
     scene.y[k] += v;
   }
   const core::ImageF b = synth::render_frame(o, scene, 1);
-  synth::write_image(dir + c.name + "_A.png", a, o.bit_depth);
-  synth::write_image(dir + c.name + "_B.png", b, o.bit_depth);
+  core::write_image(dir + c.name + "_A.png", a, o.bit_depth);
+  core::write_image(dir + c.name + "_B.png", b, o.bit_depth);
 }
 
 /// True when the file is missing or older than this test binary: a rebuilt

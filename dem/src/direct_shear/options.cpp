@@ -150,6 +150,13 @@ const Fields<DirectShearOutput>& output_fields() {
     f.add("checkpoint_every_wall_s", &U::checkpoint_every_wall_s, "s",
           "Checkpoint every this much wall-clock time; 0 = at stage ends only")
         .range(closed(0, 1e9));
+    f.add("wall_every_strain", &U::wall_every_strain, "",
+          "Record the beads behind the transparent wall (the wall view) every this much shear strain; "
+          "0 = off")
+        .range(closed(0, 1));
+    f.add("wall_depth_diameters", &U::wall_depth_diameters, "bead diameters",
+          "Wall view: beads whose centre lies within this depth of the transparent wall")
+        .range(open_closed(0, 1e3));
     return f;
   }();
   return table;

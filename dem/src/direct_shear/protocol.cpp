@@ -55,6 +55,7 @@ const std::vector<ProtocolField>& protocol_fields() {
       protocol_field<&Protocol::shear_end_step>("shear_end_step"),
       protocol_field<&Protocol::rows>("rows"),
       protocol_field<&Protocol::snapshots>("snapshots"),
+      protocol_field<&Protocol::wall_frames>("wall_frames"),
       protocol_field<&Protocol::max_stress_error>("max_stress_error"),
       protocol_field<&Protocol::max_inertial>("max_inertial_number"),
       protocol_field<&Protocol::pour_timeout>("pour_timeout"),

@@ -32,8 +32,9 @@ struct Protocol {
   // set at the end of consolidation
   double h0 = 0, x0 = 0, phi0 = 0, sigma0 = 0;
   std::int64_t shear_start_step = 0, shear_end_step = 0;
-  std::int64_t rows = 0;       ///< shear rows written
-  std::int64_t snapshots = 0;  ///< shear snapshots written
+  std::int64_t rows = 0;         ///< shear rows written
+  std::int64_t snapshots = 0;    ///< shear snapshots written
+  std::int64_t wall_frames = 0;  ///< wall-view frames recorded
   double max_stress_error = 0, max_inertial = 0;
   int pour_timeout = 0, consolidation_timeout = 0;
   double prep_time_s[3] = {0, 0, 0};

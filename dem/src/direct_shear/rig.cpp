@@ -2,6 +2,7 @@
 #include "rig.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "series.hpp"
@@ -188,6 +189,20 @@ std::int64_t ShearRig::row_step(const Protocol& p, std::int64_t k) const {
 std::int64_t ShearRig::snapshot_step(const Protocol& p, std::int64_t k) const {
   if (o_.output.snapshot_every_strain <= 0) return k == 0 ? p.shear_start_step : p.shear_end_step;
   return every_strain_step(p, k, o_.output.snapshot_every_strain);
+}
+
+std::int64_t ShearRig::wall_frame_step(const Protocol& p, std::int64_t k) const {
+  // A camera films at a constant frame rate: frames are equally spaced in
+  // time (wall_every_strain at the full speed), also during the ramp.
+  constexpr std::int64_t never = std::numeric_limits<std::int64_t>::max();
+  if (o_.output.wall_every_strain <= 0) return never;
+  const std::int64_t s = p.shear_start_step + k * wall_frame_steps();
+  return s <= p.shear_end_step ? s : never;
+}
+
+std::int64_t ShearRig::wall_frame_steps() const {
+  const double interval = o_.output.wall_every_strain * G_.L / o_.shear.speed_m_s;
+  return std::max<std::int64_t>(1, std::llround(interval / dt_));
 }
 
 std::array<double, 4> ShearRig::region_bounds(double delta) const {

@@ -85,6 +85,11 @@ class ShearRig {
   /// Step at which shear row k (k = 0 at the start) is due.
   std::int64_t row_step(const Protocol& p, std::int64_t k) const;
   std::int64_t snapshot_step(const Protocol& p, std::int64_t k) const;
+  /// Step of wall-view frame k (frames equally spaced in time); INT64_MAX
+  /// when the wall view is off or frame k falls after the end of shearing.
+  std::int64_t wall_frame_step(const Protocol& p, std::int64_t k) const;
+  /// Steps between wall-view frames (wall_every_strain at the full speed).
+  std::int64_t wall_frame_steps() const;
 
   /// The deformation region for the current state: a band
   /// region_thickness_diameters bead diameters thick centred on the gap,

@@ -17,6 +17,7 @@
 #include "shearlab/core/progress.hpp"
 #include "shearlab/dem/analyze.hpp"
 #include "shearlab/dem/direct_shear.hpp"
+#include "wall_record.hpp"
 
 namespace shearlab::dem {
 
@@ -227,6 +228,10 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
         P.start_shear(p);
         write_shear_snapshot(0.0);
         p.snapshots = 1;
+        if (o.output.wall_every_strain > 0) {
+          record_wall_frame(rf.file(), o, P, e, p, 0);
+          p.wall_frames = 1;
+        }
         means.reset();
         P.sample_forces(means);
         rf.file().append_rows("/direct_shear/raw", P.shear_row(p, means), cCount);
@@ -237,7 +242,9 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
     } else {  // shear
       const std::int64_t next_row = P.row_step(p, p.rows);
       const std::int64_t next_snap = P.snapshot_step(p, p.snapshots);
-      const std::int64_t target = std::min({next_row, next_snap, p.shear_end_step, s + pr.check_every_steps});
+      const std::int64_t next_wall = P.wall_frame_step(p, p.wall_frames);
+      const std::int64_t target =
+          std::min({next_row, next_snap, next_wall, p.shear_end_step, s + pr.check_every_steps});
       for (std::int64_t k = s; k < target; ++k) {
         P.drive(p);
         e.step(1);
@@ -259,6 +266,10 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
       if (now == next_snap) {
         write_shear_snapshot(delta);
         ++p.snapshots;
+      }
+      if (now == next_wall) {
+        record_wall_frame(rf.file(), o, P, e, p, p.wall_frames);
+        ++p.wall_frames;
       }
       if (prog) prog->set(delta / P.geo().L);
       if (now >= p.shear_end_step && now >= next_row) p.stage = kDone;
@@ -303,6 +314,7 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
     return sum;
   }
   const std::vector<double> table = finish_tables(rf.file(), o, P, p, sum);
+  finish_wall_view(rf.file(), o, P);
   rf.publish();
   if (!csv_path.empty()) write_series_csv(csv_path, table);
   return sum;

@@ -160,6 +160,14 @@ struct DirectShearOutput {
   /// Checkpoint every this many seconds of wall-clock time (0 = only at the
   /// end of each stage).
   double checkpoint_every_wall_s = 60.0;
+  /// The wall view (/wall, read by `shearlab dem render` and `shearlab
+  /// strain`): the beads behind the transparent wall, their positions,
+  /// velocities and spins, every this much shear strain; 0 = not recorded.
+  double wall_every_strain = 0.001;
+  /// Depth of that layer: beads whose centre lies within this many bead
+  /// diameters of the wall, > 0 (1.5: the beads touching the wall and those
+  /// seen in the gaps between them).
+  double wall_depth_diameters = 1.5;
 };
 
 /// The engine's particles.* keys that a grown sample uses (the same keys,

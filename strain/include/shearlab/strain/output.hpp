@@ -30,7 +30,7 @@ void write_strain_csv(const std::string& path, const StrainField& s, const Shear
 /// What the HDF5 root records besides stamp_root().
 struct StrainFileInfo {
   std::string source_file;
-  std::string source_kind;  ///< "piv" or "csv"
+  std::string source_kind;  ///< "piv", "csv" or "dem_wall_truth" (a DEM run's wall view)
   std::string length_unit;  ///< unit of the grid
   double mm_per_unit = 0;   ///< 0 = uncalibrated
   double bead_diameter_mm = 0;

@@ -264,15 +264,6 @@ struct Sequence {
 /// Throws ConfigError on invalid options.
 Sequence make_sequence(const SynthOptions& options, const FieldSpec& field, int n_frames);
 
-/// An image encoded as PNG or TIFF (from path's extension) at bit_depth 8 or
-/// 16; values are rounded and clipped to [0, full scale]. Throws OutputError
-/// for another depth or extension.
-std::string encode_image(const std::string& path, const core::ImageF& image, int bit_depth);
-
-/// Writes encode_image() to path atomically (core::write_bytes_atomic).
-/// Throws OutputError if it cannot be written.
-void write_image(const std::string& path, const core::ImageF& image, int bit_depth);
-
 // ---------------------------------------------------------------------------
 // The `shearlab synth` configuration and its outputs
 // ---------------------------------------------------------------------------

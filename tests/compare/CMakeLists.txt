@@ -1,0 +1,3 @@
+shearlab_add_test(compare_tests
+  SOURCES profile_test.cpp
+  LIBS shearlab::compare)

@@ -59,9 +59,15 @@ void register_dem_render(CLI::App* dem_cmd) {
     }
     const dem::RenderOptions o = dem::render_options_from_json(j);
     const auto s = dem::render_wall(a->run, a->output, o, a->force, !a->quiet);
-    if (!a->quiet)
+    if (!a->quiet) {
       std::fprintf(stderr, "[render] %zu frames of %d x %d px and %zu truth pairs in %.1f s\n", s.frames,
                    s.width_px, s.height_px, s.pairs, s.seconds);
+      std::fprintf(
+          stderr,
+          "[render] the frames' calibration, for shearlab piv: --mm-per-px %.9g --frame-interval-s %.9g "
+          "--shear-speed-mm-per-s %.9g\n",
+          s.calibration.mm_per_px, s.calibration.frame_interval_s, s.calibration.shear_speed_mm_per_s);
+    }
     std::printf("%s\n%s\n", s.truth_h5.c_str(), s.beads_csv.c_str());
   });
 }

@@ -26,6 +26,7 @@ struct PivArgs {
   bool force = false;
   int threads = -1;
   double mm_per_px = 0.0;
+  std::string calibration_from;
   double frame_interval_s = 0.0;
   double shear_speed_mm_per_s = 0.0;
   int stride = 1;
@@ -55,7 +56,7 @@ std::vector<int> parse_windows(const std::string& text) {
   return out;
 }
 
-void run(const PivArgs& a) {
+void run(PivArgs a) {
   // Where the results go is checked first: a run must not fail at its end.
   // A folder of frames may go to a folder of CSVs; a pair always to a file.
   const bool to_folder = a.inputs.size() == 1 && piv::is_folder_output(a.output);
@@ -67,6 +68,15 @@ void run(const PivArgs& a) {
   if (!a.windows.empty()) j["windows_px"] = parse_windows(a.windows);
   if (a.o_overlap->count()) j["overlap"] = a.overlap;
   if (a.o_threads->count()) j["threads"] = a.threads;
+  // --calibration-from: another PIV file's calibration (dem render's
+  // truth.h5 for its frames); the explicit flags win.
+  if (!a.calibration_from.empty()) {
+    core::require_input_file(a.calibration_from, "a PIV file (.h5) to take the calibration from");
+    const core::Calibration c = core::read_piv_header(a.calibration_from).calibration;
+    if (a.mm_per_px <= 0) a.mm_per_px = c.mm_per_px;
+    if (a.frame_interval_s <= 0) a.frame_interval_s = c.frame_interval_s;
+    if (a.shear_speed_mm_per_s <= 0) a.shear_speed_mm_per_s = c.shear_speed_mm_per_s;
+  }
   // One list of every violation: the options and the calibration flags,
   // which are the keys of a PIV file's calibration.
   core::Violations bad;
@@ -193,6 +203,10 @@ void register_piv(CLI::App& root) {
       "--shear-speed-mm-per-s", a->shear_speed_mm_per_s,
       "Shear speed of the box (mm/s), with --mm-per-px and --frame-interval-s: adds vx_norm, vy_norm "
       "(velocity / shear speed)");
+  cmd->add_option(
+      "--calibration-from", a->calibration_from,
+      "Take --mm-per-px, --frame-interval-s and --shear-speed-mm-per-s from this PIV file (e.g. the "
+      "truth.h5 that 'shearlab dem render' writes beside its frames); flags given win");
   cmd->add_option("--stride", a->stride, "Folder: analyse pairs (i, i + stride) (default 1)");
   cmd->add_option("--first", a->first, "Folder: first frame index, 0-based (default 0)");
   cmd->add_option("--last", a->last, "Folder: last frame index, inclusive (default: the last frame)");

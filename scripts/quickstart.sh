@@ -26,4 +26,15 @@ echo "== DEM direct shear (reduced box, N = 1 and 4): $OUT/dem/" >&2
 # call only redraws the figures.
 "$BIN" dem sweep data_samples/dem/quick.json -o "$OUT/dem" --N 1,4 --sigma-kpa 30 --threads 1 --analyze
 
-echo "shearlab: results in $OUT/ (piv.h5, strain.h5, piv_png/, strain_png/, dem/)" >&2
+echo "== DEM wall view: the N = 4 run seen through the camera -> $OUT/wall/, PIV of it, strain" >&2
+# Every 5th recorded frame (0.005 shear strain apart, ~0.6 px at the moving
+# half), over gamma 0.05-0.1; the truth (the beads' own displacement as the
+# camera sees it) is written beside the frames on the beads preset's grid.
+"$BIN" dem render "$OUT/dem/N4_30kPa.h5" -o "$OUT/wall" --every 5 --strain 0.05:0.1 --force -q \
+  --set truth.window_px=32 --set truth.step_px=8 >/dev/null
+"$BIN" piv "$OUT/wall" -o "$OUT/wall_piv.h5" --preset beads --calibration-from "$OUT/wall/truth.h5" --force -q
+"$BIN" strain "$OUT/wall_piv.h5" -o "$OUT/wall_strain.h5" --png "$OUT/wall_strain_png" --force -q
+"$BIN" strain "$OUT/wall/truth.h5" -o "$OUT/wall_truth_strain.h5" --png "$OUT/wall_truth_strain_png" --force -q
+
+echo "shearlab: results in $OUT/ (piv.h5, strain.h5, piv_png/, strain_png/, dem/, wall/, wall_piv.h5," >&2
+echo "  wall_strain.h5 and wall_truth_strain.h5 with their maps)" >&2

@@ -738,6 +738,15 @@ TEST_F(QuickShear, RenderCliWritesFramesAndATruthThatStrainReads) {
   r = test::run_cli("dem render " + run + " -o " + d / "frames" + " --every 10 -q");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
+  // PIV of the frames takes the truth's calibration.
+  r = test::run_cli("piv " + d / "frames" + " -o " + d / "piv.h5 --windows 32 -q --calibration-from " +
+                    d / "frames/truth.h5");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto pc = core::read_piv_header(d / "piv.h5").calibration;
+  EXPECT_DOUBLE_EQ(pc.mm_per_px, header.calibration.mm_per_px);
+  EXPECT_DOUBLE_EQ(pc.frame_interval_s, header.calibration.frame_interval_s);
+  EXPECT_DOUBLE_EQ(pc.shear_speed_mm_per_s, header.calibration.shear_speed_mm_per_s);
+  EXPECT_DOUBLE_EQ(header.calibration.frame_interval_s, 10 * dem::read_wall_view(run).frame_interval_s);
   r = test::run_cli("strain " + d / "frames/truth.h5" + " -o " + d / "truth_strain.h5 -q");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   r = test::run_cli("strain " + run + " -o " + d / "run_strain.h5 -q");

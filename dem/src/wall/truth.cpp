@@ -304,6 +304,7 @@ RenderSummary render_wall(const std::string& run_h5, const std::string& dir, con
   sum.frames = sel.size();
   sum.pairs = sel.size() - 1;
   sum.truth_h5 = truth_h5;
+  sum.calibration = header.calibration;
   sum.beads_csv = beads_csv;
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sum;

@@ -193,6 +193,7 @@ struct RenderSummary {
   int width_px = 0, height_px = 0;
   double seconds = 0;
   std::string truth_h5, beads_csv;
+  core::Calibration calibration;  ///< of the frames: give it to `shearlab piv`
 };
 
 /// `shearlab dem render`: dir/frame_NNNNNN.png (the selected frames),

@@ -8,7 +8,8 @@ add_executable(shearlab
   cmd_dem.cpp
   cmd_dem_sweep.cpp
   cmd_dem_analyze.cpp
-  cmd_dem_render.cpp)
+  cmd_dem_render.cpp
+  cmd_compare.cpp)
 target_link_libraries(shearlab PRIVATE shearlab::core CLI11::CLI11)
 foreach(m synth piv strain dem compare)
   if(TARGET shearlab_${m})

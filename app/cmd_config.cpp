@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "shearlab/compare/curves.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/fs.hpp"
 #include "shearlab/dem/direct_shear.hpp"
@@ -47,6 +48,7 @@ std::vector<core::FieldInfo> config_keys(const std::string& module) {
   if (module == "dem") rows = dem::scene_fields().describe();
   if (module == "direct_shear") rows = dem::direct_shear_fields().describe();
   if (module == "render") rows = dem::render_fields().describe();
+  if (module == "experiment") rows = compare::experiment_fields().describe();
   const core::Json defaults = default_config(module);
   if (rows.empty()) {  // a module without a field table yet: keys and defaults only
     std::vector<std::string> keys;
@@ -94,6 +96,7 @@ core::Json default_config(const std::string& module) {
   if (module == "dem") return dem::to_json(dem::Scene{});
   if (module == "direct_shear") return dem::to_json(dem::DirectShearOptions{});
   if (module == "render") return dem::to_json(dem::RenderOptions{});
+  if (module == "experiment") return compare::to_json(compare::ExperimentOptions{});
   throw ConfigError("unknown module '" + module + "': use one of " + module_list());
 }
 

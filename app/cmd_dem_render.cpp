@@ -48,14 +48,10 @@ void register_dem_render(CLI::App* dem_cmd) {
     core::Json j = load_config(a->config, a->sets, "render");
     if (a->every != 0) j["every_frames"] = a->every;
     if (!a->strain.empty()) {
-      const auto c = a->strain.find(':');
-      try {
-        if (c == std::string::npos) throw std::invalid_argument("no colon");
-        j["strain_min"] = std::stod(a->strain.substr(0, c));
-        j["strain_max"] = std::stod(a->strain.substr(c + 1));
-      } catch (const std::exception&) {
-        throw ConfigError("--strain '" + a->strain + "' must be LO:HI, two shear strains, e.g. 0.05:0.1");
-      }
+      double lo = 0, hi = 0;
+      parse_range(a->strain, "--strain", lo, hi);
+      j["strain_min"] = lo;
+      j["strain_max"] = hi;
     }
     const dem::RenderOptions o = dem::render_options_from_json(j);
     const auto s = dem::render_wall(a->run, a->output, o, a->force, !a->quiet);

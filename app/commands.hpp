@@ -16,6 +16,9 @@ void register_synth(CLI::App& root);
 void register_piv(CLI::App& root);
 void register_strain(CLI::App& root);
 void register_dem(CLI::App& root);
+/// `shearlab compare` and `shearlab experiment` (app/cmd_compare.cpp); argv is kept for the report's
+/// provenance.
+void register_compare(CLI::App& root, int argc, char** argv);
 /// `shearlab dem sweep` (app/cmd_dem_sweep.cpp), added under the dem command.
 void register_dem_sweep(CLI::App* dem_cmd);
 /// `shearlab dem analyze` (app/cmd_dem_analyze.cpp), added under the dem command.
@@ -28,6 +31,9 @@ void register_dem_render(CLI::App* dem_cmd);
 /// '<command> --help'" on stderr and returns 2; --help and --version print
 /// to stdout and return 0.
 int report_parse_error(const CLI::App& root, const CLI::ParseError& e);
+
+/// "LO:HI" of a flag as two numbers; ConfigError naming the flag otherwise.
+void parse_range(const std::string& text, const std::string& flag, double& lo, double& hi);
 
 /// The modules with a configuration, for 'shearlab config --defaults'.
 std::vector<std::string> config_modules();

@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
   shearlab::app::register_piv(app);
   shearlab::app::register_strain(app);
   shearlab::app::register_dem(app);
+  shearlab::app::register_compare(app, argc, argv);
   shearlab::app::register_config(app);
   try {
     app.parse(argc, argv);

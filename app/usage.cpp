@@ -97,4 +97,19 @@ int report_parse_error(const CLI::App& root, const CLI::ParseError& e) {
   return 2;
 }
 
+void parse_range(const std::string& text, const std::string& flag, double& lo, double& hi) {
+  const auto c = text.find(':');
+  try {
+    if (c == std::string::npos) throw std::invalid_argument("no colon");
+    std::size_t used = 0;
+    lo = std::stod(text.substr(0, c), &used);
+    if (used != c) throw std::invalid_argument("trailing text");
+    const std::string rest = text.substr(c + 1);
+    hi = std::stod(rest, &used);
+    if (used != rest.size()) throw std::invalid_argument("trailing text");
+  } catch (const std::exception&) {
+    throw ConfigError(flag + " '" + text + "' must be LO:HI, two shear strains, e.g. 0.15:0.16");
+  }
+}
+
 }  // namespace shearlab::app

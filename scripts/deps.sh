@@ -7,7 +7,8 @@ SHEARLAB_PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libopencv-dev libeigen3-dev libhdf5-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libcli11-dev libfftw3-dev libbenchmark-dev
-  libplplot-dev plplot-driver-cairo fonts-dejavu-core libmatio-dev python3 python3-h5py
+  libplplot-dev plplot-driver-cairo fonts-dejavu-core libmatio-dev libssl-dev python3 python3-h5py
+  chromium
 )
 
 missing=()

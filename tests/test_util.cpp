@@ -1,6 +1,9 @@
 #include "test_util.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/mount.h>
+#include <sys/stat.h>
 #include <sys/statvfs.h>
 #include <unistd.h>
 
@@ -11,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 namespace shearlab::test {
 
@@ -26,6 +30,31 @@ TempDir::~TempDir() {
 }
 
 bool exists(const std::string& path) { return std::filesystem::exists(path); }
+
+std::string shared_results(const std::string& name, const std::function<void(const std::string&)>& make) {
+  struct stat st {};
+  stat("/proc/self/exe", &st);
+  const std::string dir =
+      (std::filesystem::temp_directory_path() /
+       ("shearlab_" + name + "_" + std::to_string(st.st_size) + "_" + std::to_string(st.st_mtime)))
+          .string();
+  std::filesystem::create_directories(dir);
+  const int lock = open((dir + "/lock").c_str(), O_CREAT | O_RDWR, 0644);
+  flock(lock, LOCK_EX);
+  std::string error;
+  if (!exists(dir + "/done")) {
+    try {
+      make(dir);
+      std::ofstream(dir + "/done") << "ok\n";
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  }
+  flock(lock, LOCK_UN);
+  close(lock);
+  if (!error.empty()) throw std::runtime_error(error);
+  return dir;
+}
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

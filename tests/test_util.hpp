@@ -3,6 +3,7 @@
 // capturing its output.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,14 @@ struct RunResult {
   std::string out;  ///< stdout
   std::string err;  ///< stderr
 };
+
+/// A folder of results shared by the tests of one test binary (CTest runs
+/// each test in its own process): named after name and the binary's
+/// identity (size, mtime), filled by make(folder) once, under a file lock,
+/// by the first process that gets there; the others wait and reuse it.
+/// make's failure (an exception) is rethrown as its message in every process
+/// that finds the folder unfinished.
+std::string shared_results(const std::string& name, const std::function<void(const std::string&)>& make);
 
 /// Runs `shearlab <args>` through the shell; args are passed verbatim.
 RunResult run_cli(const std::string& args);

@@ -2,7 +2,7 @@ shearlab_add_test(app_tests
   SOURCES cli_test.cpp output_safety_test.cpp output_check_test.cpp fields_test.cpp
   LIBS shearlab::core)
 # fields_test reads every module's configuration through its own reader.
-target_link_libraries(app_tests PRIVATE shearlab::piv shearlab::strain shearlab::synth shearlab::dem)
+target_link_libraries(app_tests PRIVATE shearlab::piv shearlab::strain shearlab::synth shearlab::dem shearlab::compare)
 # A full disk without root: a preloaded write(2) that fails (tests/fault).
 # Never instrumented: a sanitizer runtime in a preloaded library would be
 # loaded before the program's own.

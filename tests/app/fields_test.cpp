@@ -11,6 +11,7 @@
 #include <functional>
 #include <set>
 
+#include "shearlab/compare/curves.hpp"
 #include "shearlab/dem/direct_shear.hpp"
 #include "shearlab/dem/scene.hpp"
 #include "shearlab/dem/wall_view.hpp"
@@ -163,6 +164,13 @@ std::vector<Module> modules() {
                rules(dem::direct_shear_fields()), dem::direct_shear_fields().keys()});
   m.push_back({"render", [](const Json& j) { return dem::to_json(dem::render_options_from_json(j)); },
                rules(dem::render_fields()), dem::render_fields().keys()});
+  m.push_back({"experiment",
+               [](const Json& j) {
+                 compare::ExperimentOptions o;
+                 compare::experiment_fields().read(j, o, "experiment");
+                 return compare::to_json(o);
+               },
+               rules(compare::experiment_fields()), compare::experiment_fields().keys()});
   return m;
 }
 

@@ -44,37 +44,25 @@ dem::DirectShearOptions quick_options(core::Json& config) {
   return dem::direct_shear_from_json(config);
 }
 
-/// One quick-scene run shared by the tests that only read its results.
-/// CTest runs each test in its own process, so the run is cached in a
-/// folder named after this test binary's identity (size and mtime): the
-/// first process runs it under a file lock, the others read its files.
+/// One quick-scene run shared by the tests that only read its results
+/// (test::shared_results: once per test binary, across CTest's processes).
 class QuickShear : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    struct stat st {};
-    stat("/proc/self/exe", &st);
-    dir_ = (std::filesystem::temp_directory_path() /
-            ("shearlab_quickshear_" + std::to_string(st.st_size) + "_" + std::to_string(st.st_mtime)))
-               .string();
-    std::filesystem::create_directories(dir_);
-    const int lock = open((dir_ + "/lock").c_str(), O_CREAT | O_RDWR, 0644);
-    flock(lock, LOCK_EX);
-    if (!test::exists(dir_ + "/done")) {
+    dir_ = test::shared_results("quickshear", [](const std::string& d) {
       for (const char* f : {"quick.h5", "quick.csv", "quick.h5.partial", "quick.h5.ckpt"})
-        std::filesystem::remove(dir_ + "/" + f);
+        std::filesystem::remove(d + "/" + f);
       core::Json config;
       const auto o = quick_options(config);
       dem::RunOptions r;
-      r.output_path = dir_ + "/quick.h5";
+      r.output_path = d + "/quick.h5";
       r.progress = false;
-      const auto s = dem::run_direct_shear(o, config, r, dir_ + "/quick.csv");
-      std::ofstream(dir_ + "/done") << s.beads << " " << s.max_stress_error << " " << s.escaped << " "
-                                    << s.packing_fraction << "\n";
-    }
-    std::ifstream in(dir_ + "/done");
+      const auto s = dem::run_direct_shear(o, config, r, d + "/quick.csv");
+      std::ofstream(d + "/summary.txt")
+          << s.beads << " " << s.max_stress_error << " " << s.escaped << " " << s.packing_fraction << "\n";
+    });
+    std::ifstream in(dir_ + "/summary.txt");
     in >> beads_ >> max_stress_error_ >> escaped_ >> packing_;
-    flock(lock, LOCK_UN);
-    close(lock);
     table_ = new core::CsvTable(core::read_csv(dir_ + "/quick.csv"));
   }
   static void TearDownTestSuite() { delete table_; }

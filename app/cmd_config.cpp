@@ -16,7 +16,7 @@
 namespace shearlab::app {
 
 std::vector<std::string> config_modules() {
-  return {"synth", "piv", "strain", "dem", "direct_shear", "render"};
+  return {"synth", "piv", "strain", "dem", "direct_shear", "render", "experiment"};
 }
 
 namespace {

@@ -36,5 +36,23 @@ echo "== DEM wall view: the N = 4 run seen through the camera -> $OUT/wall/, PIV
 "$BIN" strain "$OUT/wall_piv.h5" -o "$OUT/wall_strain.h5" --png "$OUT/wall_strain_png" --force -q
 "$BIN" strain "$OUT/wall/truth.h5" -o "$OUT/wall_truth_strain.h5" --png "$OUT/wall_truth_strain_png" --force -q
 
+echo "== compare: DEM seed 2, rendered and measured by PIV, plays the experiment against the N = 4 run" >&2
+# There is no lab data in the repository: a second seed of the same scene,
+# seen through the camera and measured as the lab would, stands in for one
+# (its series CSV read as a sensor log through the column mapping of
+# data_samples/compare/dem_as_experiment.json). Labelled so in the report.
+mkdir -p "$OUT/compare"
+if [ ! -f "$OUT/compare/seed2.h5" ]; then
+  "$BIN" dem run data_samples/dem/quick.json -o "$OUT/compare/seed2.h5" --csv "$OUT/compare/seed2_series.csv" \
+    --set sample.seed=2 --threads 1 --resume -q
+fi
+"$BIN" dem render "$OUT/compare/seed2.h5" -o "$OUT/compare/seed2_frames" --every 5 --force -q \
+  --set truth.window_px=32 --set truth.step_px=8 >/dev/null
+"$BIN" piv "$OUT/compare/seed2_frames" -o "$OUT/compare/seed2_piv.h5" --preset beads --force -q \
+  --calibration-from "$OUT/compare/seed2_frames/truth.h5"
+cp data_samples/compare/dem_as_experiment.json "$OUT/compare/experiment.json"
+"$BIN" compare --exp "$OUT/compare/experiment.json" --dem "$OUT/dem/N4_30kPa.h5" -o "$OUT/report" \
+  --profile-strain 0.05:0.1 --zone-strain 0.05:0.1 --force >/dev/null
+
 echo "shearlab: results in $OUT/ (piv.h5, strain.h5, piv_png/, strain_png/, dem/, wall/, wall_piv.h5," >&2
-echo "  wall_strain.h5 and wall_truth_strain.h5 with their maps)" >&2
+echo "  wall_strain.h5 and wall_truth_strain.h5 with their maps, compare/, and the report: $OUT/report/index.html)" >&2

@@ -30,10 +30,12 @@ int main(int argc, char** argv) {
   restart_with_short_openmp_spin(argv);
   CLI::App app{"shearlab: granular shear experiments, from images to physics.", "shearlab"};
   app.footer(
-      "Start here (bundled bead images, then the strain of the result, then a DEM direct shear test):\n"
+      "Start here (bundled bead images, their strain, a DEM direct shear test and its wall view):\n"
       "  shearlab piv data_samples/beads_shear --preset beads -o out/piv.h5 --png out/piv_png\n"
       "  shearlab strain out/piv.h5 -o out/strain.h5 --png out/strain_png\n"
       "  shearlab dem run data_samples/dem/quick.json -o out/quick.h5 --csv out/quick.csv\n"
+      "  shearlab dem render out/quick.h5 -o out/wall   (the run seen through the lab's camera)\n"
+      "  (all of it, up to a DEM-against-experiment report: scripts/quickstart.sh)\n"
       "Run 'shearlab <command> --help' for the options of each command.");
   app.require_subcommand(1);
   app.set_version_flag("--version", shearlab::core::code_version());

@@ -78,8 +78,8 @@ TEST(CliUsage, EveryUsageErrorIsOneLineWithThePrefixExitTwoAndItsHelp) {
   const struct {
     std::string args, needle, help_of;
   } cases[] = {
-      {"", "a command is required: one of synth, piv, strain, dem, config", "shearlab"},
-      {"foo", "unknown command 'foo': use one of synth, piv, strain, dem, config", "shearlab"},
+      {"", "a command is required: one of synth, piv, strain, dem, compare, experiment, config", "shearlab"},
+      {"foo", "unknown command 'foo': use one of synth, piv, strain, dem, compare, experiment, config", "shearlab"},
       {"--foo", "unknown option --foo", "shearlab"},
       {"piv --foo", "piv: unknown option --foo", "shearlab piv"},
       {"piv", "piv: inputs is required: two images A B", "shearlab piv"},
@@ -90,7 +90,7 @@ TEST(CliUsage, EveryUsageErrorIsOneLineWithThePrefixExitTwoAndItsHelp) {
       {"synth -o x -n 2.5", "synth: --frames = 2.5 is not an integer", "shearlab synth"},
       {"strain", "strain: input is required", "shearlab strain"},
       {"strain x.csv -o y.csv --nope", "strain: unknown option --nope", "shearlab strain"},
-      {"dem", "dem: a command is required: one of run, check, sweep", "shearlab dem"},
+      {"dem", "dem: a command is required: one of run, check, sweep, analyze, render", "shearlab dem"},
       {"dem foo", "dem: unknown command 'foo': use one of run, check, sweep", "shearlab dem"},
       {"dem run", "dem run: scene is required", "shearlab dem run"},
       {"dem run s.json", "dem run: --output is required", "shearlab dem run"},
@@ -101,6 +101,11 @@ TEST(CliUsage, EveryUsageErrorIsOneLineWithThePrefixExitTwoAndItsHelp) {
       {"dem sweep b.json -o d --N 1,a", "dem sweep: --N = ", "shearlab dem sweep"},
       {"dem analyze", "dem analyze: run is required", "shearlab dem analyze"},
       {"dem analyze r.h5 -o d --bins x", "dem analyze: --bins = x is not an integer", "shearlab dem analyze"},
+      {"dem render", "dem render: run is required", "shearlab dem render"},
+      {"dem render r.h5 -o d --every x", "dem render: --every = x is not an integer", "shearlab dem render"},
+      {"compare -o d --dem r.h5", "compare: --exp is required", "shearlab compare"},
+      {"compare --exp e.json -o d", "compare: --dem is required", "shearlab compare"},
+      {"experiment", "experiment: experiment is required", "shearlab experiment"},
       {"config", "config: --defaults MODULE is required, MODULE one of synth, piv, strain, dem, direct_shear",
        "shearlab config"},
       {"config --defaults", "config: --defaults", "shearlab config"},
@@ -144,7 +149,7 @@ TEST(CliUsage, HelpAndVersionPrintToStdoutAndExitZero) {
 
 TEST(CliHelp, TopLevelListsEachCommandOnceOnOneLineWithAStartHereExample) {
   const std::string help = run_cli("--help").out;
-  const std::vector<std::string> expected{"synth", "piv", "strain", "dem", "config"};
+  const std::vector<std::string> expected{"synth", "piv", "strain", "dem", "compare", "experiment", "config"};
   EXPECT_EQ(listed_commands(help), expected);
   for (const auto& c : expected) {
     // The name starts a line once: no second hand-written list.
@@ -164,7 +169,7 @@ TEST(CliHelp, TopLevelListsEachCommandOnceOnOneLineWithAStartHereExample) {
   std::getline(in, line);
   int examples = 0;
   while (std::getline(in, line) && line.rfind("  shearlab ", 0) == 0) ++examples;
-  EXPECT_EQ(examples, 3) << help;
+  EXPECT_EQ(examples, 4) << help;
   EXPECT_NE(help.find("shearlab piv data_samples/beads_shear"), std::string::npos);
   EXPECT_NE(help.find("shearlab strain out/piv.h5"), std::string::npos);
 }

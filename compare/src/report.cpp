@@ -11,6 +11,7 @@
 #include <iterator>
 #include <limits>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 
@@ -353,11 +354,22 @@ std::string img(const std::string& png, const std::string& alt, const char* cls 
 }  // namespace
 
 std::string sha256_file(const std::string& path) {
-  const std::string bytes = read_bytes(path);
+  // Streamed: a DEM run with its snapshots can hold gigabytes.
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("cannot read '" + path + "' to checksum it");
+  std::unique_ptr<EVP_MD_CTX, void (*)(EVP_MD_CTX*)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
+  if (!ctx || EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr) != 1)
+    throw InputError("cannot hash '" + path + "': OpenSSL has no SHA-256");
+  std::vector<char> buf(1 << 20);
+  while (in) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    const auto got = in.gcount();
+    if (got > 0) EVP_DigestUpdate(ctx.get(), buf.data(), static_cast<std::size_t>(got));
+  }
+  if (in.bad()) throw InputError("cannot read '" + path + "' to checksum it");
   unsigned char md[EVP_MAX_MD_SIZE];
   unsigned int len = 0;
-  if (EVP_Digest(bytes.data(), bytes.size(), md, &len, EVP_sha256(), nullptr) != 1)
-    throw InputError("cannot hash '" + path + "'");
+  EVP_DigestFinal_ex(ctx.get(), md, &len);
   std::string hex;
   char b[3];
   for (unsigned i = 0; i < len; ++i) {

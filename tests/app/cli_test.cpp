@@ -79,7 +79,8 @@ TEST(CliUsage, EveryUsageErrorIsOneLineWithThePrefixExitTwoAndItsHelp) {
     std::string args, needle, help_of;
   } cases[] = {
       {"", "a command is required: one of synth, piv, strain, dem, compare, experiment, config", "shearlab"},
-      {"foo", "unknown command 'foo': use one of synth, piv, strain, dem, compare, experiment, config", "shearlab"},
+      {"foo", "unknown command 'foo': use one of synth, piv, strain, dem, compare, experiment, config",
+       "shearlab"},
       {"--foo", "unknown option --foo", "shearlab"},
       {"piv --foo", "piv: unknown option --foo", "shearlab piv"},
       {"piv", "piv: inputs is required: two images A B", "shearlab piv"},

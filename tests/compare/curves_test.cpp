@@ -11,6 +11,7 @@
 #include <functional>
 
 #include "../test_util.hpp"
+#include "shearlab/compare/report.hpp"
 #include "shearlab/core/error.hpp"
 
 using namespace shearlab;
@@ -156,4 +157,15 @@ TEST(ExperimentFile, PathsAreRelativeToTheFile) {
   const auto e = compare::load_experiment(d / "exp/e.json");
   EXPECT_EQ(e.sensor_logs.front(), d / "exp/logs/a.csv");
   EXPECT_EQ(e.piv, d / "exp/piv.h5");
+}
+
+TEST(Provenance, TheChecksumOfAFileIsItsStandardSha256) {
+  test::TempDir d;
+  std::ofstream(d / "abc.txt") << "abc";
+  EXPECT_EQ(compare::sha256_file(d / "abc.txt"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  std::ofstream(d / "empty.txt");
+  EXPECT_EQ(compare::sha256_file(d / "empty.txt"),
+            "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_THROW(compare::sha256_file(d / "missing"), InputError);
 }

@@ -57,7 +57,7 @@ PixelSums pixel_sums(const WallView& view, std::size_t a, std::size_t b, const R
   const CameraView cv = camera_view(view, cam);
   const double s = cv.px_per_m, sx = cv.mirrored ? -s : s;
   const std::size_t n = fa.size();
-  std::vector<double> du(n, std::numeric_limits<double>::quiet_NaN()), dv(n, du[0]);
+  std::vector<double> du(n, std::numeric_limits<double>::quiet_NaN()), dv = du;
   for (std::size_t p = 0; p < n; ++p) {
     const auto it = in_b.find(fa.id[p]);
     if (it == in_b.end()) continue;

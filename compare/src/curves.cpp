@@ -74,6 +74,9 @@ const core::Fields<ExperimentOptions>& experiment_fields() {
     f.add("piv_frame0_time_s", &E::piv_frame0_time_s, "s",
           "Time of the images' frame 0 after the sensor log's first row")
         .range(core::any_finite());
+    f.add("piv_floor_row_px", &E::piv_floor_row_px, "px",
+          "Image row of the box floor (velocity-profile heights are measured from it); < 0 = the bottom edge")
+        .range(core::any_finite());
     f.add("bead_diameter_mm", &E::bead_diameter_mm, "mm", "Bead diameter (widths in bead diameters)")
         .range(open_closed(0, 1000));
     f.cross_check([](const E& o, const std::string& path, core::Violations& v) {

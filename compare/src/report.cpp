@@ -40,6 +40,8 @@ struct Kinematics {
   std::vector<core::PivPair> pairs;
   std::vector<double> gamma_mid;
   double bead_mm = 2.0;
+  /// Image row of the box floor (heights are measured from it).
+  double floor_row_px = 0;
   int beads_per_chain = 0;
 };
 
@@ -82,7 +84,7 @@ KinematicResult analyse(const Kinematics& k, const CompareOptions& o, const std:
   } else {
     const VelocityProfile p = velocity_profile(k.header, k.pairs, prof);
     for (std::size_t i = p.y_px.size(); i-- > 0;) {  // bottom row first: height ascending
-      r.height_bd.push_back((k.header.image_height_px - 0.5 - p.y_px[i]) * mm / k.bead_mm);
+      r.height_bd.push_back((k.floor_row_px - p.y_px[i]) * mm / k.bead_mm);
       r.vx_norm.push_back(p.vx_norm[i]);
     }
     r.fit = fit_sigmoid(r.height_bd, r.vx_norm);
@@ -124,6 +126,7 @@ Kinematics dem_kinematics(const std::string& run, const CompareOptions& o) {
   const auto sel = dem::selected_frames(view, r);
   if (sel.size() < 2) return k;  // nothing in the windows: the warnings say so
   dem::WallTruth t = dem::wall_truth(view, r);
+  k.floor_row_px = dem::camera_view(view, r.camera).row(0.0);  // the box floor, z = 0
   k.header = std::move(t.header);
   k.pairs = std::move(t.pairs);
   for (std::size_t i = 0; i + 1 < sel.size(); ++i)
@@ -145,6 +148,7 @@ Kinematics experiment_kinematics(const ExperimentOptions& e, const ShearCurve& l
                      "' has no full calibration (mm_per_px, frame_interval_s, shear_speed_mm_per_s): run "
                      "shearlab piv with --mm-per-px, --frame-interval-s and --shear-speed-mm-per-s");
   k.pairs = core::read_piv_pairs(e.piv);
+  k.floor_row_px = e.piv_floor_row_px >= 0 ? e.piv_floor_row_px : k.header.image_height_px - 0.5;
   for (const auto& p : k.pairs) {
     const double t = log.time_s.front() + e.piv_frame0_time_s +
                      0.5 * static_cast<double>(p.frame_a + p.frame_b) * c.frame_interval_s;
@@ -231,7 +235,7 @@ void profile_figure(const std::string& path, const std::vector<KinematicResult>&
   const auto [y0, y1] = range_of(ys, 0.02);
   core::Figure f(x0, x1, y0, y1, 420, true, 520);
   f.title("Normalised horizontal velocity");
-  f.axes("v#dx#u / v#dshear#u (1)", "height above the image's bottom edge (b#dd#u)", 1.0, true);
+  f.axes("v#dx#u / v#dshear#u (1)", "height above the box floor (b#dd#u)", 1.0, true);
   std::vector<core::Figure::LegendEntry> legend;
   for (std::size_t i = 0; i < ks.size(); ++i) {
     const core::Rgb c =

@@ -57,6 +57,9 @@ struct ExperimentOptions {
   std::string piv;
   /// Time of the images' frame 0 after the sensor log's first row, s.
   double piv_frame0_time_s = 0;
+  /// Image row (px, down) of the box floor in the images: profile heights
+  /// are measured from it; < 0 = the image's bottom edge.
+  double piv_floor_row_px = -1;
   /// Bead diameter, mm (shear-zone widths in bead diameters).
   double bead_diameter_mm = 2.0;
 };

@@ -41,6 +41,10 @@ void register_compare(CLI::App& root, int argc, char** argv) {
       "Shear zones over pairs in LO:HI (default 0.054:0.108, the paper's 13-26 min at 0.25 mm/min)");
   cmd->add_option("--gamma-max", a->o.gamma_max, "Curve metrics over gamma in [0, this]")
       ->capture_default_str();
+  cmd->add_flag(
+      "--curves-only", a->o.curves_only,
+      "Compare the stress-ratio and dilatancy curves alone (no profiles or zones; DEM runs without a "
+      "wall view are then accepted)");
   cmd->add_flag("--force", a->force, "Overwrite existing outputs in the folder");
   cmd->add_flag("-q,--quiet", a->quiet, "No summary");
   cmd->callback([a] {

@@ -394,7 +394,15 @@ CompareResult run_compare(const CompareOptions& o, const std::string& dir, bool 
   for (const auto& p : e.sensor_logs) logs.push_back(read_sensor_log(p, e));
   std::vector<ShearCurve> runs;
   for (const auto& p : o.dem_runs) runs.push_back(read_dem_curve(p));
-  if (!e.piv.empty()) core::require_input_file(e.piv, "the experiment's PIV file (experiment.piv)");
+  if (!e.piv.empty() && !o.curves_only)
+    core::require_input_file(e.piv, "the experiment's PIV file (experiment.piv)");
+  if (!o.curves_only)
+    for (const auto& p : o.dem_runs)
+      if (!core::H5File::open(p).exists("/wall"))
+        throw InputError(
+            "DEM run '" + p +
+            "' has no wall view (/wall) for the velocity profiles and shear zones: run it again with "
+            "output.wall_every_strain > 0, or pass --curves-only to compare its curves alone");
 
   CompareResult res;
   const std::string html = dir + "/index.html", mjson = dir + "/metrics.json", mcsv = dir + "/metrics.csv";
@@ -442,7 +450,7 @@ CompareResult run_compare(const CompareOptions& o, const std::string& dir, bool 
   if (widths_figure(figs[3], kin)) res.figures.push_back(figs[3]);
 
   // Metrics: each DEM run, and their mean, against the experiment.
-  const KinematicResult* ek = (!e.piv.empty() && !kin.empty()) ? &kin.front() : nullptr;
+  const KinematicResult* ek = (!e.piv.empty() && !o.curves_only && !kin.empty()) ? &kin.front() : nullptr;
   struct Row {
     std::string label;
     CurveMetrics c;

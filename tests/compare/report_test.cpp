@@ -139,7 +139,6 @@ TEST_F(CompareReport, ChromiumRendersEveryFigureWithoutConsoleMessages) {
 
 TEST_F(CompareReport, BadInputIsAOneLineErrorAndWritesNothing) {
   test::TempDir d;
-  // A DEM run without a wall view still compares curves, with a warning.
   auto r = test::run_cli("compare --exp " + dir_ + "/experiment.json --dem " + d / "missing.h5" + " -o " +
                          d / "rep");
   EXPECT_NE(r.exit_code, 0);
@@ -158,8 +157,22 @@ TEST_F(CompareReport, BadInputIsAOneLineErrorAndWritesNothing) {
                     "/report --profile-strain 0.05:0.1 --zone-strain 0.05:0.1");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
-  r = test::run_cli("compare --exp " + dir_ + "/experiment.json --dem " + dir_ + "/seed1.h5 -o " + d / "rep" +
-                    " --profile-strain 0.2");
+  // A DEM run without a wall view: an error unless only curves are asked for.
+  r = test::run_cli("dem run " + test::source_dir() + "/data_samples/dem/quick.json -o " + d / "nowall.h5" +
+                    " --set output.wall_every_strain=0 --set shear.target_strain=0.02 --threads 1 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_cli("compare --exp " + dir_ + "/experiment.json --dem " + d / "nowall.h5" + " -o " +
+                    d / "rep");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("has no wall view"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--curves-only"), std::string::npos) << r.err;
+  EXPECT_FALSE(test::exists(d / "rep/index.html"));
+  r = test::run_cli("compare --exp " + dir_ + "/experiment.json --dem " + d / "nowall.h5" + " -o " +
+                    d / "rep" + " --curves-only");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(test::exists(d / "rep/index.html"));
+  r = test::run_cli("compare --exp " + dir_ + "/experiment.json --dem " + dir_ + "/seed1.h5 -o " +
+                    d / "rep2" + " --profile-strain 0.2");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("LO:HI"), std::string::npos) << r.err;
 }

@@ -29,6 +29,9 @@ struct CompareOptions {
   double zone_strain_min = 0.054, zone_strain_max = 0.108;
   /// The DEM wall view's truth grid (the beads preset's final pass).
   int truth_window_px = 32, truth_step_px = 8;
+  /// Compare the curves only: no velocity profiles or shear zones, and DEM
+  /// runs without a wall view are accepted (otherwise they are an error).
+  bool curves_only = false;
   /// The command line, for the report's provenance.
   std::string command;
   bool progress = false;

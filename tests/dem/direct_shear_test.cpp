@@ -467,6 +467,11 @@ TEST(DirectShear, RestartMidShearReproducesTheUninterruptedCurve) {
             fb.read_double("/snapshots/" + sb.back() + "/position"));
   EXPECT_EQ(test::slurp(tmp / "a.csv"), test::slurp(tmp / "b.csv"));
   EXPECT_EQ(a.final_stress_ratio, b2.final_stress_ratio);
+  // The wall view resumes too: the same frames, none twice.
+  for (const auto& c : fa.table_columns("/wall/frames"))
+    EXPECT_EQ(fa.read_table_column("/wall/frames", c), fb.read_table_column("/wall/frames", c)) << c;
+  EXPECT_EQ(fa.read_int64("/wall/id"), fb.read_int64("/wall/id"));
+  EXPECT_EQ(fa.read_double("/wall/position"), fb.read_double("/wall/position"));
 }
 
 TEST(DirectShear, BadConfigurationsAreOneLineErrorsNamingTheKey) {

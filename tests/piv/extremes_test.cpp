@@ -9,6 +9,7 @@
 
 #include "erf_particles.hpp"
 #include "shearlab/piv/accuracy.hpp"
+#include "shearlab/piv/options.hpp"
 #include "shearlab/piv/piv.hpp"
 
 using namespace shearlab;
@@ -112,4 +113,28 @@ TEST(PivExtremes, AJumpAcrossOnePixelGivesFiniteOutputAndBothSidesAwayFromIt) {
     }
   EXPECT_GT(n, 100);
   EXPECT_LT(worst, 0.15);
+}
+
+// A pair with no motion gives zero, not a sub-pixel bias: the correlation of
+// a window with itself is symmetric about its peak, with the defaults and
+// with the beads preset (deformation, iterations, CLAHE). Zero to the float
+// FFT's round-off: up to 3e-9 px on this pair (exactly 0 on the bundled
+// bead images).
+TEST(PivExtremes, AZeroDisplacementPairGivesExactlyZero) {
+  piv::testing::ErfPairOptions eo;
+  eo.size_px = kSize;
+  core::ImageF A, B;
+  const piv::testing::DisplacementField none = [](double, double, double& u, double& v) { u = v = 0; };
+  piv::testing::render_erf_pair(none, eo, A, B);
+  PivOptions beads = options_from_json(preset_json("beads"));
+  beads.threads = 1;
+  for (const PivOptions& o : {PivOptions{}, beads}) {
+    const auto r = Analyzer(o, kSize, kSize).analyze(A, A);
+    EXPECT_GT(valid_share(r.field), 0.99);
+    for (std::size_t k = 0; k < r.field.size(); ++k)
+      if (r.field.valid[k]) {
+        ASSERT_LT(std::abs(r.field.u[k]), 1e-6) << k;
+        ASSERT_LT(std::abs(r.field.v[k]), 1e-6) << k;
+      }
+  }
 }

@@ -36,6 +36,22 @@ def check_item(item, base, files):
         if shape[-1] != len(children):
             raise ValueError("JOIN of %d items has last dimension %d" % (len(children), shape[-1]))
         return shape
+    if item.get("ItemType") == "HyperSlab":
+        children = item.findall("DataItem")
+        if len(children) != 2 or children[0].get("Format") != "XML":
+            raise ValueError("hyperslab needs a selection (XML) and a data item")
+        sel = [int(v) for v in children[0].text.split()]
+        whole = check_item(children[1], base, files)
+        rank = len(whole)
+        if dims_of(children[0]) != (3, rank) or len(sel) != 3 * rank:
+            raise ValueError("hyperslab selection is not 3 x %d" % rank)
+        start, stride, count = sel[:rank], sel[rank:2 * rank], sel[2 * rank:]
+        for d in range(rank):
+            if start[d] < 0 or stride[d] < 1 or start[d] + (count[d] - 1) * stride[d] >= whole[d]:
+                raise ValueError("hyperslab %s leaves the dataset's shape %s" % (sel, whole))
+        if tuple(count) != shape:
+            raise ValueError("hyperslab selects %s, the XDMF says %s" % (count, shape))
+        return shape
     if item.get("Format") != "HDF":
         raise ValueError("data item not in HDF5: %s" % ET.tostring(item)[:80])
     name, path = item.text.strip().split(":", 1)

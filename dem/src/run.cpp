@@ -350,6 +350,38 @@ void write_xdmf(const std::string& h5_path, const std::string& xmf_path) {
   if (!w.str().empty())
     x << "<Grid Name=\"walls\" GridType=\"Collection\" CollectionType=\"Temporal\">\n"
       << w.str() << "</Grid>\n";
+  // The wall view (direct shear runs): each frame's rows of the /wall arrays
+  // as a hyperslab, so the sidecar stays small at 200 frames.
+  if (f.exists("/wall/frames")) {
+    const auto t = f.read_table_column("/wall/frames", "time_s");
+    const auto first = f.read_table_column("/wall/frames", "first_row");
+    const auto count = f.read_table_column("/wall/frames", "bead_count");
+    const std::size_t rows = f.dims("/wall/id").at(0);
+    auto slab = [&](const std::string& dataset, std::size_t a, std::size_t n, int width) {
+      std::ostringstream s;
+      const std::string whole = core::xdmf_data_item(f, h5, dataset);
+      s << "<DataItem ItemType=\"HyperSlab\" Dimensions=\"" << n << (width > 1 ? " 3" : "") << "\">\n"
+        << "<DataItem Dimensions=\"3 " << (width > 1 ? 2 : 1) << "\" Format=\"XML\">" << a
+        << (width > 1 ? " 0 1 1 " : " 1 ") << n << (width > 1 ? " 3" : "") << "</DataItem>\n"
+        << whole << "\n</DataItem>\n";
+      return s.str();
+    };
+    x << "<Grid Name=\"wall_view\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      const auto a = static_cast<std::size_t>(first[k]), n = static_cast<std::size_t>(count[k]);
+      if (n == 0 || a + n > rows) continue;
+      x << "<Grid Name=\"wall_" << k << "\" GridType=\"Uniform\">\n<Time Value=\"" << t[k]
+        << "\"/>\n<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
+        << "\"/>\n<Geometry GeometryType=\"XYZ\">\n"
+        << slab("/wall/position", a, n, 3) << "</Geometry>\n";
+      for (const char* v : {"velocity", "angular_velocity"})
+        x << "<Attribute Name=\"" << v << "\" AttributeType=\"Vector\" Center=\"Node\">\n"
+          << slab(std::string("/wall/") + v, a, n, 3) << "</Attribute>\n";
+      x << "<Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+        << slab("/wall/id", a, n, 1) << "</Attribute>\n</Grid>\n";
+    }
+    x << "</Grid>\n";
+  }
   x << core::xdmf_close();
   core::write_text_atomic(xmf_path, x.str());
 }

@@ -242,6 +242,10 @@ TEST_F(QuickShear, SidecarShowsTheBoxWallsMovingWithTheLowerHalf) {
   if (!why.empty()) GTEST_SKIP() << why;
   const auto c = test::check_xdmf({file("quick.xmf")});
   EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
+  // The wall view is there too, one hyperslab grid per frame.
+  const std::string xmf = test::slurp(file("quick.xmf"));
+  EXPECT_NE(xmf.find("<Grid Name=\"wall_view\" GridType=\"Collection\""), std::string::npos);
+  EXPECT_NE(xmf.find("<Grid Name=\"wall_104\""), std::string::npos);
 }
 
 TEST_F(QuickShear, StressRatioAndPackingHaveThePhysicalMagnitudes) {

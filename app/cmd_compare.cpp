@@ -14,7 +14,7 @@ namespace shearlab::app {
 void register_compare(CLI::App& root, int argc, char** argv) {
   struct Args {
     compare::CompareOptions o;
-    std::string output, profile, zones;
+    std::string output, profile, zones, zone_time;
     bool force = false, quiet = false;
   };
   auto a = std::make_shared<Args>();
@@ -39,6 +39,9 @@ void register_compare(CLI::App& root, int argc, char** argv) {
   cmd->add_option(
       "--zone-strain", a->zones,
       "Shear zones over pairs in LO:HI (default 0.054:0.108, the paper's 13-26 min at 0.25 mm/min)");
+  cmd->add_option("--zone-time-s", a->zone_time,
+                  "Or the shear-zone window as lab time LO:HI, s after the first sensor log's start (the "
+                  "paper's 780:1560), turned into shear strain by that log");
   cmd->add_option("--gamma-max", a->o.gamma_max, "Curve metrics over gamma in [0, this]")
       ->capture_default_str();
   cmd->add_flag(
@@ -51,6 +54,10 @@ void register_compare(CLI::App& root, int argc, char** argv) {
     if (!a->profile.empty())
       parse_range(a->profile, "--profile-strain", a->o.profile_strain_min, a->o.profile_strain_max);
     if (!a->zones.empty()) parse_range(a->zones, "--zone-strain", a->o.zone_strain_min, a->o.zone_strain_max);
+    if (!a->zone_time.empty())
+      parse_range(a->zone_time, "--zone-time-s", a->o.zone_time_min_s, a->o.zone_time_max_s);
+    if (!a->zones.empty() && !a->zone_time.empty())
+      throw ConfigError("--zone-strain and --zone-time-s both set the shear-zone window: give one");
     core::check_outputs({{a->output, core::OutputKind::Folder, "-o"}});
     const auto r = compare::run_compare(a->o, a->output, a->force);
     for (const auto& w : r.warnings) std::fprintf(stderr, "[compare] warning: %s\n", w.c_str());

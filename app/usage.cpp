@@ -108,7 +108,7 @@ void parse_range(const std::string& text, const std::string& flag, double& lo, d
     hi = std::stod(rest, &used);
     if (used != rest.size()) throw std::invalid_argument("trailing text");
   } catch (const std::exception&) {
-    throw ConfigError(flag + " '" + text + "' must be LO:HI, two shear strains, e.g. 0.15:0.16");
+    throw ConfigError(flag + " '" + text + "' must be LO:HI, two numbers, e.g. 0.15:0.16");
   }
 }
 

@@ -383,7 +383,8 @@ std::string sha256_file(const std::string& path) {
   return hex;
 }
 
-CompareResult run_compare(const CompareOptions& o, const std::string& dir, bool force) {
+CompareResult run_compare(const CompareOptions& opt, const std::string& dir, bool force) {
+  CompareOptions o = opt;
   if (o.dem_runs.empty()) throw ConfigError("compare: give at least one DEM run (--dem RUN.h5)");
   if (!(o.profile_strain_max > o.profile_strain_min) || !(o.zone_strain_max > o.zone_strain_min) ||
       !(o.gamma_max > 0))
@@ -392,6 +393,18 @@ CompareResult run_compare(const CompareOptions& o, const std::string& dir, bool 
   const ExperimentOptions e = load_experiment(o.experiment);
   std::vector<ShearCurve> logs;
   for (const auto& p : e.sensor_logs) logs.push_back(read_sensor_log(p, e));
+  if (o.zone_time_min_s != 0 || o.zone_time_max_s != 0) {
+    // Lab minutes into shear strain, through the first log's own clock.
+    const ShearCurve& l = logs.front();
+    const double g0 = interpolate(l.time_s, l.gamma, l.time_s.front() + o.zone_time_min_s);
+    const double g1 = interpolate(l.time_s, l.gamma, l.time_s.front() + o.zone_time_max_s);
+    if (!(o.zone_time_max_s > o.zone_time_min_s) || !std::isfinite(g0) || !std::isfinite(g1))
+      throw ConfigError("compare: --zone-time-s " + num(o.zone_time_min_s) + ":" + num(o.zone_time_max_s) +
+                        " must be LO:HI within the sensor log '" + l.source + "' (" +
+                        num(l.time_s.back() - l.time_s.front()) + " s long)");
+    o.zone_strain_min = g0;
+    o.zone_strain_max = g1;
+  }
   std::vector<ShearCurve> runs;
   for (const auto& p : o.dem_runs) runs.push_back(read_dem_curve(p));
   if (!e.piv.empty() && !o.curves_only)

@@ -27,6 +27,10 @@ struct CompareOptions {
   /// Shear zones: pairs in this shear-strain window (the paper's 13-26 min
   /// at 0.25 mm/min in a 60 mm box: 0.054-0.108).
   double zone_strain_min = 0.054, zone_strain_max = 0.108;
+  /// Or the zone window as lab time, s after the first sensor log's start
+  /// (the paper's 780-1560 s), turned into shear strain by that log; both
+  /// 0 = use the strain window.
+  double zone_time_min_s = 0, zone_time_max_s = 0;
   /// The DEM wall view's truth grid (the beads preset's final pass).
   int truth_window_px = 32, truth_step_px = 8;
   /// Compare the curves only: no velocity profiles or shear zones, and DEM

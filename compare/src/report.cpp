@@ -131,6 +131,26 @@ Kinematics dem_kinematics(const std::string& run, const CompareOptions& o) {
   k.pairs = std::move(t.pairs);
   for (std::size_t i = 0; i + 1 < sel.size(); ++i)
     k.gamma_mid.push_back(0.5 * (view.frames[sel[i]].shear_strain + view.frames[sel[i + 1]].shear_strain));
+  // Only where the halves overlap: the strip the lower half has left (x <
+  // delta, below the gap) is a void, and the nodes at its edge carry
+  // gradients of the beads above it, not of the shear band; they would set
+  // the zones' maximum. Columns within half a window of it are left out.
+  const dem::CameraView cam = dem::camera_view(view, r.camera);
+  for (std::size_t i = 0; i < k.pairs.size(); ++i) {
+    core::VectorField& f = k.pairs[i].field;
+    const double delta = std::max(0.0, view.frames[sel[i + 1]].shear_displacement_m);
+    const double x_cut = delta + 0.5 * o.truth_window_px / cam.px_per_m;
+    for (std::size_t c = 0; c < f.nx(); ++c) {
+      const double x = cam.mirrored ? cam.x_min_m + cam.width_m - (f.x[c] + 0.5) / cam.px_per_m
+                                    : cam.x_min_m + (f.x[c] + 0.5) / cam.px_per_m;
+      if (x >= x_cut) continue;
+      for (std::size_t row = 0; row < f.ny(); ++row) {
+        const std::size_t n = f.index(row, c);
+        f.valid[n] = 0;
+        f.u[n] = f.v[n] = kNaN;
+      }
+    }
+  }
   const core::H5File f = core::H5File::open(run);
   if (f.has_attr("/direct_shear", "beads_per_chain"))
     k.beads_per_chain = static_cast<int>(f.attr_int("/direct_shear", "beads_per_chain"));

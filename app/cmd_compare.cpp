@@ -8,6 +8,8 @@
 #include "shearlab/core/csv.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/fs.hpp"
+#include "shearlab/piv/batch.hpp"
+#include "shearlab/piv/options.hpp"
 
 namespace shearlab::app {
 
@@ -59,6 +61,25 @@ void register_compare(CLI::App& root, int argc, char** argv) {
     if (!a->zones.empty() && !a->zone_time.empty())
       throw ConfigError("--zone-strain and --zone-time-s both set the shear-zone window: give one");
     core::check_outputs({{a->output, core::OutputKind::Folder, "-o"}});
+    // The experiment's images, measured here (compare itself takes fields):
+    // DIR/experiment_piv.h5, resumed when run again.
+    const compare::ExperimentOptions e = compare::load_experiment(a->o.experiment);
+    if (!e.images.empty() && !a->o.curves_only) {
+      const std::string out = a->output + "/experiment_piv.h5";
+      piv::PivOptions po = piv::options_from_json(e.piv_preset.empty() ? core::Json::object()
+                                                                       : piv::preset_json(e.piv_preset));
+      piv::BatchOptions b;
+      b.output = out;
+      b.force = a->force;
+      b.progress = !a->quiet;
+      b.calibration = {e.images_mm_per_px, e.images_frame_interval_s, e.images_shear_speed_mm_per_s};
+      core::Json stored;
+      stored["piv"] = piv::to_json(po);
+      stored["images"] = e.images;
+      b.config_json = stored.dump();
+      piv::run_sequence(piv::plan_sequence(e.images, 1, 0, -1), po, b);
+      a->o.experiment_piv = out;
+    }
     const auto r = compare::run_compare(a->o, a->output, a->force);
     for (const auto& w : r.warnings) std::fprintf(stderr, "[compare] warning: %s\n", w.c_str());
     std::printf("%s\n%s\n%s\n", r.index_html.c_str(), r.metrics_json.c_str(), r.metrics_csv.c_str());

@@ -71,6 +71,18 @@ const core::Fields<ExperimentOptions>& experiment_fields() {
         .range(open_closed(0, 1));
     f.add("piv", &E::piv, "",
           "PIV file (.h5) of the experiment's images, relative to this file; \"\" = none");
+    f.add(
+        "images", &E::images, "",
+        "Or the folder of the images: compare runs shearlab piv on it (relative to this file); \"\" = none");
+    f.add("images_mm_per_px", &E::images_mm_per_px, "mm/px", "Scale of the images (needed with images)")
+        .range(closed(0, 1e6));
+    f.add("images_frame_interval_s", &E::images_frame_interval_s, "s",
+          "Time between the images (needed with images)")
+        .range(closed(0, 1e9));
+    f.add("images_shear_speed_mm_per_s", &E::images_shear_speed_mm_per_s, "mm/s",
+          "Shear speed of the box (needed with images)")
+        .range(closed(0, 1e9));
+    f.add("piv_preset", &E::piv_preset, "", "PIV preset for the images: \"beads\" or \"\" (the defaults)");
     f.add("piv_frame0_time_s", &E::piv_frame0_time_s, "s",
           "Time of the images' frame 0 after the sensor log's first row")
         .range(core::any_finite());
@@ -83,6 +95,16 @@ const core::Fields<ExperimentOptions>& experiment_fields() {
       if (o.columns.normal_force_N.name.empty())
         v.check(o.normal_stress_Pa > 0, path + ".normal_stress_Pa", o.normal_stress_Pa,
                 "> 0 when the log has no normal force (columns.normal_force_N.name is \"\")");
+      if (!o.images.empty()) {
+        v.check(o.piv.empty(), path + ".piv", o.piv, "\"\" when images is given (one source of kinematics)");
+        v.check(o.images_mm_per_px > 0, path + ".images_mm_per_px", o.images_mm_per_px, "> 0 with images");
+        v.check(o.images_frame_interval_s > 0, path + ".images_frame_interval_s", o.images_frame_interval_s,
+                "> 0 with images");
+        v.check(o.images_shear_speed_mm_per_s > 0, path + ".images_shear_speed_mm_per_s",
+                o.images_shear_speed_mm_per_s, "> 0 with images");
+      }
+      v.check(o.piv_preset.empty() || o.piv_preset == "beads", path + ".piv_preset", o.piv_preset,
+              "\"beads\" or \"\"");
       for (const auto* c : {&o.columns.time_s, &o.columns.shear_displacement_m, &o.columns.shear_force_N,
                             &o.columns.vertical_displacement_m})
         v.check(!c->name.empty(), path + ".columns", std::string("\"\""),
@@ -108,6 +130,7 @@ ExperimentOptions load_experiment(const std::string& path) {
   };
   for (auto& s : o.sensor_logs) resolve(s);
   resolve(o.piv);
+  resolve(o.images);
   return o;
 }
 

@@ -410,7 +410,12 @@ CompareResult run_compare(const CompareOptions& opt, const std::string& dir, boo
       !(o.gamma_max > 0))
     throw ConfigError("compare: the strain windows must be LO:HI with HI > LO, and --gamma-max > 0");
   // Read and check every input before anything is written.
-  const ExperimentOptions e = load_experiment(o.experiment);
+  ExperimentOptions e = load_experiment(o.experiment);
+  if (!o.experiment_piv.empty()) e.piv = o.experiment_piv;
+  if (!e.images.empty() && e.piv.empty() && !o.curves_only)
+    throw ConfigError(
+        "experiment.images is set but nothing measured them: run 'shearlab compare', which does, "
+        "or shearlab piv on the folder and name its file in experiment.piv");
   std::vector<ShearCurve> logs;
   for (const auto& p : e.sensor_logs) logs.push_back(read_sensor_log(p, e));
   if (o.zone_time_min_s != 0 || o.zone_time_max_s != 0) {

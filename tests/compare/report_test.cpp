@@ -14,6 +14,7 @@
 
 #include "../test_util.hpp"
 #include "shearlab/core/json_options.hpp"
+#include "shearlab/core/piv_file.hpp"
 
 using namespace shearlab;
 
@@ -175,4 +176,34 @@ TEST_F(CompareReport, BadInputIsAOneLineErrorAndWritesNothing) {
                     d / "rep2" + " --profile-strain 0.2");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("LO:HI"), std::string::npos) << r.err;
+}
+
+// The experiment as an image folder: compare measures it itself (beads
+// preset) and gives the same metrics as from the PIV file made by hand.
+TEST_F(CompareReport, AnImageFolderIsMeasuredLikeThePivFileMadeByHand) {
+  test::TempDir d;
+  const auto cal = core::read_piv_header(dir_ + "/seed2_frames/truth.h5").calibration;
+  core::Json e = core::load_json_file(dir_ + "/experiment.json");
+  e.erase("piv");
+  e["sensor_logs"] = {dir_ + "/seed2_series.csv"};
+  e["images"] = dir_ + "/seed2_frames";
+  e["images_mm_per_px"] = cal.mm_per_px;
+  e["images_frame_interval_s"] = cal.frame_interval_s;
+  e["images_shear_speed_mm_per_s"] = cal.shear_speed_mm_per_s;
+  std::ofstream(d / "exp.json") << e.dump(2);
+  const auto r = test::run_cli("compare --exp " + d / "exp.json" + " --dem " + dir_ + "/seed1.h5 -o " +
+                               d / "rep" + " --profile-strain 0.05:0.1 --zone-strain 0.05:0.1 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(test::exists(d / "rep/experiment_piv.h5"));
+  const core::Json a = core::Json::parse(test::slurp(dir_ + "/report/metrics.json"));
+  const core::Json b = core::Json::parse(test::slurp(d / "rep/metrics.json"));
+  EXPECT_EQ(a["pairs"][0]["profile_rmse"], b["pairs"][0]["profile_rmse"]);
+  EXPECT_EQ(a["pairs"][0]["zone_width_difference_bd_p30"], b["pairs"][0]["zone_width_difference_bd_p30"]);
+  // Both sources of kinematics at once is a configuration error.
+  e["piv"] = "x.h5";
+  std::ofstream(d / "both.json") << e.dump(2);
+  const auto r2 =
+      test::run_cli("compare --exp " + d / "both.json" + " --dem " + dir_ + "/seed1.h5 -o " + d / "rep2");
+  EXPECT_NE(r2.exit_code, 0);
+  EXPECT_NE(r2.err.find("experiment.piv"), std::string::npos) << r2.err;
 }

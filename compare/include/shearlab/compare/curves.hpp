@@ -55,6 +55,13 @@ struct ExperimentOptions {
   double dilatancy_window_strain = 0.01;
   /// PIV file (shearlab.piv, calibrated) of the experiment's images; "" = none.
   std::string piv;
+  /// Or the folder of the images themselves: `shearlab compare` measures
+  /// them (shearlab piv, preset piv_preset) into the report folder, with
+  /// this calibration. "" = none.
+  std::string images;
+  double images_mm_per_px = 0, images_frame_interval_s = 0, images_shear_speed_mm_per_s = 0;
+  /// PIV preset for images ("beads" or "" for the defaults).
+  std::string piv_preset = "beads";
   /// Time of the images' frame 0 after the sensor log's first row, s.
   double piv_frame0_time_s = 0;
   /// Image row (px, down) of the box floor in the images: profile heights

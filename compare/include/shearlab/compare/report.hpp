@@ -17,7 +17,10 @@
 namespace shearlab::compare {
 
 struct CompareOptions {
-  std::string experiment;             ///< experiment .json (ExperimentOptions)
+  std::string experiment;  ///< experiment .json (ExperimentOptions)
+  /// The experiment's PIV file when the caller measured its images (the
+  /// experiment's `images`); "" = the file's own `piv`.
+  std::string experiment_piv;
   std::vector<std::string> dem_runs;  ///< finished direct shear runs (.h5)
   /// Curve metrics over gamma in [0, gamma_max].
   double gamma_max = 0.2;

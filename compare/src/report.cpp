@@ -455,18 +455,12 @@ CompareResult run_compare(const CompareOptions& opt, const std::string& dir, boo
   const CurveBand db = average_curves(runs, "DEM");
 
   // Kinematics: the experiment's PIV, then each DEM run's wall view.
+  // (--curves-only: none; otherwise every run has a wall view, checked above.)
   std::vector<KinematicResult> kin;
-  if (!e.piv.empty())
+  if (!e.piv.empty() && !o.curves_only)
     kin.push_back(
         analyse(experiment_kinematics(e, logs.front()), o, dir + "/zones_experiment", res.warnings));
-  for (std::size_t i = 0; i < o.dem_runs.size(); ++i) {
-    const core::H5File f = core::H5File::open(o.dem_runs[i]);
-    if (!f.exists("/wall")) {
-      res.warnings.push_back(
-          core::file_name(o.dem_runs[i]) +
-          ": no wall view (record one with output.wall_every_strain > 0): no profile or zones");
-      continue;
-    }
+  for (std::size_t i = 0; i < o.dem_runs.size() && !o.curves_only; ++i) {
     const Kinematics k = dem_kinematics(o.dem_runs[i], o);
     if (k.pairs.empty()) {
       res.warnings.push_back(k.label + ": no wall-view frames in the profile and zone windows");
@@ -488,7 +482,7 @@ CompareResult run_compare(const CompareOptions& opt, const std::string& dir, boo
   if (widths_figure(figs[3], kin)) res.figures.push_back(figs[3]);
 
   // Metrics: each DEM run, and their mean, against the experiment.
-  const KinematicResult* ek = (!e.piv.empty() && !o.curves_only && !kin.empty()) ? &kin.front() : nullptr;
+  const KinematicResult* ek = (!e.piv.empty() && !kin.empty()) ? &kin.front() : nullptr;
   struct Row {
     std::string label;
     CurveMetrics c;

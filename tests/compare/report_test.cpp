@@ -168,10 +168,15 @@ TEST_F(CompareReport, BadInputIsAOneLineErrorAndWritesNothing) {
   EXPECT_NE(r.err.find("has no wall view"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("--curves-only"), std::string::npos) << r.err;
   EXPECT_FALSE(test::exists(d / "rep/index.html"));
-  r = test::run_cli("compare --exp " + dir_ + "/experiment.json --dem " + d / "nowall.h5" + " -o " +
-                    d / "rep" + " --curves-only");
+  r = test::run_cli("compare --exp " + dir_ + "/experiment.json --dem " + d / "nowall.h5" + " --dem " + dir_ +
+                    "/seed1.h5 -o " + d / "rep" + " --curves-only");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(test::exists(d / "rep/index.html"));
+  // Curves only: no profile or zones for any source, not even the run with a wall view.
+  EXPECT_FALSE(test::exists(d / "rep/velocity_profiles.png"));
+  EXPECT_FALSE(test::exists(d / "rep/zones_dem_2"));
+  EXPECT_FALSE(test::exists(d / "rep/zones_experiment"));
+  EXPECT_TRUE(core::Json::parse(test::slurp(d / "rep/metrics.json"))["kinematics"].is_null());
   r = test::run_cli("compare --exp " + dir_ + "/experiment.json --dem " + dir_ + "/seed1.h5 -o " +
                     d / "rep2" + " --profile-strain 0.2");
   EXPECT_NE(r.exit_code, 0);

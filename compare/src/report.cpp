@@ -126,7 +126,8 @@ Kinematics dem_kinematics(const std::string& run, const CompareOptions& o) {
   const auto sel = dem::selected_frames(view, r);
   if (sel.size() < 2) return k;  // nothing in the windows: the warnings say so
   dem::WallTruth t = dem::wall_truth(view, r);
-  k.floor_row_px = dem::camera_view(view, r.camera).row(0.0);  // the box floor, z = 0
+  const dem::CameraView cam = dem::camera_view(view, r.camera);
+  k.floor_row_px = cam.row(0.0);  // the box floor, z = 0
   k.header = std::move(t.header);
   k.pairs = std::move(t.pairs);
   for (std::size_t i = 0; i + 1 < sel.size(); ++i)
@@ -135,14 +136,12 @@ Kinematics dem_kinematics(const std::string& run, const CompareOptions& o) {
   // delta, below the gap) is a void, and the nodes at its edge carry
   // gradients of the beads above it, not of the shear band; they would set
   // the zones' maximum. Columns within half a window of it are left out.
-  const dem::CameraView cam = dem::camera_view(view, r.camera);
   for (std::size_t i = 0; i < k.pairs.size(); ++i) {
     core::VectorField& f = k.pairs[i].field;
     const double delta = std::max(0.0, view.frames[sel[i + 1]].shear_displacement_m);
     const double x_cut = delta + 0.5 * o.truth_window_px / cam.px_per_m;
     for (std::size_t c = 0; c < f.nx(); ++c) {
-      const double x = cam.mirrored ? cam.x_min_m + cam.width_m - (f.x[c] + 0.5) / cam.px_per_m
-                                    : cam.x_min_m + (f.x[c] + 0.5) / cam.px_per_m;
+      const double x = cam.x_of_column(f.x[c]);
       if (x >= x_cut) continue;
       for (std::size_t row = 0; row < f.ny(); ++row) {
         const std::size_t n = f.index(row, c);
@@ -179,23 +178,6 @@ Kinematics experiment_kinematics(const ExperimentOptions& e, const ShearCurve& l
 
 // ---- figures --------------------------------------------------------------
 
-std::pair<double, double> range_of(const std::vector<const std::vector<double>*>& vs, double pad = 0.05) {
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (const auto* v : vs)
-    for (double x : *v)
-      if (std::isfinite(x)) {
-        lo = std::min(lo, x);
-        hi = std::max(hi, x);
-      }
-  if (!std::isfinite(lo)) return {0, 1};
-  if (hi - lo < 1e-12) {
-    lo -= 0.5;
-    hi += 0.5;
-  }
-  const double p = pad * (hi - lo);
-  return {lo - p, hi + p};
-}
-
 std::vector<double> plus(const std::vector<double>& a, const std::vector<double>& b, double s) {
   std::vector<double> r(a.size());
   for (std::size_t i = 0; i < a.size(); ++i) r[i] = a[i] + s * b[i];
@@ -217,8 +199,8 @@ void curve_figure(const std::string& path, const CurveBand& exp, const std::vect
   }
   ys = {&elo, &ehi};
   for (const auto& r : runs) ys.push_back(&r.eta);
-  const auto [x0, x1] = range_of(xs, vs_dilatancy ? 0.05 : 0.0);
-  const auto [y0, y1] = range_of(ys);
+  const auto [x0, x1] = core::padded_range(xs, false, vs_dilatancy ? 0.05 : 0.0);
+  const auto [y0, y1] = core::padded_range(ys, false, 0.05);
   core::Figure f(x0, x1, y0, y1, 640, true, 420);
   f.title(vs_dilatancy ? "Stress ratio against dilatancy" : "Stress ratio against shear strain");
   f.axes(vs_dilatancy ? "dilatancy dh/d#gd (1)" : "shear strain #gg (1)",
@@ -251,8 +233,8 @@ void profile_figure(const std::string& path, const std::vector<KinematicResult>&
     xs.push_back(&k.vx_norm);
     ys.push_back(&k.height_bd);
   }
-  const auto [x0, x1] = range_of(xs);
-  const auto [y0, y1] = range_of(ys, 0.02);
+  const auto [x0, x1] = core::padded_range(xs, false, 0.05);
+  const auto [y0, y1] = core::padded_range(ys, false, 0.02);
   core::Figure f(x0, x1, y0, y1, 420, true, 520);
   f.title("Normalised horizontal velocity");
   f.axes("v#dx#u / v#dshear#u (1)", "height above the box floor (b#dd#u)", 1.0, true);
@@ -270,7 +252,7 @@ void profile_figure(const std::string& path, const std::vector<KinematicResult>&
       }
       f.line(fx, fy, c, 0.8);
       char buf[96];
-      std::snprintf(buf, sizeof buf, " (sigmoid 10-90 %%: %.2f b_d)", 2 * std::log(9.0) * ks[i].fit.width_px);
+      std::snprintf(buf, sizeof buf, " (sigmoid 10-90 %%: %.2f b_d)", sigmoid_width_10_90(ks[i].fit));
       text += buf;
     }
     legend.push_back({c, text, core::Figure::LegendKind::Line});
@@ -289,8 +271,8 @@ bool widths_figure(const std::string& path, const std::vector<KinematicResult>& 
     }
   // A trend needs two chain lengths.
   if (std::set<double>(ns.begin(), ns.end()).size() < 2) return false;
-  const auto [x0, x1] = range_of({&ns}, 0.1);
-  const auto [y0, y1] = range_of({&all}, 0.1);
+  const auto [x0, x1] = core::padded_range({&ns}, false, 0.1);
+  const auto [y0, y1] = core::padded_range({&all}, false, 0.1);
   core::Figure f(x0, x1, std::min(0.0, y0), y1, 520, true, 360);
   f.title("Shear-zone width against chain length (DEM wall view)");
   f.axes("beads per chain N", "mean zone width (b#dd#u)", 1.0, true);
@@ -511,7 +493,7 @@ CompareResult run_compare(const CompareOptions& opt, const std::string& dir, boo
       }
       row.profile_rmse = n ? std::sqrt(s / n) : kNaN;
       if (ek->fit.ok && dk->fit.ok)
-        row.sigmoid_width_diff_bd = 2 * std::log(9.0) * (dk->fit.width_px - ek->fit.width_px);
+        row.sigmoid_width_diff_bd = sigmoid_width_10_90(dk->fit) - sigmoid_width_10_90(ek->fit);
     }
     if (ek && dk)
       for (int l = 0; l < 4; ++l) row.width_diff_bd[l] = dk->widths_bd[l] - ek->widths_bd[l];
@@ -551,7 +533,7 @@ CompareResult run_compare(const CompareOptions& opt, const std::string& dir, boo
     j["source"] = k.label;
     j["profile_pairs"] = k.profile_pairs;
     j["zone_pairs"] = k.zone_pairs;
-    j["sigmoid_width_10_90_bd"] = jnum(k.fit.ok ? 2 * std::log(9.0) * k.fit.width_px : kNaN);
+    j["sigmoid_width_10_90_bd"] = jnum(k.fit.ok ? sigmoid_width_10_90(k.fit) : kNaN);
     j["max_abs_dvxdy"] = jnum(k.max_dvxdy);
     for (int l = 0; l < 4; ++l)
       j["zone_width_bd_p" + std::to_string(static_cast<int>(100 * kLevels[l]))] = jnum(k.widths_bd[l]);
@@ -611,8 +593,8 @@ CompareResult run_compare(const CompareOptions& opt, const std::string& dir, boo
        "(b_d)</th></tr>\n";
   for (const auto& k : kin) {
     h << "<tr><td>" << esc(k.label) << "</td><td>" << k.profile_pairs << "</td><td>"
-      << num(k.fit.ok ? 2 * std::log(9.0) * k.fit.width_px : kNaN) << "</td><td>" << k.zone_pairs
-      << "</td><td>" << num(k.max_dvxdy) << "</td>";
+      << num(k.fit.ok ? sigmoid_width_10_90(k.fit) : kNaN) << "</td><td>" << k.zone_pairs << "</td><td>"
+      << num(k.max_dvxdy) << "</td>";
     for (double w : k.widths_bd) h << "<td>" << num(w) << "</td>";
     h << "</tr>\n";
   }

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <mutex>
 #include <opencv2/imgproc.hpp>
 
@@ -150,6 +151,25 @@ Rgb category_rgb(std::size_t k) {
                                {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {127, 127, 127},
                                {188, 189, 34},  {23, 190, 207}};
   return kTab10[k % (sizeof kTab10 / sizeof kTab10[0])];
+}
+
+std::pair<double, double> padded_range(const std::vector<const std::vector<double>*>& vs, bool from_zero,
+                                       double pad_fraction) {
+  double lo = from_zero ? 0.0 : std::numeric_limits<double>::infinity(), hi = from_zero ? 0.0 : -lo;
+  for (const auto* v : vs)
+    for (double x : *v)
+      if (std::isfinite(x)) {
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+      }
+  if (!std::isfinite(lo) || !std::isfinite(hi)) return {0, 1};
+  if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) {
+    const double half = lo != 0 ? 0.5 * std::abs(lo) : 0.5;
+    lo -= half;
+    hi += half;
+  }
+  const double pad = pad_fraction * (hi - lo);
+  return {from_zero && lo >= 0 ? 0.0 : lo - pad, hi + pad};
 }
 
 std::pair<double, double> auto_range(const std::vector<double>& values, bool symmetric) {

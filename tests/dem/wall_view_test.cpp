@@ -174,6 +174,11 @@ TEST(WallRender, ABeadShowsItsHighlightTowardsTheLightAndTheBackgroundElsewhere)
   const auto cam = dem::camera_view(v, o);
   EXPECT_EQ(cam.width_px, 150);
   EXPECT_EQ(cam.height_px, 150);
+  for (const bool mirrored : {false, true}) {  // x_of_column inverts column, on either wall
+    dem::CameraView c = cam;
+    c.mirrored = mirrored;
+    for (double x : {0.0, 0.0031, 0.02}) EXPECT_NEAR(c.x_of_column(c.column(x)), x, 1e-15);
+  }
   o.brightness_spread = 0;
   o.specular = 0.5;  // below full scale at the highlight (the default clips it, as a metal bead does)
   o.light_direction = {0, 0, 1};  // from the camera: the highlight at the bead's centre

@@ -33,13 +33,6 @@ struct FigureInputs {
   Region initial_region, terminal_region;
 };
 
-/// Axis range over the finite values of vs, padded by pad_fraction of its
-/// span on both sides (from_zero: the range includes 0 and does not pad
-/// below it); a constant is widened by half its size (0.5 for 0), no finite
-/// value gives {0, 1}.
-std::pair<double, double> padded_range(const std::vector<const std::vector<double>*>& vs, bool from_zero,
-                                       double pad_fraction);
-
 /// Writes the PNGs (and SVGs) into dir; returns the PNG paths. Existing
 /// files are an OutputError unless force.
 std::vector<std::string> draw_figures(const FigureInputs& in, const std::string& dir, bool force);

@@ -17,7 +17,7 @@ const core::Rgb kInitial{90, 90, 200}, kTerminal{200, 60, 40}, kGrey{120, 120, 1
     kBlack{0, 0, 0};
 
 std::pair<double, double> range_of(const std::vector<const std::vector<double>*>& vs, bool from_zero) {
-  return padded_range(vs, from_zero, 0.06);
+  return core::padded_range(vs, from_zero, 0.06);
 }
 
 /// Colour of the state at fraction t in [0, 1] of the run's states, blue
@@ -115,25 +115,6 @@ void draw_network(const Network& n, const Region& r, double L, double H, double 
 }
 
 }  // namespace
-
-std::pair<double, double> padded_range(const std::vector<const std::vector<double>*>& vs, bool from_zero,
-                                       double pad_fraction) {
-  double lo = from_zero ? 0.0 : std::numeric_limits<double>::infinity(), hi = from_zero ? 0.0 : -lo;
-  for (const auto* v : vs)
-    for (double x : *v)
-      if (std::isfinite(x)) {
-        lo = std::min(lo, x);
-        hi = std::max(hi, x);
-      }
-  if (!std::isfinite(lo) || !std::isfinite(hi)) return {0, 1};
-  if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) {
-    const double half = lo != 0 ? 0.5 * std::abs(lo) : 0.5;
-    lo -= half;
-    hi += half;
-  }
-  const double pad = pad_fraction * (hi - lo);
-  return {from_zero && lo >= 0 ? 0.0 : lo - pad, hi + pad};
-}
 
 std::vector<std::string> draw_figures(const FigureInputs& in, const std::string& dir, bool force) {
   std::vector<std::string> out;

@@ -135,7 +135,7 @@ CaseResult collect(const SweepCase& c, const std::string& adir) {
 std::pair<double, double> finite_range(const std::vector<std::vector<double>>& vs, bool zero) {
   std::vector<const std::vector<double>*> p;
   for (const auto& v : vs) p.push_back(&v);
-  return padded_range(p, zero, 0.08);
+  return core::padded_range(p, zero, 0.08);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 // from ~0 at the top (held half) to ~1 at the bottom.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -52,5 +53,8 @@ SigmoidFit fit_sigmoid(const std::vector<double>& y, const std::vector<double>& 
 
 /// The sigmoid's value at y.
 double sigmoid(const SigmoidFit& f, double y);
+
+/// Its 10-90 % width, 2 ln 9 w, in the unit of y.
+inline double sigmoid_width_10_90(const SigmoidFit& f) { return 2.0 * std::log(9.0) * f.width_px; }
 
 }  // namespace shearlab::compare

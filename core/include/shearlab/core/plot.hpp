@@ -56,6 +56,13 @@ Rgb category_rgb(std::size_t k);
 /// Returns {0, 1} if no finite value (and widens a zero-width range).
 std::pair<double, double> auto_range(const std::vector<double>& values, bool symmetric = false);
 
+/// Axis range over the finite values of several series, padded by
+/// pad_fraction of its span on both sides (from_zero: the range includes 0
+/// and does not pad below it); a constant is widened by half its size (0.5
+/// for 0), no finite value gives {0, 1}. For x-y graphs of several lines.
+std::pair<double, double> padded_range(const std::vector<const std::vector<double>*>& series, bool from_zero,
+                                       double pad_fraction);
+
 /// What a quantity's sign means for its colours.
 enum class Sign {
   NonNegative,  ///< magnitudes, |V|, max shear: sequential map from 0

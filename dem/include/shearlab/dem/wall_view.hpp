@@ -158,6 +158,11 @@ struct CameraView {
     return (mirrored ? x_min_m + width_m - x_m : x_m - x_min_m) * px_per_m - 0.5;
   }
   double row(double z_m) const { return (height_m - (z_m - z_min_m)) * px_per_m - 0.5; }
+  /// Engine x of an image column (the inverse of column()).
+  double x_of_column(double col_px) const {
+    const double a = (col_px + 0.5) / px_per_m;
+    return mirrored ? x_min_m + width_m - a : x_min_m + a;
+  }
   /// Engine z of an image row.
   double z_of_row(double row_px) const { return z_min_m + height_m - (row_px + 0.5) / px_per_m; }
 };

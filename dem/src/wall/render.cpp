@@ -45,7 +45,7 @@ CameraView camera_view(const WallView& view, const CameraOptions& o) {
   return c;
 }
 
-RenderedFrame render_wall_frame(const WallView& view, std::size_t k, const CameraOptions& o) {
+RenderedFrame render_wall_frame(const WallView& view, std::size_t k, const CameraOptions& o, bool shade) {
   if (k >= view.frames.size())
     throw InputError("wall view frame " + std::to_string(k) + " does not exist: '" + view.path + "' holds " +
                      std::to_string(view.frames.size()));
@@ -96,6 +96,7 @@ RenderedFrame render_wall_frame(const WallView& view, std::size_t k, const Camer
       }
     }
   }
+  if (!shade) return out;  // what is seen, for the truth: no picture needed
   // Shading in camera axes (right, up, towards the camera); the view
   // direction is +c (orthographic), h the Blinn-Phong half vector.
   const auto& ld = o.light_direction;

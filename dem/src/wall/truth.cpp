@@ -65,8 +65,8 @@ PixelSums pixel_sums(const WallView& view, std::size_t a, std::size_t b, const R
     dv[p] = -s * (fb.position_m[3 * it->second + 2] - fa.position_m[3 * p + 2]);
   }
   PixelSums S;
-  S.w = ra.image.width;
-  S.h = ra.image.height;
+  S.w = cv.width_px;  // the frame's image may not be drawn (render_wall_frame's shade)
+  S.h = cv.height_px;
   const int ss = ra.supersample, sw = S.w * ss;
   const std::size_t np = static_cast<std::size_t>(S.w) * S.h;
   S.weight.assign(np, 0.0);
@@ -120,7 +120,7 @@ core::VectorField kernel_field(const PixelSums& S, const std::vector<double>& xs
   f.allocate();
   f.length_unit = "px";
   f.time_unit = "pair";
-  std::vector<double> coverage(f.size()), nbeads(f.size(), 0.0);
+  std::vector<double> coverage(f.size());
   const int win = t.window_px;
   if (t.kernel == TruthKernel::Box) {
     const auto Iw = integral(S.weight, S.w, S.h), Iu = integral(S.u, S.w, S.h), Iv = integral(S.v, S.w, S.h);
@@ -142,14 +142,20 @@ core::VectorField kernel_field(const PixelSums& S, const std::vector<double>& xs
   } else {
     const double sigma = 0.25 * win;
     const int reach = static_cast<int>(std::ceil(3 * sigma));
+    std::vector<double> kx(2 * reach + 1), ky(2 * reach + 1);
     for (std::size_t r = 0; r < ys.size(); ++r)
       for (std::size_t c = 0; c < xs.size(); ++c) {
         double wk = 0, ws = 0, us = 0, vs = 0;
         const int jc = static_cast<int>(std::lround(xs[c])), ic = static_cast<int>(std::lround(ys[r]));
+        // The Gaussian separates: one factor per column and per row.
+        for (int q = -reach; q <= reach; ++q) {
+          const double dx = jc + q - xs[c], dy = ic + q - ys[r];
+          kx[q + reach] = std::exp(-dx * dx / (2 * sigma * sigma));
+          ky[q + reach] = std::exp(-dy * dy / (2 * sigma * sigma));
+        }
         for (int i = ic - reach; i <= ic + reach; ++i)
           for (int j = jc - reach; j <= jc + reach; ++j) {
-            const double dx = j - xs[c], dy = i - ys[r];
-            const double k = std::exp(-(dx * dx + dy * dy) / (2 * sigma * sigma));
+            const double k = ky[i - ic + reach] * kx[j - jc + reach];
             wk += k;
             if (i < 0 || j < 0 || i >= S.h || j >= S.w) continue;
             const std::size_t p = static_cast<std::size_t>(i) * S.w + j;
@@ -238,7 +244,7 @@ WallTruth wall_truth(const WallView& view, const RenderOptions& o, bool progress
   core::Progress prog("dem truth", static_cast<double>(sel.size() - 1), "pairs", progress);
   for (std::size_t k = 0; k + 1 < sel.size(); ++k) {
     T.pairs.push_back(
-        truth_pair(view, sel, k, render_wall_frame(view, sel[k], o.camera), o, T.header, &T.beads));
+        truth_pair(view, sel, k, render_wall_frame(view, sel[k], o.camera, false), o, T.header, &T.beads));
     prog.advance();
   }
   prog.finish();

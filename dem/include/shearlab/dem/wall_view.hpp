@@ -168,8 +168,11 @@ struct CameraView {
 };
 CameraView camera_view(const WallView& view, const CameraOptions& o);
 
-/// Renders frame k of view (validates o; InputError if k is out of range).
-RenderedFrame render_wall_frame(const WallView& view, std::size_t k, const CameraOptions& o);
+/// Renders frame k of view (InputError if k is out of range). shade = false
+/// stops after the visibility (bead_at), leaving the image empty: all the
+/// truth needs.
+RenderedFrame render_wall_frame(const WallView& view, std::size_t k, const CameraOptions& o,
+                                bool shade = true);
 
 /// The frames that o selects (every_frames, strain range), in order.
 std::vector<std::size_t> selected_frames(const WallView& view, const RenderOptions& o);
@@ -177,8 +180,8 @@ std::vector<std::size_t> selected_frames(const WallView& view, const RenderOptio
 /// The truth between consecutive selected frames, as a PIV file holds it:
 /// header (grid, frame names "frame_000000.png"..., calibration mm_per_px,
 /// frame_interval_s, shear speed) and one pair per consecutive frames.
-/// Channels: "coverage" (kernel weight covered by beads), "beads" (beads
-/// seen under the kernel).
+/// Channel "coverage": the fraction of the kernel weight covered by beads
+/// seen in both frames.
 struct WallTruth {
   core::PivHeader header;
   std::vector<core::PivPair> pairs;

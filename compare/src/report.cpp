@@ -429,6 +429,13 @@ CompareResult run_compare(const CompareOptions& opt, const std::string& dir, boo
   core::check_outputs({{dir, core::OutputKind::Folder, "-o"}});
   const std::vector<std::string> figs = {dir + "/eta_strain.png", dir + "/eta_dilatancy.png",
                                          dir + "/velocity_profiles.png", dir + "/zone_widths.png"};
+  // No output may be an input, even with --force.
+  std::vector<std::string> inputs = {o.experiment};
+  inputs.insert(inputs.end(), e.sensor_logs.begin(), e.sensor_logs.end());
+  if (!e.piv.empty() && !o.curves_only) inputs.push_back(e.piv);
+  inputs.insert(inputs.end(), o.dem_runs.begin(), o.dem_runs.end());
+  for (const auto& p : {html, mjson, mcsv}) core::guard_not_input(p, inputs);
+  for (const auto& p : figs) core::guard_not_input(p, inputs);
   for (const auto& p : {html, mjson, mcsv}) core::guard_output(p, force);
   for (const auto& p : figs) core::guard_output(p, force);
   core::ensure_dir(dir);
@@ -621,10 +628,6 @@ CompareResult run_compare(const CompareOptions& opt, const std::string& dir, boo
     << "</p>\n";
   if (!o.command.empty()) h << "<p>command:</p><pre>" << esc(o.command) << "</pre>\n";
   h << "<table class=\"inputs\"><tr><th>input</th><th>SHA-256</th></tr>\n";
-  std::vector<std::string> inputs = {o.experiment};
-  inputs.insert(inputs.end(), e.sensor_logs.begin(), e.sensor_logs.end());
-  if (!e.piv.empty()) inputs.push_back(e.piv);
-  inputs.insert(inputs.end(), o.dem_runs.begin(), o.dem_runs.end());
   for (const auto& p : inputs)
     h << "<tr><td>" << esc(p) << "</td><td><code>" << sha256_file(p) << "</code></td></tr>\n";
   h << "</table>\n<p>experiment configuration:</p><pre>" << esc(to_json(e).dump(2)) << "</pre>\n";

@@ -158,6 +158,14 @@ TEST_F(CompareReport, BadInputIsAOneLineErrorAndWritesNothing) {
                     "/report --profile-strain 0.05:0.1 --zone-strain 0.05:0.1");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
+  // An output that is an input is refused, even with --force.
+  std::filesystem::create_directories(d / "over");
+  std::filesystem::copy_file(dir_ + "/seed1.h5", d / "over/metrics.csv");
+  r = test::run_cli("compare --exp " + dir_ + "/experiment.json --dem " + d / "over/metrics.csv" + " -o " +
+                    d / "over --force");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_FALSE(test::exists(d / "over/index.html"));
+  EXPECT_EQ(test::slurp(d / "over/metrics.csv"), test::slurp(dir_ + "/seed1.h5"));
   // A DEM run without a wall view: an error unless only curves are asked for.
   r = test::run_cli("dem run " + test::source_dir() + "/data_samples/dem/quick.json -o " + d / "nowall.h5" +
                     " --set output.wall_every_strain=0 --set shear.target_strain=0.02 --threads 1 -q");

@@ -735,6 +735,13 @@ TEST_F(QuickShear, RenderCliWritesFramesAndATruthThatStrainReads) {
   r = test::run_cli("dem render " + run + " -o " + d / "frames" + " --every 10 -q");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
+  // The run is never overwritten by an output, even with --force.
+  std::filesystem::copy_file(run, d / "frames/truth.h5", std::filesystem::copy_options::overwrite_existing);
+  r = test::run_cli("dem render " + d / "frames/truth.h5" + " -o " + d / "frames --every 10 -q --force");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(test::slurp(d / "frames/truth.h5"), test::slurp(run));
+  r = test::run_cli("dem render " + run + " -o " + d / "frames --every 10 -q --force");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
   // PIV of the frames takes the truth's calibration.
   r = test::run_cli("piv " + d / "frames" + " -o " + d / "piv.h5 --windows 32 -q --calibration-from " +
                     d / "frames/truth.h5");

@@ -261,6 +261,7 @@ RenderSummary render_wall(const std::string& run_h5, const std::string& dir, con
                     json = dir + "/render.json";
   // Every output is refused before any is written.
   core::check_outputs({{dir, core::OutputKind::Folder, "-o"}});
+  for (const auto& p : {truth_h5, beads_csv, json}) core::guard_not_input(p, {run_h5});
   for (const auto& p : {truth_h5, beads_csv, json}) core::guard_output(p, force);
   for (std::size_t k = 0; k < sel.size(); ++k) core::guard_output(dir + "/" + frame_file(k), force);
 

@@ -157,7 +157,8 @@ void run_strain(const StrainArgs& a) {
   // of the default camera (dem render's), the same schema PIV writes.
   core::PivHeader header;
   std::vector<core::PivPair> pairs;
-  if (is_dem_run(a.input)) {
+  const bool dem_run = is_dem_run(a.input);
+  if (dem_run) {
     dem::WallTruth t = dem::wall_truth(dem::read_wall_view(a.input), dem::RenderOptions{}, !a.quiet);
     header = std::move(t.header);
     pairs = std::move(t.pairs);
@@ -168,7 +169,7 @@ void run_strain(const StrainArgs& a) {
   core::Calibration cal = header.calibration;
   if (o.calibration.mm_per_px > 0) cal.mm_per_px = o.calibration.mm_per_px;
   if (o.calibration.frame_interval_s > 0) cal.frame_interval_s = o.calibration.frame_interval_s;
-  info.source_kind = is_dem_run(a.input) ? "dem_wall_truth" : "piv";
+  info.source_kind = dem_run ? "dem_wall_truth" : "piv";
   info.length_unit = "px";
   info.mm_per_unit = cal.mm_per_px;
   info.frame_interval_s = cal.frame_interval_s;

@@ -10,6 +10,7 @@
 //   bench_piv accuracy [JSON] accuracy on every synthetic case (JSON: a patch over the
 //                             OpenPIV-equivalent settings, e.g. '{"final_iterations":2}')
 //   bench_piv table           speed-accuracy table of the main choices
+//   bench_piv uncertainty [JSON]  coverage of the per-vector uncertainty on synth pairs
 #include <omp.h>
 #include <time.h>
 
@@ -546,6 +547,112 @@ void beads(const core::Json& extra) {
 }
 #endif
 
+#ifdef SHEARLAB_HAVE_SYNTH
+// Does the per-vector uncertainty describe the actual error? For each case
+// (particle images from synth, 384 x 384, defaults unless the case changes
+// them, three seeds each), over the valid nodes two windows from the border: the coverage, the
+// share of components whose actual error lies within +-1 sigma (68 % for a
+// Gaussian error that sigma describes), and the rms error beside the rms
+// sigma. Cost: the analysis time with and without the uncertainty (best of
+// three alternating runs of each).
+void uncertainty(const core::Json& extra) {
+  std::printf("\n== Per-vector uncertainty (correlation statistics) against the actual error ==\n");
+  std::printf("%-34s %8s %9s %9s %7s %8s %8s\n", "case (synth particles, 384^2)", "vectors", "rms err",
+              "rms sigma", "ratio", "coverage", "cost");
+  struct Case {
+    std::string label;
+    double noise = 0, ppp = 0.02, dp = 3, shear = 0, loss = 0;
+    bool beads = false;  ///< 14 px bead images analysed with the beads preset
+  };
+  std::vector<Case> cases = {{"reference: d 3, ppp 0.02, clean"},
+                             {"noise 2 % (5.1 grey)", 5.1},
+                             {"noise 5 % (12.8 grey)", 12.8},
+                             {"noise 10 % (25.5 grey)", 25.5},
+                             {"ppp 0.005", 0, 0.005},
+                             {"ppp 0.05", 0, 0.05},
+                             {"ppp 0.1", 0, 0.1},
+                             {"d 1.5 px", 0, 0.02, 1.5},
+                             {"d 5 px", 0, 0.02, 5},
+                             {"shear 0.05", 0, 0.02, 3, 0.05},
+                             {"shear 0.1", 0, 0.02, 3, 0.1},
+                             {"noise 5 %, shear 0.05", 12.8, 0.02, 3, 0.05},
+                             {"out-of-plane loss 20 %", 0, 0.02, 3, 0, 0.2},
+                             {"noise 5 %, shear 0.1, loss 10 %", 12.8, 0.02, 3, 0.1, 0.1},
+                             {"beads 14 px, noise 2 (beads preset)", 2, 0, 14, 0, 0, true},
+                             {"beads, noise 2, shear 0.02", 2, 0, 14, 0.02, 0, true}};
+  long all_in = 0, all_n = 0;
+  for (const auto& c : cases) {
+    core::Json j = piv::to_json(piv::PivOptions{});
+    if (c.beads) j.merge_patch(piv::preset_json("beads"));
+    if (!extra.empty()) j.merge_patch(extra);
+    piv::PivOptions on = piv::options_from_json(j), off = on;
+    off.uncertainty = false;
+    long inside = 0, count = 0;
+    double e2 = 0, s2 = 0, t_on = 0, t_off = 0;
+    for (int seed = 1; seed <= 3; ++seed) {
+      synth::SynthOptions so;
+      so.width_px = so.height_px = 384;
+      if (c.beads) {
+        so.kind = synth::ImageKind::Beads;
+        so.bead_diameter_px = c.dp;
+      }
+      so.particle_diameter_px = c.dp;
+      so.density_ppp = c.ppp;
+      so.noise_sigma = c.noise;
+      so.out_of_plane_loss = c.loss;
+      so.seed = 100 + seed;
+      synth::FieldSpec fs;
+      fs.x0_px = fs.y0_px = 191.5;
+      fs.u0_px = 0.31 + 0.13 * seed;
+      fs.v0_px = -0.27 + 0.07 * seed;
+      if (c.shear > 0) {
+        fs.kind = synth::FieldKind::LinearShear;
+        fs.shear_rate = c.shear;
+      }
+      const auto seq = synth::make_sequence(so, fs, 2);
+      // Best of 3 alternating runs each: robust to what else the machine runs.
+      const piv::Analyzer an_on(on, seq.frames[0].width, seq.frames[0].height);
+      const piv::Analyzer an_off(off, seq.frames[0].width, seq.frames[0].height);
+      piv::PivResult r;
+      double best_on = 1e30, best_off = 1e30;
+      for (int rep = 0; rep < 3; ++rep) {
+        double t0 = now();
+        r = an_on.analyze(seq.frames[0], seq.frames[1]);
+        best_on = std::min(best_on, now() - t0);
+        t0 = now();
+        an_off.analyze(seq.frames[0], seq.frames[1]);
+        best_off = std::min(best_off, now() - t0);
+      }
+      t_on += best_on;
+      t_off += best_off;
+      const auto& f = r.field;
+      const auto& su = f.extra.at("uncertainty_u_px");
+      const auto& sv = f.extra.at("uncertainty_v_px");
+      for (std::size_t i = 2; i + 2 < f.ny(); ++i)
+        for (std::size_t jx = 2; jx + 2 < f.nx(); ++jx) {
+          const std::size_t k = f.index(i, jx);
+          if (!f.valid[k] || !std::isfinite(su[k])) continue;
+          const auto d = synth::displacement(fs, f.x[jx], f.y[i]);
+          const double eu = f.u[k] - d.first, ev = f.v[k] - d.second;
+          inside += (std::abs(eu) <= su[k]) + (std::abs(ev) <= sv[k]);
+          count += 2;
+          e2 += eu * eu + ev * ev;
+          s2 += su[k] * su[k] + sv[k] * sv[k];
+        }
+    }
+    all_in += inside;
+    all_n += count;
+    const double rms_e = std::sqrt(e2 / std::max(1L, count)), rms_s = std::sqrt(s2 / std::max(1L, count));
+    std::printf("%-34s %8ld %9.4f %9.4f %7.2f %7.1f%% %+7.0f%%\n", c.label.c_str(), count / 2, rms_e, rms_s,
+                rms_s / rms_e, 100.0 * inside / std::max(1L, count), 100.0 * (t_on / t_off - 1.0));
+  }
+  std::printf(
+      "all cases: coverage %.1f %% (68.3 %% expected); ratio = rms sigma / rms error; cost = time with "
+      "the uncertainty / without - 1\n",
+      100.0 * all_in / std::max(1L, all_n));
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -554,6 +661,8 @@ int main(int argc, char** argv) {
     if (mode == "speed" || mode == "all") speed();
 #ifdef SHEARLAB_HAVE_SYNTH
     if (mode == "beads" || mode == "all") beads(argc > 2 ? core::Json::parse(argv[2]) : core::Json::object());
+    if (mode == "uncertainty" || mode == "all")
+      uncertainty(argc > 2 ? core::Json::parse(argv[2]) : core::Json::object());
 #endif
     if (mode == "sample14" || mode == "all") {
       core::Json j = piv::to_json(piv::PivOptions{});

@@ -85,7 +85,12 @@ void PivFileWriter::write_pair(std::int64_t index, const PivPair& p) {
   file_.write(g + "/v", fld.v, dims);
   file_.set_attr(g + "/v", "units", "px");
   file_.write(g + "/valid", fld.valid, dims);
-  for (const auto& [name, values] : fld.extra) file_.write(g + "/" + name, values, dims);
+  for (const auto& [name, values] : fld.extra) {
+    file_.write(g + "/" + name, values, dims);
+    // A channel named ..._px (the uncertainty) is a length in px.
+    if (name.size() > 3 && name.compare(name.size() - 3, 3, "_px") == 0)
+      file_.set_attr(g + "/" + name, "units", "px");
+  }
   if (calibration_.has_length()) {
     // Physical copies for users who never want to think in pixels.
     std::vector<double> um(fld.u), vm(fld.v);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <new>
@@ -115,6 +116,7 @@ float subpixel_1d(float cm, float c0, float cp, SubPixel kind) {
 
 Peak Correlator::run(SubPixel subpixel, float min_std, bool unbias) {
   unbias_ = unbias;
+  subpixel_ = subpixel;
   const int n = n_, count = n * n;
   Peak pk;
   const float ea = center(a_, count), eb = center(b_, count);
@@ -173,6 +175,15 @@ Peak Correlator::run(SubPixel subpixel, float min_std, bool unbias) {
     return v / (fx * fy);
   };
   const float cc = at(r0, c0);
+  pk.c0 = cc;
+  pk.cxm = at(r0, c0 - 1);
+  pk.cxp = at(r0, c0 + 1);
+  pk.cym = at(r0 - 1, c0);
+  pk.cyp = at(r0 + 1, c0);
+  // at() = (FFTW's unnormalised inverse: count x the sum) / overlap fraction.
+  pk.gain = static_cast<float>(count);
+  if (unbias_)
+    pk.gain /= (1.0f - std::abs(shift_of(r0)) / float(n)) * (1.0f - std::abs(shift_of(c0)) / float(n));
   float sx = 0.0f, sy = 0.0f;
   bool fitted = false;
   if (subpixel == SubPixel::Gauss2D) {
@@ -217,10 +228,104 @@ Peak Correlator::run(SubPixel subpixel, float min_std, bool unbias) {
   }
   // Index -> signed shift: 0..n/2-1 positive, n/2..n-1 negative.
   const int ix = shift_of(c0), iy = shift_of(r0);
+  pk.ix = ix;
+  pk.iy = iy;
   pk.dx = ix + sx;
   pk.dy = iy + sy;
   pk.ok = std::isfinite(pk.dx) && std::isfinite(pk.dy);
   return pk;
+}
+
+namespace {
+// The displacement that moving the two side samples of a peak apart by
+// delta (cm + delta/2, cp - delta/2 about their mean) gives the 3-point fit:
+// the propagation of a sample error through the estimator, unclamped.
+float fit_sensitivity(float cm, float c0, float cp, float delta, SubPixel kind) {
+  const float mean = 0.5f * (cm + cp), c1 = mean - 0.5f * delta, c2 = mean + 0.5f * delta;
+  if (kind != SubPixel::Parabolic && c1 > 0.0f && c0 > 0.0f) {
+    const float den = 2.0f * (2.0f * std::log(c0) - std::log(c1) - std::log(c2));
+    if (den > 0.0f) return (std::log(c2) - std::log(c1)) / den;
+  }
+  const float den = 2.0f * (2.0f * c0 - c1 - c2);
+  return den > 0.0f ? (c2 - c1) / den : std::numeric_limits<float>::quiet_NaN();
+}
+}  // namespace
+
+Uncertainty Correlator::uncertainty(const Peak& pk) {
+  const int n = n_, count = n * n;
+  center(a_, count);
+  center(b_, count);
+  // Particle image radius from the peak's width: a Gaussian peak of sigma s
+  // has c(+-1)/c(0) = exp(-1/(2 s^2)), and s = sqrt(2) sigma_particle, so the
+  // radius d/2 = 2 sigma_particle = sqrt(2) s. The shares dC of pixels
+  // closer than that come from the same particle images and are correlated.
+  const float ratio = 0.25f * (pk.cxm + pk.cxp + pk.cym + pk.cyp) / pk.c0;
+  float s = 1.0f;
+  if (ratio > 0.0f && ratio < 1.0f) s = std::sqrt(-0.5f / std::log(ratio));
+  const int L = std::clamp(static_cast<int>(std::lround(std::sqrt(2.0f) * s)), 1, std::max(1, n / 4));
+  dc_.resize(static_cast<std::size_t>(count));
+  prefix_.resize(static_cast<std::size_t>(n + 1) * (n + 1));
+  idx_.resize(static_cast<std::size_t>(4 * n));
+  auto sigma_along = [&](int ex, int ey) {
+    // dC(x) = a(x) b(x + s0 + e) - a(x + e) b(x + s0), circular as the FFT
+    // correlation is: the shares sum exactly to C(s0 + e) - C(s0 - e).
+    // Wrapped column indices once per direction (no modulo in the loop).
+    int* cb = idx_.data();
+    int* cbe = cb + n;
+    int* cae = cbe + n;
+    for (int c = 0; c < n; ++c) {
+      cb[c] = (c + pk.ix + 2 * n) % n;
+      cbe[c] = (c + pk.ix + ex + 2 * n) % n;
+      cae[c] = (c + ex) % n;
+    }
+    double mean = 0.0;
+    for (int r = 0; r < n; ++r) {
+      const float* ar = a_ + r * n;
+      const float* are = a_ + ((r + ey) % n) * n;
+      const float* br = b_ + ((r + pk.iy + 2 * n) % n) * n;
+      const float* bre = b_ + ((r + pk.iy + ey + 2 * n) % n) * n;
+      float* d = dc_.data() + r * n;
+      float row = 0.0f;
+      for (int c = 0; c < n; ++c) {
+        d[c] = ar[c] * bre[cbe[c]] - are[cae[c]] * br[cb[c]];
+        row += d[c];
+      }
+      mean += row;
+    }
+    mean /= count;
+    // Summed-area table of the deviations, for the box sums of the covariance.
+    const int w = n + 1;
+    for (int c = 0; c <= n; ++c) prefix_[c] = 0.0;
+    double self = 0.0;
+    for (int r = 0; r < n; ++r) {
+      prefix_[(r + 1) * w] = 0.0;
+      double row = 0.0;
+      for (int c = 0; c < n; ++c) {
+        const double d = dc_[r * n + c] - mean;
+        self += d * d;
+        row += d;
+        prefix_[(r + 1) * w + c + 1] = prefix_[r * w + c + 1] + row;
+      }
+    }
+    double cov = 0.0;
+    for (int r = 0; r < n; ++r) {
+      const int r0 = std::max(0, r - L), r1 = std::min(n, r + L + 1);
+      for (int c = 0; c < n; ++c) {
+        const int c0 = std::max(0, c - L), c1 = std::min(n, c + L + 1);
+        const double box =
+            prefix_[r1 * w + c1] - prefix_[r0 * w + c1] - prefix_[r1 * w + c0] + prefix_[r0 * w + c0];
+        cov += (dc_[r * n + c] - mean) * box;
+      }
+    }
+    return static_cast<float>(std::sqrt(cov > 0.0 ? cov : self));
+  };
+  // Parabolic keeps its own propagation; the Gaussian fits (3-point or the
+  // 2-D one, whose axes agree with it near a round peak) the Gaussian one.
+  const SubPixel kind = subpixel_ == SubPixel::Parabolic ? SubPixel::Parabolic : SubPixel::Gauss3;
+  Uncertainty u;
+  u.u = std::abs(fit_sensitivity(pk.cxm, pk.c0, pk.cxp, sigma_along(1, 0) * pk.gain, kind));
+  u.v = std::abs(fit_sensitivity(pk.cym, pk.c0, pk.cyp, sigma_along(0, 1) * pk.gain, kind));
+  return u;
 }
 
 }  // namespace shearlab::piv::detail

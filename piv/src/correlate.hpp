@@ -3,6 +3,8 @@
 
 #include <fftw3.h>
 
+#include <vector>
+
 #include "shearlab/piv/options.hpp"
 
 namespace shearlab::piv::detail {
@@ -14,6 +16,17 @@ struct Peak {
   float correlation = 0.0f;  ///< zero-normalised coefficient at the integer peak, [-1, 1]
   float peak_ratio = 0.0f;   ///< highest / highest outside its 5x5 neighbourhood (capped at 100)
   bool ok = false;           ///< false: blank window (std below the limit) or no fit
+  int ix = 0, iy = 0;        ///< integer peak (signed shift)
+  /// The samples the sub-pixel fit used (normalised, divided by the overlap
+  /// fraction where unbiased): the peak and its +-1 neighbours along x, y.
+  float c0 = 0.0f, cxm = 0.0f, cxp = 0.0f, cym = 0.0f, cyp = 0.0f;
+  float gain = 1.0f;  ///< the factor from a raw sum to those samples: 1/(energy norm x overlap)
+};
+
+/// Standard uncertainty of a vector's two components (px), from correlation
+/// statistics; NaN where it cannot be estimated.
+struct Uncertainty {
+  float u = 0.0f, v = 0.0f;
 };
 
 /// Circular cross-correlation of n x n windows by FFTW (single precision).
@@ -36,11 +49,24 @@ class Correlator {
   /// unbias: divide the samples around the peak by the fraction of
   /// overlapping pixels before the sub-pixel fit.
   Peak run(SubPixel subpixel, float min_std, bool unbias);
+  /// Correlation-statistics uncertainty (Wieneke 2015, Meas. Sci. Technol.
+  /// 26:074002) of the peak pk that run() found on the windows the caller
+  /// has filled into a() and b() again (both are overwritten). Each pixel
+  /// pair's share of the peak's asymmetry, dC(x) = a(x) b(x+s+e) -
+  /// a(x+e) b(x+s), is summed into its variance with the covariance of
+  /// neighbours within a particle image radius (from the peak's width); a
+  /// change of +-sigma/2 in the two side samples moves the sub-pixel fit by
+  /// the standard uncertainty.
+  Uncertainty uncertainty(const Peak& pk);
 
  private:
   int n_;
   bool unbias_ = true;
+  SubPixel subpixel_ = SubPixel::Gauss3;
   float *a_, *b_, *corr_;
+  std::vector<float> dc_;       ///< uncertainty(): per-pixel asymmetry
+  std::vector<double> prefix_;  ///< uncertainty(): its summed-area table
+  std::vector<int> idx_;        ///< uncertainty(): wrapped column indices
   fftwf_complex *fa_, *fb_;
   fftwf_plan forward_, inverse_;
 };

@@ -29,6 +29,8 @@ struct GridField {
   std::vector<std::uint8_t> status;
   std::vector<float> peak_ratio, correlation;
   std::vector<std::uint8_t> replaced;
+  std::vector<detail::Peak> peaks;  ///< kept only when the uncertainty is wanted
+  std::vector<float> unc_u, unc_v;  ///< standard uncertainty (px), NaN where none
 };
 
 /// Bilinear interpolation of a completely filled grid field, extrapolated
@@ -540,6 +542,7 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
     cur.peak_ratio.assign(n, 0.0f);
     cur.correlation.assign(n, 0.0f);
     cur.replaced.assign(n, 0);
+    if (opt.uncertainty) cur.peaks.assign(n, detail::Peak{});
     Interpolator pred{&prev.grid, &prev.u, &prev.v};
     const bool have_pred = p > 0;
 
@@ -595,6 +598,30 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
         (opt.unbiased_correlation == Unbiased::PredictorPasses && (p + 1 < npass_max || !deform));
     double res2 = 0.0;
     int nres = 0;
+    // Fills the correlator with node k's window pair; returns the predictor
+    // (pu, pv) the pair was deformed or offset by.
+    auto fill_windows = [&](detail::Correlator& corr, std::size_t k, double& pu, double& pv) {
+      const int i = static_cast<int>(k / g.nx), j = static_cast<int>(k % g.nx);
+      const int c0 = g.x0 + j * g.step, r0 = g.y0 + i * g.step;
+      pu = pv = 0.0;
+      if (have_pred) pred.at(g.cx(j), g.cy(i), pu, pv);
+      int sa_x = 0, sa_y = 0, sb_x = 0, sb_y = 0;  // integer window offsets (no deformation)
+      if (have_pred && !deform) {
+        const int tx = static_cast<int>(std::lround(pu)), ty = static_cast<int>(std::lround(pv));
+        sa_x = -(tx / 2);
+        sa_y = -(ty / 2);
+        sb_x = tx + sa_x;
+        sb_y = ty + sa_y;
+        pu = tx;
+        pv = ty;
+      }
+      copy_window(*wa, c0 + sa_x, r0 + sa_y, ws, corr.a());
+      copy_window(*wb, c0 + sb_x, r0 + sb_y, ws, corr.b());
+      if (nm[k] == 1) {
+        neutralise_masked(mask, c0, r0, ws, corr.a());
+        neutralise_masked(mask, c0, r0, ws, corr.b());
+      }
+    };
 #pragma omp parallel num_threads(nt) reduction(+ : res2, nres)
     {
       detail::Correlator corr(ws);
@@ -604,27 +631,10 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
           cur.status[k] = kMasked;
           continue;
         }
-        const int i = static_cast<int>(k / g.nx), j = static_cast<int>(k % g.nx);
-        const int c0 = g.x0 + j * g.step, r0 = g.y0 + i * g.step;
-        double pu = 0.0, pv = 0.0;
-        if (have_pred) pred.at(g.cx(j), g.cy(i), pu, pv);
-        int sa_x = 0, sa_y = 0, sb_x = 0, sb_y = 0;  // integer window offsets (no deformation)
-        if (have_pred && !deform) {
-          const int tx = static_cast<int>(std::lround(pu)), ty = static_cast<int>(std::lround(pv));
-          sa_x = -(tx / 2);
-          sa_y = -(ty / 2);
-          sb_x = tx + sa_x;
-          sb_y = ty + sa_y;
-          pu = tx;
-          pv = ty;
-        }
-        copy_window(*wa, c0 + sa_x, r0 + sa_y, ws, corr.a());
-        copy_window(*wb, c0 + sb_x, r0 + sb_y, ws, corr.b());
-        if (nm[k] == 1) {
-          neutralise_masked(mask, c0, r0, ws, corr.a());
-          neutralise_masked(mask, c0, r0, ws, corr.b());
-        }
+        double pu, pv;
+        fill_windows(corr, k, pu, pv);
         const detail::Peak pk = corr.run(opt.subpixel, static_cast<float>(vo.min_window_std), unbias);
+        if (opt.uncertainty) cur.peaks[k] = pk;
         cur.peak_ratio[k] = pk.peak_ratio;
         cur.correlation[k] = pk.correlation;
         if (!pk.ok) continue;  // blank or saturated window: kNoPeak
@@ -697,7 +707,28 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
 
     const bool last = p + 1 == npass_max || (p + 1 >= nbase && p >= 1 && opt.convergence_px > 0.0 &&
                                              rep.rms_change_px < opt.convergence_px);
-    if (last) break;
+    if (last) {
+      if (opt.uncertainty) {
+        // Only the output pass: its windows are refilled and their pixel
+        // shares re-read, which costs far less than the correlation did.
+        cur.unc_u.assign(n, std::numeric_limits<float>::quiet_NaN());
+        cur.unc_v.assign(n, std::numeric_limits<float>::quiet_NaN());
+#pragma omp parallel num_threads(nt)
+        {
+          detail::Correlator corr(ws);
+#pragma omp for schedule(dynamic, 16)
+          for (std::size_t k = 0; k < n; ++k) {
+            if (cur.status[k] != kValid) continue;
+            double pu, pv;
+            fill_windows(corr, k, pu, pv);
+            const detail::Uncertainty un = corr.uncertainty(cur.peaks[k]);
+            cur.unc_u[k] = un.u;
+            cur.unc_v[k] = un.v;
+          }
+        }
+      }
+      break;
+    }
     // Predictor for the next pass: every node filled (masked and unfilled
     // nodes from their neighbours; zero if nothing is known at all).
     prev = cur;
@@ -770,6 +801,19 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
   pr.resize(n);
   cc.resize(n);
   rp.resize(n);
+  if (opt.uncertainty) {
+    auto& uu = f.extra["uncertainty_u_px"];
+    auto& uv = f.extra["uncertainty_v_px"];
+    auto& um = f.extra["uncertainty_px"];
+    uu.assign(n, kNaN);
+    uv.assign(n, kNaN);
+    um.assign(n, kNaN);
+    for (std::size_t k = 0; k < n && k < cur.unc_u.size(); ++k) {
+      uu[k] = cur.unc_u[k];
+      uv[k] = cur.unc_v[k];
+      um[k] = std::hypot(uu[k], uv[k]);
+    }
+  }
   for (std::size_t k = 0; k < n; ++k) {
     f.valid[k] = cur.status[k] == kValid ? 1 : 0;
     pr[k] = cur.peak_ratio[k];

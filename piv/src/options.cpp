@@ -156,6 +156,8 @@ const core::Fields<PivOptions>& piv_fields() {
     f.add("final_smoothing", &O::final_smoothing, "grid spacings",
           "Gaussian smoothing sigma of the final field; 0 = off")
         .range(closed(0.3, 10).or_off(0));
+    f.add("uncertainty", &O::uncertainty, "",
+          "Per-vector standard uncertainty (px) by correlation statistics (Wieneke 2015); false = none");
     f.add("threads", &O::threads, "", "OpenMP threads; 0 = as many as OpenMP offers").range(closed(0, 1024));
     f.group("preprocess", &O::preprocess, preprocess_fields());
     f.group("validation", &O::validation, validation_fields());

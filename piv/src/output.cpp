@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 
 #include "shearlab/core/csv.hpp"
 #include "shearlab/core/fs.hpp"
@@ -13,6 +14,10 @@ namespace shearlab::piv {
 void write_piv_csv(const std::string& path, const core::VectorField& f) {
   core::CsvTable t;
   t.header = {"x", "y", "u", "v", "valid", "peak_ratio", "correlation", "replaced"};
+  // The uncertainty columns come when the analysis made them.
+  const char* kUnc[] = {"uncertainty_u_px", "uncertainty_v_px", "uncertainty_px"};
+  const bool unc = f.extra.count(kUnc[0]) > 0;
+  if (unc) t.header.insert(t.header.end(), std::begin(kUnc), std::end(kUnc));
   t.columns.assign(t.header.size(), {});
   const std::size_t n = f.size();
   for (auto& c : t.columns) c.reserve(n);
@@ -31,6 +36,11 @@ void write_piv_csv(const std::string& path, const core::VectorField& f) {
       t.columns[5].push_back(extra("peak_ratio", k));
       t.columns[6].push_back(extra("correlation", k));
       t.columns[7].push_back(extra("replaced", k));
+      if (unc)
+        for (int c = 0; c < 3; ++c) {
+          auto it = f.extra.find(kUnc[c]);
+          t.columns[8 + c].push_back(it == f.extra.end() ? NAN : it->second[k]);
+        }
     }
   core::write_csv(path, t);
 }
@@ -104,9 +114,13 @@ void write_piv_pngs(const std::string& dir, const std::string& stem, const core:
     const std::vector<double>* values;
     core::Sign sign;
   };
-  const Map maps[3] = {{"magnitude", "|V| (px)", &mag, core::Sign::NonNegative},
-                       {"u", "u (px, +x right)", &f.u, core::Sign::Signed},
-                       {"v", "v (px, +y down)", &f.v, core::Sign::Signed}};
+  std::vector<Map> maps = {{"magnitude", "|V| (px)", &mag, core::Sign::NonNegative},
+                           {"u", "u (px, +x right)", &f.u, core::Sign::Signed},
+                           {"v", "v (px, +y down)", &f.v, core::Sign::Signed}};
+  auto unc = f.extra.find("uncertainty_px");
+  if (unc != f.extra.end())
+    maps.push_back(
+        {"uncertainty", "uncertainty (px, rss of u and v)", &unc->second, core::Sign::NonNegative});
   for (const auto& m : maps) {
     const core::ColourScale cs = core::colour_scale(*m.values, m.sign);
     core::Figure fig(x0, x1, y0, y1, width_px);

@@ -48,7 +48,7 @@ TEST(PivCli, PairToCsvHasTheDocumentedHeaderAndGrid) {
   auto r = run_cli("piv " + pair_args() + " -o " + q(t / "f.csv") + kFast);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string text = test::slurp(t / "f.csv");
-  EXPECT_EQ(text.substr(0, text.find('\n')), "x,y,u,v,valid,peak_ratio,correlation,replaced");
+  EXPECT_EQ(text.substr(0, text.find('\n')), "x,y,u,v,valid,peak_ratio,correlation,replaced,uncertainty_u_px,uncertainty_v_px,uncertainty_px");
   const auto tab = core::read_csv(t / "f.csv");
   EXPECT_EQ(tab.rows(), 63u * 63u);               // (512 - 16) / 8 + 1 = 63 nodes per axis
   EXPECT_DOUBLE_EQ(tab.column("x", "")[0], 7.5);  // (16 - 1) / 2

@@ -181,6 +181,14 @@ struct PivOptions {
   /// Gaussian smoothing of the final field, sigma in grid spacings; smoothed
   /// vectors keep their valid flag. 0 = off, else [0.3, 10].
   double final_smoothing = 0.0;
+  /// Per-vector standard uncertainty of u and v (px), by correlation
+  /// statistics (Wieneke 2015, Meas. Sci. Technol. 26:074002) on the output
+  /// pass's deformed windows: the channels "uncertainty_u_px",
+  /// "uncertainty_v_px" and their root sum of squares "uncertainty_px" (NaN
+  /// where no vector was measured: rejected, replaced, masked). It describes the
+  /// vector before final_smoothing. Its cost and its coverage of the actual
+  /// error are in docs/piv.md, "Uncertainty". false = not computed.
+  bool uncertainty = true;
   /// OpenMP threads, 0 = as many as OpenMP offers, else [1, 1024].
   int threads = 0;
 

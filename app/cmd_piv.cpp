@@ -141,7 +141,14 @@ void run(PivArgs a) {
           s.resumed ? (" (resumed, " + std::to_string(s.pairs_skipped) + " already done)").c_str() : "",
           s.vectors, s.valid, s.replaced, s.seconds);
   }
-  // Printed also with -q: it is a problem with the result, not progress.
+  // Printed also with -q: it changes what was computed, or is a problem
+  // with the result, not progress.
+  if (!opt.windows_px.empty() && s.first_window_px > opt.windows_px.front())
+    std::fprintf(stderr,
+                 "shearlab piv: note: displacements up to %.3g px need a first window of at least 4x that (the "
+                 "one-quarter rule), so passes up to %d px were put before the configured %d px "
+                 "(auto_first_window; --windows %d,... sets them yourself)\n",
+                 s.probe_max_displacement_px, s.first_window_px, opt.windows_px.front(), s.first_window_px);
   if (s.beyond_quarter > 0) {
     const int w = s.first_window_px;
     std::fprintf(stderr,

@@ -10,6 +10,7 @@
 //   bench_piv accuracy [JSON] accuracy on every synthetic case (JSON: a patch over the
 //                             OpenPIV-equivalent settings, e.g. '{"final_iterations":2}')
 //   bench_piv table           speed-accuracy table of the main choices
+//   bench_piv large           displacements beyond the one-quarter rule, auto first window on/off
 //   bench_piv uncertainty [JSON]  coverage of the per-vector uncertainty on synth pairs
 #include <omp.h>
 #include <time.h>
@@ -651,6 +652,70 @@ void uncertainty(const core::Json& extra) {
       "the uncertainty / without - 1\n",
       100.0 * all_in / std::max(1L, all_n));
 }
+
+// Displacements beyond the one-quarter rule: rms error and valid share with
+// and without the automatic first window (defaults 64 > 32 > 16), and the
+// time. synth particles, 512 x 512, interior nodes.
+void large_displacements() {
+  std::printf("\n== Large displacements: defaults (64>32>16) with auto_first_window on / off ==\n");
+  std::printf("%-22s %6s | %9s %7s %8s | %9s %7s %8s\n", "field", "first", "rms on", "valid", "ms", "rms off",
+              "valid", "ms");
+  struct Case {
+    std::string label;
+    double u, shear;
+  };
+  const std::vector<Case> cases = {
+      {"uniform 2 px", 2, 0},   {"uniform 12 px", 12, 0}, {"uniform 24 px", 24, 0}, {"uniform 40 px", 40, 0},
+      {"uniform 60 px", 60, 0}, {"shear 0.05", 0, 0.05},  {"shear 0.1", 0, 0.1},    {"shear 0.2", 0, 0.2}};
+  for (const auto& c : cases) {
+    synth::SynthOptions so;
+    so.seed = 7;
+    synth::FieldSpec fs;
+    fs.x0_px = fs.y0_px = 255.5;
+    fs.u0_px = c.u;
+    fs.v0_px = 0.3;
+    if (c.shear > 0) {
+      fs.kind = synth::FieldKind::LinearShear;
+      fs.shear_rate = c.shear;
+    }
+    const auto seq = synth::make_sequence(so, fs, 2);
+    double rms[2], valid[2], ms[2];
+    int first = 0;
+    for (int on = 1; on >= 0; --on) {
+      piv::PivOptions o;
+      o.auto_first_window = on == 1;
+      const piv::Analyzer an(o, so.width_px, so.height_px);
+      piv::PivResult r;
+      double best = 1e30;
+      for (int rep = 0; rep < 3; ++rep) {
+        const double t0 = now();
+        r = an.analyze(seq.frames[0], seq.frames[1]);
+        best = std::min(best, now() - t0);
+      }
+      if (on) first = r.summary.passes.front().window_px;
+      const auto& f = r.field;
+      double e2 = 0;
+      int n = 0, all = 0;
+      for (std::size_t i = 2; i + 2 < f.ny(); ++i)
+        for (std::size_t j = 2; j + 2 < f.nx(); ++j) {
+          const std::size_t k = f.index(i, j);
+          ++all;
+          if (!f.valid[k]) continue;
+          const auto d = synth::displacement(fs, f.x[j], f.y[i]);
+          e2 += std::pow(f.u[k] - d.first, 2) + std::pow(f.v[k] - d.second, 2);
+          ++n;
+        }
+      rms[on] = std::sqrt(e2 / std::max(n, 1));
+      valid[on] = 100.0 * n / std::max(all, 1);
+      ms[on] = best * 1e3;
+    }
+    std::printf("%-22s %6d | %9.4f %6.1f%% %8.1f | %9.4f %6.1f%% %8.1f\n", c.label.c_str(), first, rms[1],
+                valid[1], ms[1], rms[0], valid[0], ms[0]);
+  }
+  std::printf(
+      "(first: the first pass's window with auto on; rms of |error| over valid interior vectors, px;"
+      " best of 3 runs)\n");
+}
 #endif
 
 }  // namespace
@@ -661,6 +726,7 @@ int main(int argc, char** argv) {
     if (mode == "speed" || mode == "all") speed();
 #ifdef SHEARLAB_HAVE_SYNTH
     if (mode == "beads" || mode == "all") beads(argc > 2 ? core::Json::parse(argv[2]) : core::Json::object());
+    if (mode == "large" || mode == "all") large_displacements();
     if (mode == "uncertainty" || mode == "all")
       uncertainty(argc > 2 ? core::Json::parse(argv[2]) : core::Json::object());
 #endif

@@ -56,8 +56,9 @@ void count(BatchSummary& s, const PivResult& r) {
   s.replaced += static_cast<std::size_t>(r.summary.replaced);
   if (!r.summary.passes.empty()) {
     s.beyond_quarter += static_cast<std::size_t>(r.summary.passes.front().beyond_quarter);
-    s.first_window_px = r.summary.passes.front().window_px;
+    s.first_window_px = std::max(s.first_window_px, r.summary.passes.front().window_px);
   }
+  s.probe_max_displacement_px = std::max(s.probe_max_displacement_px, r.summary.probe_displacement_px);
 }
 
 core::PivHeader make_header(const Analyzer& an, const std::vector<std::string>& names, int w, int h,

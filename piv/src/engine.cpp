@@ -399,7 +399,17 @@ struct Analyzer::Impl {
   std::vector<Grid> grids;  ///< one per pass (extra iterations repeat the last)
   /// Per pass: 0 computed, 1 partially masked (computed), 2 masked (not computed).
   std::vector<std::vector<std::uint8_t>> node_mask;
+  /// auto_first_window: larger windows (2, 4, ... x the first, ascending)
+  /// with their node masks, put in front when the probe asks for them.
+  std::vector<Grid> large_grids;
+  std::vector<std::vector<std::uint8_t>> large_node_mask;
+  /// The probe's windows (top-left corners) and size; empty = no probe.
+  std::vector<std::pair<int, int>> probe_at;
+  int probe_window = 0;
   int threads = 1;
+
+  /// The largest displacement (px) the probe finds, 0 if none.
+  double probe(const core::ImageF& a, const core::ImageF& b, int nt) const;
 
   PivResult run(const core::ImageF& a, const core::ImageF& b, bool parallel) const;
 };
@@ -434,11 +444,11 @@ Analyzer::Analyzer(const PivOptions& options, int width, int height) : impl_(std
             s.mask.excluded[std::size_t(r) * width + c] + integral[std::size_t(r) * W + c + 1] +
             integral[std::size_t(r + 1) * W + c] - integral[std::size_t(r) * W + c];
   }
-  const std::size_t npass = options.windows_px.size();
-  for (std::size_t p = 0; p < npass; ++p) {
-    Grid g = make_grid(options.windows_px[p], options.step_px(p), s.mask);
-    std::vector<std::uint8_t> nm(g.size(), 0);
-    int computed = 0;
+  // A grid with each node's mask state: 0 computed, 1 partly masked, 2 not.
+  auto masked_grid = [&](int window, int step, std::vector<std::uint8_t>& nm, int& computed) {
+    Grid g = make_grid(window, step, s.mask);
+    nm.assign(g.size(), 0);
+    computed = 0;
     for (int i = 0; i < g.ny; ++i)
       for (int j = 0; j < g.nx; ++j) {
         std::uint8_t state = 0;
@@ -458,6 +468,13 @@ Analyzer::Analyzer(const PivOptions& options, int width, int height) : impl_(std
         nm[std::size_t(i) * g.nx + j] = state;
         if (state != 2) ++computed;
       }
+    return g;
+  };
+  const std::size_t npass = options.windows_px.size();
+  for (std::size_t p = 0; p < npass; ++p) {
+    std::vector<std::uint8_t> nm;
+    int computed = 0;
+    Grid g = masked_grid(options.windows_px[p], options.step_px(p), nm, computed);
     if (computed == 0)
       throw InputError("the mask leaves no " + std::to_string(g.window) +
                        " px window to compute: it covers (nearly) the whole image or ROI; check "
@@ -465,6 +482,59 @@ Analyzer::Analyzer(const PivOptions& options, int width, int height) : impl_(std
     s.grids.push_back(g);
     s.node_mask.push_back(std::move(nm));
   }
+  if (options.auto_first_window) {
+    const int w0 = options.windows_px.front(), limit = std::min({roi_w, roi_h, 512});
+    for (int w = 2 * w0; w <= limit; w *= 2) {
+      std::vector<std::uint8_t> nm;
+      int computed = 0;
+      const int step = std::max(1, static_cast<int>(std::lround(w * (1.0 - options.overlap))));
+      Grid g = masked_grid(w, step, nm, computed);
+      if (computed == 0) break;
+      s.large_grids.push_back(g);
+      s.large_node_mask.push_back(std::move(nm));
+    }
+    // The probe: 3 x 3 windows of twice the first window, spread over the
+    // ROI, whose centres are not masked. Circular correlation of 2 w0 px is
+    // unambiguous up to w0 px: the displacements a first pass must hold.
+    s.probe_window = std::min(2 * w0, limit);
+    if (s.probe_window > w0) {
+      const int P = s.probe_window;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          const int c0 = s.mask.roi_x0 + (roi_w - P) * j / 2, r0 = s.mask.roi_y0 + (roi_h - P) * i / 2;
+          const int rc = r0 + P / 2, cc = c0 + P / 2;
+          if (s.mask.any_excluded() && s.mask.excluded[std::size_t(rc) * width + cc]) continue;
+          s.probe_at.emplace_back(c0, r0);
+        }
+    }
+  }
+}
+
+double Analyzer::Impl::probe(const core::ImageF& a, const core::ImageF& b, int nt) const {
+  const int P = probe_window;
+  const int n = static_cast<int>(probe_at.size());
+  std::vector<double> found(static_cast<std::size_t>(n), 0.0);
+#pragma omp parallel num_threads(std::min(nt, std::max(1, n)))
+  {
+    detail::Correlator corr(P);
+#pragma omp for schedule(dynamic, 1)
+    for (int k = 0; k < n; ++k) {
+      const auto [c0, r0] = probe_at[static_cast<std::size_t>(k)];
+      copy_window(a, c0, r0, P, corr.a());
+      copy_window(b, c0, r0, P, corr.b());
+      if (mask.any_excluded()) {
+        neutralise_masked(mask, c0, r0, P, corr.a());
+        neutralise_masked(mask, c0, r0, P, corr.b());
+      }
+      const detail::Peak pk =
+          corr.run(SubPixel::Gauss3, static_cast<float>(opt.validation.min_window_std), false);
+      // Only a clear peak counts: a blank or noisy probe must not grow the
+      // windows (each growth adds a pass).
+      if (pk.ok && pk.peak_ratio >= 1.2f && pk.correlation >= 0.1f)
+        found[static_cast<std::size_t>(k)] = std::hypot(pk.dx, pk.dy);
+    }
+  }
+  return found.empty() ? 0.0 : *std::max_element(found.begin(), found.end());
 }
 
 Analyzer::~Analyzer() = default;
@@ -510,7 +580,28 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
   }
   const core::ImageF& A = pre ? wsp.preA : a_in;
   const core::ImageF& B = pre ? wsp.preB : b_in;
-  const std::size_t nbase = opt.windows_px.size();
+  // The passes' grids: the configured ones, after as many larger windows
+  // as the probe's largest displacement asks for (the one-quarter rule).
+  std::vector<const Grid*> pass_grid;
+  std::vector<const std::vector<std::uint8_t>*> pass_mask;
+  if (!probe_at.empty() && !large_grids.empty()) {
+    sum.probe_displacement_px = probe(A, B, nt);
+    const double need = 4.0 * sum.probe_displacement_px;
+    if (need > opt.windows_px.front()) {
+      std::size_t k = 0;  // large grids to use: up to the first that holds it, or all
+      while (k < large_grids.size() && large_grids[k].window < need) ++k;
+      k = std::min(k + 1, large_grids.size());
+      for (std::size_t q = k; q-- > 0;) {
+        pass_grid.push_back(&large_grids[q]);
+        pass_mask.push_back(&large_node_mask[q]);
+      }
+    }
+  }
+  for (std::size_t q = 0; q < grids.size(); ++q) {
+    pass_grid.push_back(&grids[q]);
+    pass_mask.push_back(&node_mask[q]);
+  }
+  const std::size_t nbase = pass_grid.size();
   const std::size_t npass_max = nbase + static_cast<std::size_t>(opt.final_iterations);
   const bool deform = opt.deform && npass_max > 1;
   const core::ImageF* srcA = &A;
@@ -531,8 +622,8 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
   for (std::size_t p = 0; p < npass_max; ++p) {
     const auto t_pass = clock::now();
     const std::size_t gp = std::min(p, nbase - 1);
-    const Grid& g = grids[gp];
-    const auto& nm = node_mask[gp];
+    const Grid& g = *pass_grid[gp];
+    const auto& nm = *pass_mask[gp];
     const int ws = g.window;
     const std::size_t n = g.size();
     cur.grid = g;

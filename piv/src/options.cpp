@@ -156,6 +156,9 @@ const core::Fields<PivOptions>& piv_fields() {
     f.add("final_smoothing", &O::final_smoothing, "grid spacings",
           "Gaussian smoothing sigma of the final field; 0 = off")
         .range(closed(0.3, 10).or_off(0));
+    f.add("auto_first_window", &O::auto_first_window, "",
+          "Probe the displacement first and put larger windows in front when it exceeds a quarter of the "
+          "first window; false = the configured windows only");
     f.add("uncertainty", &O::uncertainty, "",
           "Per-vector standard uncertainty (px) by correlation statistics (Wieneke 2015); false = none");
     f.add("threads", &O::threads, "", "OpenMP threads; 0 = as many as OpenMP offers").range(closed(0, 1024));

@@ -243,11 +243,17 @@ TEST(PivCli, DefaultsPrintedByConfigAreAcceptedBack) {
 TEST(PivCli, DisplacementsBeyondAQuarterOfTheFirstWindowAreWarnedAbout) {
   test::TempDir t;
   const std::string pair = q(syn("uniform_s5.3_A.png")) + " " + q(syn("uniform_s5.3_B.png"));
-  // 5.3 px > 16 / 4: warned, also with -q
-  auto r = run_cli("piv " + pair + " -o " + q(t / "a.csv") + " --windows 16 -q");
+  // 5.3 px > 16 / 4 with the windows as configured: warned, also with -q
+  auto r = run_cli("piv " + pair + " -o " + q(t / "a.csv") + " --windows 16 -q --set auto_first_window=false");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("quarter of the first 16 px window"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("--windows 32,16"), std::string::npos) << r.err;
+  // By default the probe puts a 32 px pass first, says so, and the rule holds.
+  r = run_cli("piv " + pair + " -o " + q(t / "g.csv") + " --windows 16 -q");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("passes up to 32 px were put before the configured 16 px"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("quarter of the first"), std::string::npos) << r.err;
+  EXPECT_NEAR(core::read_csv(t / "g.csv").column("u", "")[500], 5.3, 0.05);
   // 5.3 px < 32 / 4: silent
   r = run_cli("piv " + pair + " -o " + q(t / "b.csv") + " --windows 32,16 -q");
   EXPECT_EQ(r.exit_code, 0) << r.err;

@@ -138,3 +138,79 @@ TEST(PivExtremes, AZeroDisplacementPairGivesExactlyZero) {
       }
   }
 }
+
+namespace {
+// rms error of the valid vectors two nodes from the border, and their share.
+std::pair<double, double> error_and_valid(const core::VectorField& f,
+                                          const piv::testing::DisplacementField& d) {
+  double e2 = 0;
+  int n = 0, valid = 0, all = 0;
+  for (std::size_t i = 2; i + 2 < f.ny(); ++i)
+    for (std::size_t j = 2; j + 2 < f.nx(); ++j) {
+      const std::size_t k = f.index(i, j);
+      ++all;
+      if (!f.valid[k]) continue;
+      ++valid;
+      double u, v;
+      d(f.x[j], f.y[i], u, v);
+      e2 += std::pow(f.u[k] - u, 2) + std::pow(f.v[k] - v, 2);
+      ++n;
+    }
+  return {std::sqrt(e2 / std::max(n, 1)), double(valid) / std::max(all, 1)};
+}
+}  // namespace
+
+// 27 px with a 32 px first window: beyond half of it, circular correlation
+// aliases the peak to 27 - 32 = -5 px. The probe (64 px windows) sees 27 px
+// and puts 128 and 64 px passes in front, so the shift is recovered.
+TEST(PivExtremes, ADisplacementBeyondHalfTheFirstWindowIsRecoveredByTheAutomaticFirstWindow) {
+  const piv::testing::DisplacementField big = [](double, double, double& u, double& v) {
+    u = 27.3, v = -4.4;
+  };
+  piv::testing::ErfPairOptions eo;
+  core::ImageF A, B;
+  piv::testing::render_erf_pair(big, eo, A, B);
+  PivOptions o;
+  o.windows_px = {32, 16};
+  const auto r = Analyzer(o, kSize, kSize).analyze(A, B);
+  EXPECT_NEAR(r.summary.probe_displacement_px, std::hypot(27.3, 4.4), 0.3);
+  ASSERT_GE(r.summary.passes.size(), 4u);
+  EXPECT_EQ(r.summary.passes[0].window_px, 128);
+  EXPECT_EQ(r.summary.passes[1].window_px, 64);
+  const auto [err, share] = error_and_valid(r.field, big);
+  EXPECT_LT(err, 0.05);
+  EXPECT_GT(share, 0.95);
+  // Without it the configured passes alias: the vectors are wrong.
+  o.auto_first_window = false;
+  const auto bad = Analyzer(o, kSize, kSize).analyze(A, B);
+  EXPECT_EQ(bad.summary.passes[0].window_px, 32);
+  EXPECT_GT(error_and_valid(bad.field, big).first, 5.0);
+}
+
+// A shear of 0.1 moves the image edges by 16 px, half the first window: the
+// probe grows it, and the field is measured everywhere.
+TEST(PivExtremes, AStrongShearGrowsTheFirstWindowAndIsMeasured) {
+  const piv::testing::DisplacementField shear = [](double, double y, double& u, double& v) {
+    u = 0.1 * (y - 160.0), v = 0.0;
+  };
+  piv::testing::ErfPairOptions eo;
+  core::ImageF A, B;
+  piv::testing::render_erf_pair(shear, eo, A, B);
+  PivOptions o;
+  o.windows_px = {32, 16};
+  const auto r = Analyzer(o, kSize, kSize).analyze(A, B);
+  EXPECT_GT(r.summary.passes[0].window_px, 32);
+  const auto [err, share] = error_and_valid(r.field, shear);
+  EXPECT_LT(err, 0.1);
+  EXPECT_GT(share, 0.95);
+}
+
+// A small displacement leaves the configured passes alone.
+TEST(PivExtremes, ASmallDisplacementKeepsTheConfiguredWindows) {
+  piv::testing::ErfPairOptions eo;
+  core::ImageF A, B;
+  piv::testing::render_erf_pair(kShift, eo, A, B);
+  const auto r = run(A, B);
+  EXPECT_EQ(r.summary.passes[0].window_px, 32);
+  EXPECT_NEAR(r.summary.probe_displacement_px, std::hypot(1.3, 0.6), 0.1);
+}

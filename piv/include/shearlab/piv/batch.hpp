@@ -41,9 +41,12 @@ struct BatchSummary {
   int pairs_computed = 0;
   std::size_t vectors = 0, valid = 0, replaced = 0;
   /// First-pass vectors longer than a quarter of the first window (the
-  /// one-quarter rule), summed over the pairs; first_window_px that window.
+  /// one-quarter rule), summed over the pairs; first_window_px the largest
+  /// first window of any pair (auto_first_window may grow it per pair).
   std::size_t beyond_quarter = 0;
   int first_window_px = 0;
+  /// The largest displacement auto_first_window's probe found in any pair (px).
+  double probe_max_displacement_px = 0.0;
   double seconds = 0.0;
   bool resumed = false;
 };

@@ -181,6 +181,16 @@ struct PivOptions {
   /// Gaussian smoothing of the final field, sigma in grid spacings; smoothed
   /// vectors keep their valid flag. 0 = off, else [0.3, 10].
   double final_smoothing = 0.0;
+  /// Before pass 0, a probe correlates 3 x 3 windows of twice the first
+  /// window (circular, so unambiguous up to the first window's size) on the
+  /// undeformed images. If its largest clear displacement (peak ratio >= 1.5,
+  /// correlation >= 0.3) exceeds a quarter of the first window (the
+  /// one-quarter rule, Keane & Adrian 1990), passes with windows of 2, 4, ...
+  /// times the first (up to 512 px and the ROI, same overlap) are put in
+  /// front until one holds 4x that displacement. Without it a displacement
+  /// beyond half the first window aliases into a wrong vector that can pass
+  /// validation. false = the configured windows only.
+  bool auto_first_window = true;
   /// Per-vector standard uncertainty of u and v (px), by correlation
   /// statistics (Wieneke 2015, Meas. Sci. Technol. 26:074002) on the output
   /// pass's deformed windows: the channels "uncertainty_u_px",

@@ -96,6 +96,10 @@ struct PassReport {
 struct PivSummary {
   std::vector<PassReport> passes;
   int vectors = 0, valid = 0, replaced = 0, masked = 0;
+  /// auto_first_window: the largest displacement its probe found (px); the
+  /// passes then start with a larger window where passes.front().window_px
+  /// exceeds the configured first window.
+  double probe_displacement_px = 0.0;
   double seconds = 0.0;
   /// "2790 vectors (17 replaced, 0 masked) in 4 passes, 0.021 s".
   std::string brief() const;

@@ -33,6 +33,7 @@ struct PivArgs {
   int first = 0;
   int last = -1;
   bool quiet = false;
+  bool auto_mask = false;
   // Which flags were given: a given value, NaN or negative, must reach validation.
   CLI::Option *o_overlap = nullptr, *o_threads = nullptr;
 };
@@ -68,6 +69,7 @@ void run(PivArgs a) {
   if (!a.windows.empty()) j["windows_px"] = parse_windows(a.windows);
   if (a.o_overlap->count()) j["overlap"] = a.overlap;
   if (a.o_threads->count()) j["threads"] = a.threads;
+  if (a.auto_mask) j["mask"]["auto_mask"] = true;
   // --calibration-from: another PIV file's calibration (dem render's
   // truth.h5 for its frames); the explicit flags win.
   if (!a.calibration_from.empty()) {
@@ -144,11 +146,12 @@ void run(PivArgs a) {
   // Printed also with -q: it changes what was computed, or is a problem
   // with the result, not progress.
   if (!opt.windows_px.empty() && s.first_window_px > opt.windows_px.front())
-    std::fprintf(stderr,
-                 "shearlab piv: note: displacements up to %.3g px need a first window of at least 4x that (the "
-                 "one-quarter rule), so passes up to %d px were put before the configured %d px "
-                 "(auto_first_window; --windows %d,... sets them yourself)\n",
-                 s.probe_max_displacement_px, s.first_window_px, opt.windows_px.front(), s.first_window_px);
+    std::fprintf(
+        stderr,
+        "shearlab piv: note: displacements up to %.3g px need a first window of at least 4x that (the "
+        "one-quarter rule), so passes up to %d px were put before the configured %d px "
+        "(auto_first_window; --windows %d,... sets them yourself)\n",
+        s.probe_max_displacement_px, s.first_window_px, opt.windows_px.front(), s.first_window_px);
   if (s.beyond_quarter > 0) {
     const int w = s.first_window_px;
     std::fprintf(stderr,
@@ -200,6 +203,9 @@ void register_piv(CLI::App& root) {
   cmd->add_option("--preset", a->preset,
                   "Named settings applied over the defaults, before --config: 'beads' (2 mm beads imaged at "
                   "10-20 px: windows 64,48,32, overlap 0.75, 3 extra iterations, CLAHE)");
+  cmd->add_flag("--auto-mask", a->auto_mask,
+                "Mask each pair's textureless (void, blank wall), saturated regions automatically "
+                "(piv.mask.auto_mask; thresholds: shearlab config --keys piv)");
   cmd->add_option("--png", a->png, "Folder for pictures per pair: quiver over image A, |V|, u and v maps");
   cmd->add_flag("--force", a->force, "Overwrite existing outputs (a sequence file is rebuilt from scratch)");
   a->o_threads = cmd->add_option("--threads", a->threads, "OpenMP threads (0 = all cores; default: all)");

@@ -10,6 +10,7 @@
 //   bench_piv accuracy [JSON] accuracy on every synthetic case (JSON: a patch over the
 //                             OpenPIV-equivalent settings, e.g. '{"final_iterations":2}')
 //   bench_piv table           speed-accuracy table of the main choices
+//   bench_piv void            sand below a void (synth), automatic mask on/off
 //   bench_piv large           displacements beyond the one-quarter rule, auto first window on/off
 //   bench_piv uncertainty [JSON]  coverage of the per-vector uncertainty on synth pairs
 #include <omp.h>
@@ -716,6 +717,91 @@ void large_displacements() {
       "(first: the first pass's window with auto on; rms of |error| over valid interior vectors, px;"
       " best of 3 runs)\n");
 }
+
+// Sand below a black void (synth: a granular surface that moves with the
+// material, 5 frames): the share of valid vectors in the void (windows
+// wholly above the surface), in the sand (windows wholly below it) and the
+// void's replaced vectors, with and without the automatic mask.
+void sand_below_void() {
+  std::printf("\n== Sand below a void (synth, 512 x 384, void 130 px deep, 4 pairs) ==\n");
+  std::printf("%-40s %-5s %11s %11s %12s %9s %8s\n", "images, PIV settings", "auto", "void valid",
+              "sand valid", "void replaced", "sand rms", "ms/pair");
+  struct Case {
+    std::string label;
+    bool beads;
+    double noise, slope;
+  };
+  const std::vector<Case> cases = {{"beads 14 px, noise 2, level; beads preset", true, 2, 0},
+                                   {"beads, noise 6, surface 15 deg; beads preset", true, 6, 15},
+                                   {"particles, noise 2, level; defaults", false, 2, 0},
+                                   {"particles, noise 8, surface 15 deg; defaults", false, 8, 15}};
+  for (const auto& c : cases)
+    for (int on = 0; on <= 1; ++on) {
+      synth::SynthOptions so;
+      so.width_px = 512;
+      so.height_px = 384;
+      so.noise_sigma = c.noise;
+      so.void_depth_px = 130;
+      so.void_slope_deg = c.slope;
+      so.seed = 3;
+      if (c.beads) {
+        so.kind = synth::ImageKind::Beads;
+        so.bead_diameter_px = 14;
+      }
+      synth::FieldSpec fs;  // a shear band with dilation below the surface: the surface rises
+      fs.kind = synth::FieldKind::TanhBand;
+      fs.U_px = 3.0;
+      fs.w_px = 20;
+      fs.y0_px = 260;
+      fs.dilation_px = 0.6;
+      const int frames = 5;
+      const auto seq = synth::make_sequence(so, fs, frames);
+      core::Json j = piv::to_json(piv::PivOptions{});
+      if (c.beads) j.merge_patch(piv::preset_json("beads"));
+      j["mask"]["auto_mask"] = on == 1;
+      const piv::PivOptions o = piv::options_from_json(j);
+      const piv::Analyzer an(o, so.width_px, so.height_px);
+      long vv = 0, vn = 0, sv = 0, sn = 0, vr = 0;
+      double e2 = 0, ms = 0;
+      for (int k = 0; k + 1 < frames; ++k) {
+        const double t0 = now();
+        const auto r = an.analyze(seq.frames[k], seq.frames[k + 1]);
+        ms += (now() - t0) * 1e3;
+        const auto& f = r.field;
+        const auto& rep = f.extra.at("replaced");
+        const double half = (o.windows_px.back() - 1) / 2.0;
+        const auto& surf = seq.scenes[k].surface_y;
+        for (std::size_t i = 0; i < f.ny(); ++i)
+          for (std::size_t jx = 0; jx < f.nx(); ++jx) {
+            const std::size_t n = f.index(i, jx);
+            // Surface over the window's columns: its highest and lowest row.
+            double top = 1e30, bottom = -1e30;
+            for (int cc = int(f.x[jx] - half); cc <= int(f.x[jx] + half); ++cc) {
+              top = std::min(top, surf[std::size_t(cc)]);
+              bottom = std::max(bottom, surf[std::size_t(cc)]);
+            }
+            if (f.y[i] + half < top) {
+              ++vn;
+              vv += f.valid[n];
+              vr += rep[n] > 0;
+            } else if (f.y[i] - half > bottom + 2) {
+              ++sn;
+              sv += f.valid[n];
+              if (f.valid[n]) {
+                const auto d = synth::displacement(fs, f.x[jx], f.y[i]);
+                e2 += std::pow(f.u[n] - d.first, 2) + std::pow(f.v[n] - d.second, 2);
+              }
+            }
+          }
+      }
+      std::printf("%-40s %-5s %10.1f%% %10.1f%% %12ld %9.4f %8.1f\n", c.label.c_str(), on ? "on" : "off",
+                  100.0 * vv / std::max(1L, vn), 100.0 * sv / std::max(1L, sn), vr,
+                  std::sqrt(e2 / std::max(1L, sv)), ms / (frames - 1));
+    }
+  std::printf(
+      "(void: windows wholly above the surface; sand: wholly below it; sand rms: valid vectors' |error|, "
+      "px)\n");
+}
 #endif
 
 }  // namespace
@@ -727,6 +813,7 @@ int main(int argc, char** argv) {
 #ifdef SHEARLAB_HAVE_SYNTH
     if (mode == "beads" || mode == "all") beads(argc > 2 ? core::Json::parse(argv[2]) : core::Json::object());
     if (mode == "large" || mode == "all") large_displacements();
+    if (mode == "void" || mode == "all") sand_below_void();
     if (mode == "uncertainty" || mode == "all")
       uncertainty(argc > 2 ? core::Json::parse(argv[2]) : core::Json::object());
 #endif

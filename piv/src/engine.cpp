@@ -390,6 +390,50 @@ void neutralise_masked(const Mask& m, int c0, int r0, int ws, float* win) {
       if (m.excluded[std::size_t(r0 + i) * m.width + c0 + j]) win[i * ws + j] = mean;
 }
 
+/// Integral image of the excluded pixels ((w+1) x (h+1)); empty if none.
+std::vector<int> mask_integral(const Mask& m) {
+  std::vector<int> integral;
+  if (!m.any_excluded()) return integral;
+  const int W = m.width + 1;
+  integral.assign(std::size_t(W) * (m.height + 1), 0);
+  for (int r = 0; r < m.height; ++r)
+    for (int c = 0; c < m.width; ++c)
+      integral[std::size_t(r + 1) * W + c + 1] =
+          m.excluded[std::size_t(r) * m.width + c] + integral[std::size_t(r) * W + c + 1] +
+          integral[std::size_t(r + 1) * W + c] - integral[std::size_t(r) * W + c];
+  return integral;
+}
+
+/// Each node's mask state on grid g: 0 computed, 1 partly masked (computed),
+/// 2 masked (its centre pixel, or more than max_fraction of its window).
+/// computed: the nodes not masked.
+std::vector<std::uint8_t> node_states(const Grid& g, const Mask& m, const std::vector<int>& integral,
+                                      double max_fraction, int& computed) {
+  std::vector<std::uint8_t> nm(g.size(), 0);
+  computed = 0;
+  const int W = m.width + 1;
+  for (int i = 0; i < g.ny; ++i)
+    for (int j = 0; j < g.nx; ++j) {
+      std::uint8_t state = 0;
+      if (!integral.empty()) {
+        const int c0 = g.x0 + j * g.step, r0 = g.y0 + i * g.step, c1 = c0 + g.window, r1 = r0 + g.window;
+        const int cnt = integral[std::size_t(r1) * W + c1] - integral[std::size_t(r0) * W + c1] -
+                        integral[std::size_t(r1) * W + c0] + integral[std::size_t(r0) * W + c0];
+        const double frac = double(cnt) / (double(g.window) * g.window);
+        // Centre pixel: the one at or right/below of the geometric centre.
+        const int rc = r0 + g.window / 2, cc = c0 + g.window / 2;
+        const bool centre_masked = m.excluded[std::size_t(rc) * m.width + cc] != 0;
+        if (centre_masked || frac > max_fraction)
+          state = 2;
+        else if (cnt > 0)
+          state = 1;
+      }
+      nm[std::size_t(i) * g.nx + j] = state;
+      if (state != 2) ++computed;
+    }
+  return nm;
+}
+
 }  // namespace
 
 struct Analyzer::Impl {
@@ -408,8 +452,8 @@ struct Analyzer::Impl {
   int probe_window = 0;
   int threads = 1;
 
-  /// The largest displacement (px) the probe finds, 0 if none.
-  double probe(const core::ImageF& a, const core::ImageF& b, int nt) const;
+  /// The largest displacement (px) the probe finds, 0 if none; m: the mask.
+  double probe(const core::ImageF& a, const core::ImageF& b, const Mask& m, int nt) const;
 
   PivResult run(const core::ImageF& a, const core::ImageF& b, bool parallel) const;
 };
@@ -434,40 +478,10 @@ Analyzer::Analyzer(const PivOptions& options, int width, int height) : impl_(std
     }
   }
   // Integral image of the mask: masked fraction of any window in O(1).
-  std::vector<int> integral;
-  const int W = width + 1;
-  if (s.mask.any_excluded()) {
-    integral.assign(std::size_t(W) * (height + 1), 0);
-    for (int r = 0; r < height; ++r)
-      for (int c = 0; c < width; ++c)
-        integral[std::size_t(r + 1) * W + c + 1] =
-            s.mask.excluded[std::size_t(r) * width + c] + integral[std::size_t(r) * W + c + 1] +
-            integral[std::size_t(r + 1) * W + c] - integral[std::size_t(r) * W + c];
-  }
-  // A grid with each node's mask state: 0 computed, 1 partly masked, 2 not.
+  const std::vector<int> integral = mask_integral(s.mask);
   auto masked_grid = [&](int window, int step, std::vector<std::uint8_t>& nm, int& computed) {
     Grid g = make_grid(window, step, s.mask);
-    nm.assign(g.size(), 0);
-    computed = 0;
-    for (int i = 0; i < g.ny; ++i)
-      for (int j = 0; j < g.nx; ++j) {
-        std::uint8_t state = 0;
-        if (!integral.empty()) {
-          const int c0 = g.x0 + j * g.step, r0 = g.y0 + i * g.step, c1 = c0 + g.window, r1 = r0 + g.window;
-          const int cnt = integral[std::size_t(r1) * W + c1] - integral[std::size_t(r0) * W + c1] -
-                          integral[std::size_t(r1) * W + c0] + integral[std::size_t(r0) * W + c0];
-          const double frac = double(cnt) / (double(g.window) * g.window);
-          // Centre pixel: the one at or right/below of the geometric centre.
-          const int rc = r0 + g.window / 2, cc = c0 + g.window / 2;
-          const bool centre_masked = s.mask.excluded[std::size_t(rc) * width + cc] != 0;
-          if (centre_masked || frac > options.mask.max_masked_fraction)
-            state = 2;
-          else if (cnt > 0)
-            state = 1;
-        }
-        nm[std::size_t(i) * g.nx + j] = state;
-        if (state != 2) ++computed;
-      }
+    nm = node_states(g, s.mask, integral, options.mask.max_masked_fraction, computed);
     return g;
   };
   const std::size_t npass = options.windows_px.size();
@@ -510,7 +524,7 @@ Analyzer::Analyzer(const PivOptions& options, int width, int height) : impl_(std
   }
 }
 
-double Analyzer::Impl::probe(const core::ImageF& a, const core::ImageF& b, int nt) const {
+double Analyzer::Impl::probe(const core::ImageF& a, const core::ImageF& b, const Mask& m, int nt) const {
   const int P = probe_window;
   const int n = static_cast<int>(probe_at.size());
   std::vector<double> found(static_cast<std::size_t>(n), 0.0);
@@ -522,9 +536,11 @@ double Analyzer::Impl::probe(const core::ImageF& a, const core::ImageF& b, int n
       const auto [c0, r0] = probe_at[static_cast<std::size_t>(k)];
       copy_window(a, c0, r0, P, corr.a());
       copy_window(b, c0, r0, P, corr.b());
-      if (mask.any_excluded()) {
-        neutralise_masked(mask, c0, r0, P, corr.a());
-        neutralise_masked(mask, c0, r0, P, corr.b());
+      if (m.any_excluded()) {
+        const int rc = r0 + P / 2, cc = c0 + P / 2;
+        if (m.excluded[std::size_t(rc) * m.width + cc]) continue;
+        neutralise_masked(m, c0, r0, P, corr.a());
+        neutralise_masked(m, c0, r0, P, corr.b());
       }
       const detail::Peak pk =
           corr.run(SubPixel::Gauss3, static_cast<float>(opt.validation.min_window_std), false);
@@ -584,8 +600,16 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
   // as the probe's largest displacement asks for (the one-quarter rule).
   std::vector<const Grid*> pass_grid;
   std::vector<const std::vector<std::uint8_t>*> pass_mask;
+  // The automatic mask is this pair's: made from the images as read (before
+  // any preprocessing, which would lift a void's noise into texture).
+  Mask run_mask;
+  if (opt.mask.auto_mask) {
+    run_mask = mask;
+    sum.auto_masked_px = add_auto_mask(opt.mask, a_in, b_in, run_mask);
+  }
+  const Mask& mk = opt.mask.auto_mask ? run_mask : mask;
   if (!probe_at.empty() && !large_grids.empty()) {
-    sum.probe_displacement_px = probe(A, B, nt);
+    sum.probe_displacement_px = probe(A, B, mk, nt);
     const double need = 4.0 * sum.probe_displacement_px;
     if (need > opt.windows_px.front()) {
       std::size_t k = 0;  // large grids to use: up to the first that holds it, or all
@@ -600,6 +624,16 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
   for (std::size_t q = 0; q < grids.size(); ++q) {
     pass_grid.push_back(&grids[q]);
     pass_mask.push_back(&node_mask[q]);
+  }
+  std::vector<std::vector<std::uint8_t>> run_states;
+  if (opt.mask.auto_mask) {
+    const std::vector<int> integral = mask_integral(run_mask);
+    run_states.resize(pass_grid.size());
+    for (std::size_t q = 0; q < pass_grid.size(); ++q) {
+      int computed = 0;
+      run_states[q] = node_states(*pass_grid[q], run_mask, integral, opt.mask.max_masked_fraction, computed);
+      pass_mask[q] = &run_states[q];
+    }
   }
   const std::size_t nbase = pass_grid.size();
   const std::size_t npass_max = nbase + static_cast<std::size_t>(opt.final_iterations);
@@ -709,8 +743,8 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
       copy_window(*wa, c0 + sa_x, r0 + sa_y, ws, corr.a());
       copy_window(*wb, c0 + sb_x, r0 + sb_y, ws, corr.b());
       if (nm[k] == 1) {
-        neutralise_masked(mask, c0, r0, ws, corr.a());
-        neutralise_masked(mask, c0, r0, ws, corr.b());
+        neutralise_masked(mk, c0, r0, ws, corr.a());
+        neutralise_masked(mk, c0, r0, ws, corr.b());
       }
     };
 #pragma omp parallel num_threads(nt) reduction(+ : res2, nres)

@@ -1,4 +1,6 @@
 // Static mask and region of interest.
+#include <algorithm>
+#include <cmath>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -57,6 +59,84 @@ Mask build_mask(const MaskOptions& o, int width, int height) {
     std::copy(p, p + width, &m.excluded[static_cast<std::size_t>(r) * width]);
   }
   return m;
+}
+
+double noise_sigma(const core::ImageF& image) {
+  if (image.width < 3 || image.height < 3) return 0.0;
+  // N = [1 -2 1; -2 4 -2; 1 -2 1] removes every local plane and quadratic;
+  // on white noise of sigma its response has std 6 sigma, and the median of
+  // a Gaussian's magnitude is 0.6745 of its std. Every 2nd pixel suffices.
+  const int w = image.width;
+  std::vector<float> r;
+  r.reserve(std::size_t(image.width) * image.height / 4 + 1);
+  for (int i = 1; i + 1 < image.height; i += 2) {
+    const float* a = image.data.data() + std::size_t(i - 1) * w;
+    const float* b = a + w;
+    const float* c = b + w;
+    for (int j = 1; j + 1 < w; j += 2) {
+      const float v = a[j - 1] - 2 * a[j] + a[j + 1] - 2 * (b[j - 1] - 2 * b[j] + b[j + 1]) + c[j - 1] -
+                      2 * c[j] + c[j + 1];
+      r.push_back(std::abs(v));
+    }
+  }
+  std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+  return r[r.size() / 2] / (6.0 * 0.6745);
+}
+
+std::size_t add_auto_mask(const MaskOptions& o, const core::ImageF& a, const core::ImageF& b, Mask& m) {
+  const int w = m.width, h = m.height;
+  if (m.excluded.empty()) m.excluded.assign(std::size_t(w) * h, 0);
+  float top = 0.0f;
+  for (const core::ImageF* im : {&a, &b})
+    for (float v : im->data) top = std::max(top, v);
+  // Thresholds are on the 8-bit scale; a pair with values above 255 is on
+  // the 16-bit one.
+  const double scale = top > 255.0f ? 257.0 : 1.0;
+  const cv::Size box(o.auto_box_px, o.auto_box_px);
+  const bool mean_range =
+      o.auto_mean_range.size() == 2 && (o.auto_mean_range[0] > 0.0 || o.auto_mean_range[1] < 255.0);
+  const double lo = mean_range ? o.auto_mean_range[0] * scale : 0.0,
+               hi = mean_range ? o.auto_mean_range[1] * scale : 0.0;
+  cv::Mat out = cv::Mat::zeros(h, w, CV_8U);
+  for (const core::ImageF* im : {&a, &b}) {
+    const cv::Mat img(h, w, CV_32F, const_cast<float*>(im->data.data()));
+    double min_std = o.auto_min_std * scale;
+    if (o.auto_noise_factor > 0.0) min_std = std::max(min_std, o.auto_noise_factor * noise_sigma(*im));
+    cv::Mat mean, sq, sat;
+    cv::boxFilter(img, mean, CV_32F, box, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
+    cv::boxFilter(img.mul(img), sq, CV_32F, box, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
+    const bool saturation = o.auto_saturated_fraction < 1.0;
+    if (saturation) {
+      cv::Mat at_top;
+      cv::compare(img, top, at_top, cv::CMP_GE);
+      at_top.convertTo(at_top, CV_32F, 1.0 / 255.0);
+      cv::boxFilter(at_top, sat, CV_32F, box, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
+    }
+    const float t2 = static_cast<float>(min_std * min_std);
+    for (int r = m.roi_y0; r < m.roi_y1; ++r) {
+      const float* mr = mean.ptr<float>(r);
+      const float* qr = sq.ptr<float>(r);
+      const float* sr = saturation ? sat.ptr<float>(r) : nullptr;
+      std::uint8_t* orow = out.ptr<std::uint8_t>(r);
+      for (int c = m.roi_x0; c < m.roi_x1; ++c) {
+        const float var = qr[c] - mr[c] * mr[c];
+        bool ex = var < t2;
+        if (sr && sr[c] > o.auto_saturated_fraction) ex = true;
+        if (mean_range && (mr[c] < lo || mr[c] > hi)) ex = true;
+        if (ex) orow[c] = 1;
+      }
+    }
+  }
+  std::size_t count = 0;
+  for (int r = 0; r < h; ++r) {
+    const std::uint8_t* orow = out.ptr<std::uint8_t>(r);
+    std::uint8_t* e = &m.excluded[std::size_t(r) * w];
+    for (int c = 0; c < w; ++c) {
+      e[c] = e[c] || orow[c];
+      count += e[c];
+    }
+  }
+  return count;
 }
 
 Grid make_grid(int window, int step, const Mask& mask) {

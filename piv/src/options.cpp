@@ -91,7 +91,29 @@ const core::Fields<MaskOptions>& mask_fields() {
     f.add("max_masked_fraction", &M::max_masked_fraction, "",
           "Largest masked fraction of a window that is still computed")
         .range(closed(0, 1));
+    f.add("auto_mask", &M::auto_mask, "",
+          "Automatic mask per pair: textureless (void, blank wall), saturated or out-of-range regions");
+    f.add("auto_box_px", &M::auto_box_px, "px", "Box side of the automatic mask's local statistics (odd)")
+        .range(closed(3, 255));
+    f.add("auto_min_std", &M::auto_min_std, "grey levels (8-bit scale)",
+          "Automatic mask: textureless below this local std")
+        .range(closed(0, 1e4));
+    f.add("auto_noise_factor", &M::auto_noise_factor, "",
+          "Automatic mask: textureless below this many times the image noise sigma; 0 = off")
+        .range(closed(0, 100));
+    f.add("auto_saturated_fraction", &M::auto_saturated_fraction, "",
+          "Automatic mask: saturated where more than this fraction of the box is at the top grey level; 1 = "
+          "off")
+        .range(open_closed(0, 1));
+    f.add("auto_mean_range", &M::auto_mean_range, "grey levels (8-bit scale)",
+          "Automatic mask: local means outside [lo, hi] are excluded; [0, 255] = off")
+        .sizes({2}, "be [lo, hi] (grey levels of the 8-bit scale)")
+        .range(closed(0, 1e4));
     f.cross_check([](const M& m, const std::string& path, core::Violations& v) {
+      v.check(m.auto_box_px % 2 == 1, path + ".auto_box_px", std::to_string(m.auto_box_px), "an odd number");
+      if (m.auto_mean_range.size() == 2)
+        v.check(m.auto_mean_range[0] < m.auto_mean_range[1], path + ".auto_mean_range", "[lo, hi]",
+                "lo < hi");
       if (m.roi_px.size() == 4)
         v.check(m.roi_px[2] > m.roi_px[0] && m.roi_px[3] > m.roi_px[1], path + ".roi_px", list_text(m.roi_px),
                 "[x0, y0, x1, y1] with 0 <= x0 < x1 and 0 <= y0 < y1");

@@ -63,6 +63,13 @@ const core::Fields<SynthOptions>& synth_options_fields() {
     f.add("supersampling", &O::supersampling, "", "Sub-samples per pixel and axis for beads")
         .range(closed(1, 16));
     f.add("background", &O::background, "grey levels", "Background grey level").range(closed(0, 255));
+    f.add("void_depth_px", &O::void_depth_px, "px",
+          "Depth of a void above a granular surface that moves with the material; 0 = none")
+        .range(closed(0, 16384));
+    f.add("void_slope_deg", &O::void_slope_deg, "deg",
+          "Slope of the void's surface line (+ = deeper to the right)")
+        .range(closed(-60, 60));
+    f.add("void_level", &O::void_level, "grey levels", "Grey level of the void").range(closed(0, 255));
     f.add("noise_sigma", &O::noise_sigma, "grey levels", "Std of additive Gaussian noise")
         .range(closed(0, 100));
     f.add("bit_depth", &O::bit_depth, "bits", "Bits per pixel of the written files").one_of({8, 16});

@@ -138,6 +138,18 @@ core::ImageF render_frame(const SynthOptions& o, const Scene& scene, int frame_i
     add_particles(o, scene, img, scale);
   else
     draw_beads(o, scene, img, scale);
+  if (!scene.surface_y.empty()) {
+    // Above the surface: the void; the row the line cuts is blended by the
+    // share of the pixel (rows span [r - 0.5, r + 0.5]) it covers.
+    const float level = static_cast<float>(o.void_level * scale);
+    for (int c = 0; c < o.width_px; ++c) {
+      const double ys = scene.surface_y[std::size_t(c)];
+      for (int r = 0; r < o.height_px && r - 0.5 < ys; ++r) {
+        const float f = static_cast<float>(std::clamp(ys - (r - 0.5), 0.0, 1.0));
+        img.at(r, c) = (1.0f - f) * img.at(r, c) + f * level;
+      }
+    }
+  }
   const double top = o.full_scale();
   const bool noisy = o.noise_sigma > 0.0;
   detail::Rng rng(o.seed, detail::kNoiseBase + static_cast<std::uint64_t>(std::max(0, frame_index)));

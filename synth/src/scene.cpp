@@ -227,6 +227,12 @@ Scene make_initial_scene(const SynthOptions& options, const FieldSpec& field, in
   else
     place_beads(options, d, s, rng, &local);
   s.margin_px = margin;
+  if (options.void_depth_px > 0.0) {
+    const double slope = std::tan(options.void_slope_deg * M_PI / 180.0), xc = (options.width_px - 1) / 2.0;
+    s.surface_y.resize(static_cast<std::size_t>(options.width_px));
+    for (int c = 0; c < options.width_px; ++c)
+      s.surface_y[std::size_t(c)] = options.void_depth_px + slope * (c - xc);
+  }
   local.n_objects = s.size();
   local.margin_px = margin;
   if (summary) *summary = local;
@@ -241,6 +247,10 @@ void advance_scene(const SynthOptions& options, const FieldSpec& field, Scene& s
     scene.x[i] += u;
     scene.y[i] += v;
   }
+  // The free surface moves with the material below it (vertically; its
+  // sideways motion along a near-level line changes nothing visible).
+  for (std::size_t c = 0; c < scene.surface_y.size(); ++c)
+    scene.surface_y[c] += displacement(field, static_cast<double>(c), scene.surface_y[c]).second;
   std::fill(scene.born.begin(), scene.born.end(), 0);
   if (options.kind != ImageKind::Particles || options.out_of_plane_loss <= 0.0) return;
   // Out-of-plane loss: a particle leaves the light sheet and a new one enters

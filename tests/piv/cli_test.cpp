@@ -48,7 +48,8 @@ TEST(PivCli, PairToCsvHasTheDocumentedHeaderAndGrid) {
   auto r = run_cli("piv " + pair_args() + " -o " + q(t / "f.csv") + kFast);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string text = test::slurp(t / "f.csv");
-  EXPECT_EQ(text.substr(0, text.find('\n')), "x,y,u,v,valid,peak_ratio,correlation,replaced,uncertainty_u_px,uncertainty_v_px,uncertainty_px");
+  EXPECT_EQ(text.substr(0, text.find('\n')),
+            "x,y,u,v,valid,peak_ratio,correlation,replaced,uncertainty_u_px,uncertainty_v_px,uncertainty_px");
   const auto tab = core::read_csv(t / "f.csv");
   EXPECT_EQ(tab.rows(), 63u * 63u);               // (512 - 16) / 8 + 1 = 63 nodes per axis
   EXPECT_DOUBLE_EQ(tab.column("x", "")[0], 7.5);  // (16 - 1) / 2
@@ -244,18 +245,53 @@ TEST(PivCli, DisplacementsBeyondAQuarterOfTheFirstWindowAreWarnedAbout) {
   test::TempDir t;
   const std::string pair = q(syn("uniform_s5.3_A.png")) + " " + q(syn("uniform_s5.3_B.png"));
   // 5.3 px > 16 / 4 with the windows as configured: warned, also with -q
-  auto r = run_cli("piv " + pair + " -o " + q(t / "a.csv") + " --windows 16 -q --set auto_first_window=false");
+  auto r =
+      run_cli("piv " + pair + " -o " + q(t / "a.csv") + " --windows 16 -q --set auto_first_window=false");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("quarter of the first 16 px window"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("--windows 32,16"), std::string::npos) << r.err;
   // By default the probe puts a 32 px pass first, says so, and the rule holds.
   r = run_cli("piv " + pair + " -o " + q(t / "g.csv") + " --windows 16 -q");
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.err.find("passes up to 32 px were put before the configured 16 px"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("passes up to 32 px were put before the configured 16 px"), std::string::npos)
+      << r.err;
   EXPECT_EQ(r.err.find("quarter of the first"), std::string::npos) << r.err;
   EXPECT_NEAR(core::read_csv(t / "g.csv").column("u", "")[500], 5.3, 0.05);
   // 5.3 px < 32 / 4: silent
   r = run_cli("piv " + pair + " -o " + q(t / "b.csv") + " --windows 32,16 -q");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err.find("quarter"), std::string::npos) << r.err;
+}
+
+// --auto-mask through the CLI: synth writes sand below a void whose surface
+// rises; with the flag the void gets no valid vector and the sand keeps 90 %.
+TEST(PivCli, AutoMaskFlagLeavesTheVoidWithoutVectors) {
+  test::TempDir t;
+  auto r = run_cli(
+      "synth -q -n 2 --width 256 --height 256 --field uniform --set synth.field.v0_px=-0.4 "
+      "--set synth.field.u0_px=0.3 --set synth.image.void_depth_px=96 "
+      "--set synth.image.noise_sigma=3 -o " +
+      q(t / "void"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string pair = q(t / "void/frame_000.png") + " " + q(t / "void/frame_001.png");
+  auto void_valid = [&](const std::string& csv) {
+    const auto tab = core::read_csv(csv);
+    const auto y = tab.column("y", ""), valid = tab.column("valid", "");
+    int n = 0;
+    for (std::size_t k = 0; k < y.size(); ++k)
+      n += y[k] + 7.5 < 95 && valid[k] != 0;  // window above the surface
+    return n;
+  };
+  r = run_cli("piv " + pair + " -o " + q(t / "on.csv") + " --auto-mask -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(void_valid(t / "on.csv"), 0);
+  const auto tab = core::read_csv(t / "on.csv");
+  const auto y = tab.column("y", ""), valid = tab.column("valid", "");
+  int sand = 0, sand_valid = 0;
+  for (std::size_t k = 0; k < y.size(); ++k)
+    if (y[k] - 7.5 > 100) {
+      ++sand;
+      sand_valid += valid[k] != 0;
+    }
+  EXPECT_GE(sand_valid, 0.9 * sand);
 }

@@ -226,7 +226,8 @@ TEST_F(PivExport, FolderOutputWritesOneCsvPerPairAndResumesOnlyTheSameConfigurat
     ASSERT_TRUE(test::exists(out + name)) << name;
   EXPECT_TRUE(test::exists(out + "shearlab_piv.json"));
   const std::string text = test::slurp(out + "frame_001__frame_002.csv");
-  EXPECT_EQ(text.substr(0, text.find('\n')), "x,y,u,v,valid,peak_ratio,correlation,replaced,uncertainty_u_px,uncertainty_v_px,uncertainty_px");
+  EXPECT_EQ(text.substr(0, text.find('\n')),
+            "x,y,u,v,valid,peak_ratio,correlation,replaced,uncertainty_u_px,uncertainty_v_px,uncertainty_px");
   EXPECT_NEAR(core::read_csv(out + "frame_001__frame_002.csv").column("u", "")[40], 0.4, 0.05);
   // Same configuration: only the missing pair is computed.
   fs::remove(out + "frame_001__frame_002.csv");

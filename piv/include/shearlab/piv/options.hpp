@@ -123,6 +123,33 @@ struct MaskOptions {
   std::vector<std::vector<std::array<double, 2>>> polygons;
   /// Largest masked fraction of a window that is still computed, [0, 1].
   double max_masked_fraction = 0.5;
+  /// Automatic mask, made for every pair from its two images and added to
+  /// the static one above, so it follows a moving surface. A pixel is
+  /// excluded where, over the auto_box_px box around it, in A or in B:
+  ///  - the grey-level std is below auto_min_std, or below auto_noise_factor
+  ///    times the image's noise (a void, a blank wall: no texture to match);
+  ///  - more than auto_saturated_fraction of the box is at the pair's top
+  ///    grey level (saturated glare);
+  ///  - the mean lies outside auto_mean_range.
+  /// Its windows then get no vector (masked), never a replaced one.
+  /// docs/piv.md, "Automatic mask".
+  bool auto_mask = false;
+  /// Side of the box (px, odd, [3, 255]) of the local statistics; about a
+  /// particle or bead image or two.
+  int auto_box_px = 15;
+  /// Textureless below this local std: grey levels of the 8-bit scale (x 257
+  /// for a pair whose values exceed 255), [0, 1e4].
+  double auto_min_std = 4.0;
+  /// Textureless below this many times the noise sigma of the image
+  /// (Immerkaer 1996, from the median of the Laplacian-difference response:
+  /// robust to texture), [0, 100]; 0 = off.
+  double auto_noise_factor = 2.0;
+  /// Saturated where more than this fraction of the box is at the pair's
+  /// highest grey level, (0, 1]; 1 = off.
+  double auto_saturated_fraction = 0.5;
+  /// Local means outside [lo, hi] (grey levels of the 8-bit scale, as
+  /// auto_min_std) are excluded; [0, 255] = off.
+  std::vector<double> auto_mean_range = {0.0, 255.0};
 };
 
 struct PivOptions {

@@ -66,6 +66,17 @@ struct Mask {
 /// image or a polygon has fewer than 3 vertices.
 Mask build_mask(const MaskOptions& options, int width, int height);
 
+/// Adds the automatic mask of the pair a, b (MaskOptions::auto_mask and its
+/// thresholds) to m inside its ROI, allocating m.excluded if it is empty;
+/// returns the number of pixels it excluded (including those already
+/// excluded).
+std::size_t add_auto_mask(const MaskOptions& options, const core::ImageF& a, const core::ImageF& b, Mask& m);
+
+/// Noise sigma of an image (grey levels of its scale) by Immerkaer's
+/// Laplacian-difference operator (CVIU 64:300, 1996), with the median of the
+/// absolute response instead of its mean so that texture does not count.
+double noise_sigma(const core::ImageF& image);
+
 /// The regular grid of one pass: window top-left corners at x0 + k*step.
 struct Grid {
   int window = 0, step = 0;
@@ -100,6 +111,8 @@ struct PivSummary {
   /// passes then start with a larger window where passes.front().window_px
   /// exceeds the configured first window.
   double probe_displacement_px = 0.0;
+  /// mask.auto_mask: pixels this pair's mask excludes (static and automatic).
+  std::size_t auto_masked_px = 0;
   double seconds = 0.0;
   /// "2790 vectors (17 replaced, 0 masked) in 4 passes, 0.021 s".
   std::string brief() const;

@@ -191,6 +191,17 @@ struct SynthOptions {
   /// Background grey level (between particles, in the gaps between beads).
   /// [0, 255].
   double background = 0.0;
+  /// A void above a granular surface (a sand box's free surface): rows above
+  /// the surface line y = void_depth_px + tan(void_slope_deg) (x - xc) (xc
+  /// the image's centre column) hold void_level grey and noise only. The
+  /// surface moves with the material: each frame every column's surface
+  /// point moves by the field's vertical displacement there. Pixels cut by
+  /// the line are blended by the covered fraction. px, [0, height]; 0 = none.
+  double void_depth_px = 0.0;
+  /// Slope of the surface line (deg, + = deeper to the right), [-60, 60].
+  double void_slope_deg = 0.0;
+  /// Grey level of the void (8-bit scale), [0, 255].
+  double void_level = 0.0;
   /// Standard deviation of additive Gaussian noise (grey levels, 8-bit
   /// scale), [0, 100]; independent for each frame.
   double noise_sigma = 0.0;
@@ -223,6 +234,8 @@ struct Scene {
   /// Objects live in the image plus this margin (px); set by
   /// make_initial_scene, used to re-place particles lost out of plane.
   double margin_px = 0.0;
+  /// void_depth_px > 0: the surface's row (px) in every column; empty = no void.
+  std::vector<double> surface_y;
   std::size_t size() const { return x.size(); }
 };
 

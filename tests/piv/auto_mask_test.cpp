@@ -1,0 +1,130 @@
+// The automatic mask (mask.auto_mask): on sand below a black void whose
+// surface moves (synth's void_depth_px), the void gets no valid and no
+// replaced vector, the textured sand stays >= 90 % valid; saturated glare and
+// out-of-range means are excluded; the noise estimate is right
+// (docs/piv.md, "Automatic mask").
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "shearlab/piv/piv.hpp"
+#include "shearlab/synth/synth.hpp"
+
+using namespace shearlab;
+using namespace shearlab::piv;
+
+namespace {
+
+struct VoidScore {
+  long void_nodes = 0, void_valid = 0, void_replaced = 0, sand_nodes = 0, sand_valid = 0;
+};
+
+VoidScore score_void(bool beads, double noise, bool auto_mask) {
+  synth::SynthOptions so;
+  so.width_px = 384;
+  so.height_px = 320;
+  so.noise_sigma = noise;
+  so.void_depth_px = 110;
+  so.void_slope_deg = 10;
+  so.seed = 9;
+  if (beads) {
+    so.kind = synth::ImageKind::Beads;
+    so.bead_diameter_px = 14;
+  }
+  synth::FieldSpec fs;
+  fs.kind = synth::FieldKind::TanhBand;
+  fs.U_px = 2.0;
+  fs.w_px = 20;
+  fs.y0_px = 220;
+  fs.dilation_px = 0.8;  // the surface rises 0.8 px a frame
+  const auto seq = synth::make_sequence(so, fs, 3);
+  core::Json j = to_json(PivOptions{});
+  if (beads) j.merge_patch(preset_json("beads"));
+  j["mask"]["auto_mask"] = auto_mask;
+  const PivOptions o = options_from_json(j);
+  const Analyzer an(o, so.width_px, so.height_px);
+  VoidScore s;
+  for (int k = 0; k < 2; ++k) {
+    const auto r = an.analyze(seq.frames[k], seq.frames[k + 1]);
+    const auto& f = r.field;
+    const auto& rep = f.extra.at("replaced");
+    const double half = (o.windows_px.back() - 1) / 2.0;
+    const auto& surf = seq.scenes[k + 1].surface_y;  // the higher of the pair's two surfaces
+    for (std::size_t i = 0; i < f.ny(); ++i)
+      for (std::size_t jx = 0; jx < f.nx(); ++jx) {
+        double top = 1e30, bottom = -1e30;
+        for (int c = int(f.x[jx] - half); c <= int(f.x[jx] + half); ++c) {
+          top = std::min(top, surf[std::size_t(c)]);
+          bottom = std::max(bottom, surf[std::size_t(c)]);
+        }
+        const std::size_t n = f.index(i, jx);
+        if (f.y[i] + half < top) {
+          ++s.void_nodes;
+          s.void_valid += f.valid[n];
+          s.void_replaced += rep[n] > 0;
+        } else if (f.y[i] - half > bottom + 2) {
+          ++s.sand_nodes;
+          s.sand_valid += f.valid[n];
+        }
+      }
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(PivAutoMask, SandBelowAMovingVoidSurfaceGetsNoVoidVectorsAndKeepsTheSand) {
+  for (bool beads : {true, false})
+    for (double noise : {2.0, 8.0}) {
+      SCOPED_TRACE(std::string(beads ? "beads" : "particles") + ", noise " + std::to_string(noise));
+      const VoidScore s = score_void(beads, noise, true);
+      ASSERT_GT(s.void_nodes, 50);
+      ASSERT_GT(s.sand_nodes, 200);
+      EXPECT_EQ(s.void_valid, 0);
+      EXPECT_EQ(s.void_replaced, 0);
+      EXPECT_GE(double(s.sand_valid) / s.sand_nodes, 0.9);
+    }
+}
+
+TEST(PivAutoMask, NoiseSigmaIsEstimatedOnTexturedImages) {
+  synth::SynthOptions so;
+  so.width_px = so.height_px = 256;
+  so.quantize = false;
+  for (double noise : {2.0, 6.0}) {
+    so.noise_sigma = noise;
+    synth::FieldSpec fs;
+    const auto seq = synth::make_sequence(so, fs, 1);
+    EXPECT_NEAR(noise_sigma(seq.frames[0]), noise, 0.25 * noise);
+  }
+}
+
+TEST(PivAutoMask, SaturatedGlareAndOutOfRangeMeansAreExcluded) {
+  synth::SynthOptions so;
+  so.width_px = so.height_px = 128;
+  so.noise_sigma = 2;
+  synth::FieldSpec fs;
+  auto img = synth::make_sequence(so, fs, 1).frames[0];
+  // Glare: a saturated disc of radius 20 px; a grey plateau with its own
+  // texture at mean ~ 180 in the top-left corner.
+  std::mt19937 rng(1);
+  std::normal_distribution<float> n(0.f, 10.f);
+  for (int r = 0; r < 128; ++r)
+    for (int c = 0; c < 128; ++c) {
+      if (std::hypot(r - 90, c - 90) < 20) img.at(r, c) = 255;
+      if (r < 30 && c < 30) img.at(r, c) = 180 + n(rng);
+    }
+  MaskOptions mo;
+  Mask m;
+  m.width = m.height = m.roi_x1 = m.roi_y1 = 128;
+  add_auto_mask(mo, img, img, m);
+  EXPECT_TRUE(m.excluded[90 * 128 + 90]);   // the glare's centre
+  EXPECT_FALSE(m.excluded[15 * 128 + 15]);  // textured plateau: kept by default
+  EXPECT_FALSE(m.excluded[50 * 128 + 20]);  // particles
+  mo.auto_mean_range = {0, 150};
+  Mask m2;
+  m2.width = m2.height = m2.roi_x1 = m2.roi_y1 = 128;
+  add_auto_mask(mo, img, img, m2);
+  EXPECT_TRUE(m2.excluded[15 * 128 + 15]);
+  EXPECT_FALSE(m2.excluded[50 * 128 + 20]);
+}

@@ -63,10 +63,16 @@ void print_zones(const strain::ShearZones& z, const strain::StrainOptions& o, do
   std::cout << "shear zones (|dVx/dy| "
             << (o.shear_zone.threshold == strain::ZoneThreshold::FractionOfMax ? ">= p * max"
                                                                                : ">= (1 - p) * max")
-            << ", max " << fmt(z.max_gradient) << " " << gradient_unit << "), mean width over columns:\n";
+            << ", max " << fmt(z.max_gradient) << " " << gradient_unit
+            << "), mean width over columns (band at " << fmt(z.band_angle_deg) << " deg; across it: x cos)\n";
+  const bool inclined = std::abs(z.band_angle_deg) >= 1.0;
   for (const auto& w : strain::width_report(z, mm, o.calibration.bead_diameter_mm)) {
     std::cout << "  p = " << fmt(100 * w.level) << " %: " << fmt(w.mean_width) << " " << unit;
     if (mm > 0) std::cout << " = " << fmt(w.mean_width_mm) << " mm = " << fmt(w.mean_width_bd) << " b_d";
+    if (inclined) {
+      std::cout << "; across the band " << fmt(w.mean_width_normal) << " " << unit;
+      if (mm > 0) std::cout << " = " << fmt(w.mean_width_normal_bd) << " b_d";
+    }
     if (w.truncated) std::cout << " (" << w.truncated << " columns reach the field edge)";
     std::cout << "\n";
   }

@@ -12,7 +12,10 @@
 //  3. Resolution: u = A sin(2 pi x / P) for periods P = 4..64 h: the gain
 //     (measured amplitude of du/dx over the true one) per fit size.
 //
-// Usage: bench_strain [--sigma PX] [--spacing PX] [--quick]
+//  4. --bands: the total error (bias + noise) of a shear band's gradient per
+//     estimator, on analytic bands with noise and on bead images through PIV.
+//
+// Usage: bench_strain [--sigma PX] [--spacing PX] [--quick] | --bands
 #include <malloc.h>
 #include <omp.h>
 
@@ -20,12 +23,18 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "shearlab/core/field.hpp"
+#include "shearlab/strain/shear_zone.hpp"
 #include "shearlab/strain/strain.hpp"
+#ifdef SHEARLAB_HAVE_SYNTH
+#include "shearlab/piv/piv.hpp"
+#include "shearlab/synth/synth.hpp"
+#endif
 
 using namespace shearlab;
 
@@ -76,6 +85,116 @@ double stddev(const std::vector<double>& v) {
 }
 }  // namespace
 
+// Total error of a band's gradient (smoothing bias + noise) per estimator:
+// the peak of the row-averaged |du/dy| against U/(2w), the 30 % zone width
+// (strain's per-column measure) against 2w acosh(1/sqrt(0.3)), and the rms
+// of du/dy - truth over the nodes within 3w of the band, over the peak.
+struct BandScore {
+  double peak_pct, width_nodes, rms_pct;
+};
+BandScore score_band(const core::VectorField& f, double U, double w, double y0, int r, double h) {
+  strain::StrainOptions o;
+  if (r == 0)
+    o.gradient.method = strain::GradientMethod::CentralDifference;
+  else
+    o.gradient.fit_radius_nodes = r;
+  const auto s = strain::compute(f, o, 0.0);
+  const auto z = strain::shear_zones(s.x, s.y, s.dudy, o.shear_zone);
+  const std::size_t nx = s.x.size(), ny = s.y.size();
+  const double peak = U / (2 * w);
+  double best = 0, e2 = 0;
+  long n = 0;
+  for (std::size_t i = 0; i < ny; ++i) {
+    double row = 0;
+    long m = 0;
+    for (std::size_t j = 2; j + 2 < nx; ++j) {
+      const double g = s.dudy[i * nx + j];
+      if (!std::isfinite(g)) continue;
+      row += g;
+      ++m;
+      if (std::abs(s.y[i] - y0) < 3 * w) {
+        const double t = peak / std::pow(std::cosh((s.y[i] - y0) / w), 2);
+        e2 += (g - t) * (g - t);
+        ++n;
+      }
+    }
+    if (m) best = std::max(best, std::abs(row / m));
+  }
+  const double width = 2 * w * std::acosh(1 / std::sqrt(0.3));
+  return {100 * (best / peak - 1), (z.levels[0].mean_width - width) / h,
+          100 * std::sqrt(e2 / std::max(1L, n)) / peak};
+}
+
+void band_errors() {
+  const int radii[] = {0, 1, 2, 3};
+  const char* names[] = {"central diff", "3x3 fit", "5x5 fit", "7x7 fit"};
+  std::printf("\n== Total error of a shear band's gradient by estimator (bias + noise) ==\n");
+  std::printf(
+      "peak: row-averaged max |du/dy| vs U/(2w), %%; width: 30 %% zone width - truth, nodes; rms: "
+      "du/dy - truth within 3w, %% of the peak\n");
+  std::printf("%-44s", "case");
+  for (const char* n : names) std::printf(" | %-22s", n);
+  std::printf("\n%-44s", "");
+  for (int k = 0; k < 4; ++k) std::printf(" | %6s %7s %7s", "peak", "width", "rms");
+  std::printf("\n");
+  auto print = [&](const std::string& label, const std::function<BandScore(int)>& run) {
+    std::printf("%-44s", label.c_str());
+    for (int r : radii) {
+      const BandScore b = run(r);
+      std::printf(" | %+5.1f%% %+7.2f %6.1f%%", b.peak_pct, b.width_nodes, b.rms_pct);
+    }
+    std::printf("\n");
+  };
+  // Analytic bands sampled on an 8 px grid (16 px windows at 50 %), with
+  // Gaussian displacement noise of a PIV's random error.
+  const double h = 8.0, U = 2.0;
+  for (double wn : {1.5, 3.0, 6.0, 12.0})
+    for (double sigma : {0.0, 0.02, 0.05}) {
+      const double w = wn * h, y0 = 48.3 * h;
+      auto f = grid(96, h);
+      std::mt19937 rng(5);
+      std::normal_distribution<double> noise(0.0, 1.0);
+      for (std::size_t i = 0; i < f.ny(); ++i)
+        for (std::size_t j = 0; j < f.nx(); ++j) {
+          const std::size_t k = f.index(i, j);
+          f.u[k] = 0.5 * U * (1 + std::tanh((f.y[i] - y0) / w)) + (sigma > 0 ? sigma * noise(rng) : 0.0);
+          f.v[k] = sigma > 0 ? sigma * noise(rng) : 0.0;
+        }
+      char label[96];
+      std::snprintf(label, sizeof label, "analytic, w = %.1f nodes, noise %.2f px", wn, sigma);
+      print(label, [&](int r) { return score_band(f, U, w, y0, r, h); });
+    }
+#ifdef SHEARLAB_HAVE_SYNTH
+  // Bead images (synth, 14 px beads, noise 2) through PIV with the beads
+  // preset (32 px windows, 8 px grid): the field strain gets in practice.
+  for (double w : {12.0, 24.0, 48.0}) {
+    synth::SynthOptions so;
+    so.kind = synth::ImageKind::Beads;
+    so.width_px = 512;
+    so.height_px = 512;
+    so.noise_sigma = 2;
+    so.seed = 4;
+    synth::FieldSpec fs;
+    fs.kind = synth::FieldKind::TanhBand;
+    fs.U_px = 3.0;
+    fs.w_px = w;
+    fs.y0_px = 255.5;
+    const auto seq = synth::make_sequence(so, fs, 2);
+    core::Json j = piv::to_json(piv::PivOptions{});
+    j.merge_patch(piv::preset_json("beads"));
+    const auto r = piv::analyze(seq.frames[0], seq.frames[1], piv::options_from_json(j));
+    // synth's band: u = U s(y) with s = (1 - tanh((y - y0)/w)) / 2, i.e. -du/dy
+    // has the tanh band's shape; flip u so the peak is positive.
+    core::VectorField f = r.field;
+    for (auto& u : f.u) u = -u;
+    const double hh = f.y[1] - f.y[0];
+    char label[96];
+    std::snprintf(label, sizeof label, "beads 14 px via PIV (beads preset), w = %.0f px", w);
+    print(label, [&](int rr) { return score_band(f, fs.U_px, w, fs.y0_px, rr, hh); });
+  }
+#endif
+}
+
 int main(int argc, char** argv) {
   double sigma = 0.05, h = 8.0;
   bool quick = false;
@@ -86,8 +205,11 @@ int main(int argc, char** argv) {
       h = std::atof(argv[++a]);
     else if (!std::strcmp(argv[a], "--quick"))
       quick = true;
-    else {
-      std::fprintf(stderr, "usage: bench_strain [--sigma PX] [--spacing PX] [--quick]\n");
+    else if (!std::strcmp(argv[a], "--bands")) {
+      band_errors();
+      return 0;
+    } else {
+      std::fprintf(stderr, "usage: bench_strain [--sigma PX] [--spacing PX] [--quick] | --bands\n");
       return 2;
     }
   }

@@ -39,7 +39,7 @@ const core::Fields<GradientOptions>& gradient_fields() {
     using G = GradientOptions;
     core::Fields<G> f;
     f.add_enum("method", &G::method, kMethods, "Gradient estimate: plane fit or central differences");
-    f.add("fit_radius_nodes", &G::fit_radius_nodes, "nodes", "Half-size of the plane-fit window (2 = 5 x 5)")
+    f.add("fit_radius_nodes", &G::fit_radius_nodes, "nodes", "Half-size of the plane-fit window (1 = 3 x 3)")
         .range(closed(1, 50));
     f.add("fit_window_bd", &G::fit_window_bd, "b_d", "Side of the plane-fit window; 0 = use fit_radius_nodes")
         .range(closed(0, 100));

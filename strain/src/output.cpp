@@ -121,10 +121,13 @@ std::vector<WidthReport> width_report(const ShearZones& z, double mm_per_unit, d
     WidthReport w;
     w.level = L.level;
     w.mean_width = L.mean_width;
+    w.mean_width_normal = L.mean_width_normal;
     w.truncated = L.truncated;
     if (mm_per_unit > 0) {
       w.mean_width_mm = L.mean_width * mm_per_unit;
       w.mean_width_bd = w.mean_width_mm / bd_mm;
+      w.mean_width_normal_mm = L.mean_width_normal * mm_per_unit;
+      w.mean_width_normal_bd = w.mean_width_normal_mm / bd_mm;
     }
     out.push_back(w);
   }
@@ -223,6 +226,7 @@ void StrainFileWriter::write_result(const StrainField& mean, const std::vector<d
   std::vector<double> levels;
   for (const auto& L : zones.levels) levels.push_back(L.level);
   f.set_attr("/shear_zone", "levels", levels);
+  f.set_attr("/shear_zone", "band_angle_deg", zones.band_angle_deg);
   const double mm = impl_->info.mm_per_unit, bd = impl_->info.bead_diameter_mm;
   for (const auto& L : zones.levels) {
     const std::string g = level_group(L.level);
@@ -230,6 +234,7 @@ void StrainFileWriter::write_result(const StrainField& mean, const std::vector<d
     f.set_attr(g, "level", L.level);
     f.set_attr(g, "threshold", L.threshold);
     f.set_attr(g, "mean_width", L.mean_width);
+    f.set_attr(g, "mean_width_normal", L.mean_width_normal);
     f.set_attr(g, "truncated_columns", std::int64_t(L.truncated));
     f.write(g + "/mask", L.mask, dims);
     f.write(g + "/width", L.width);
@@ -246,6 +251,8 @@ void StrainFileWriter::write_result(const StrainField& mean, const std::vector<d
       f.set_attr(g + "/width_bd", "units", "bead diameters");
       f.set_attr(g, "mean_width_mm", L.mean_width * mm);
       f.set_attr(g, "mean_width_bd", L.mean_width * mm / bd);
+      f.set_attr(g, "mean_width_normal_mm", L.mean_width_normal * mm);
+      f.set_attr(g, "mean_width_normal_bd", L.mean_width_normal * mm / bd);
     }
   }
 }

@@ -17,6 +17,65 @@ namespace {
 double crossing(double ya, double ga, double yb, double gb, double t) {
   return ya + (yb - ya) * (ga - t) / (ga - gb);
 }
+
+// The line y = a + b x through the column maxima (weights: the maxima) of
+// the columns that reach half the map's maximum; a second pass without the
+// columns more than two grid spacings off the first line. Returns atan(b).
+double band_angle_deg(const std::vector<double>& x, const std::vector<double>& y,
+                      const std::vector<double>& g, double gmax) {
+  const std::size_t nx = x.size(), ny = y.size();
+  if (nx < 3 || ny < 2 || !(gmax > 0)) return 0.0;
+  std::vector<double> cx, cy, cw;
+  for (std::size_t j = 0; j < nx; ++j) {
+    long imax = -1;
+    for (std::size_t i = 0; i < ny; ++i) {
+      const double v = g[i * nx + j];
+      if (std::isfinite(v) && (imax < 0 || v > g[std::size_t(imax) * nx + j])) imax = long(i);
+    }
+    if (imax < 0) continue;
+    const double v = g[std::size_t(imax) * nx + j];
+    if (v < 0.5 * gmax) continue;
+    // Sub-node peak position from the parabola through the three nodes.
+    double yc = y[std::size_t(imax)];
+    if (imax > 0 && imax + 1 < long(ny)) {
+      const double gm = g[std::size_t(imax - 1) * nx + j], gp = g[std::size_t(imax + 1) * nx + j];
+      const double den = gm - 2 * v + gp;
+      if (std::isfinite(gm) && std::isfinite(gp) && den < 0)
+        yc +=
+            std::clamp(0.5 * (gm - gp) / den, -0.5, 0.5) * (y[std::size_t(imax) + 1] - y[std::size_t(imax)]);
+    }
+    cx.push_back(x[j]);
+    cy.push_back(yc);
+    cw.push_back(v);
+  }
+  const double spacing = std::abs(y[1] - y[0]);
+  std::vector<std::uint8_t> use(cx.size(), 1);
+  double b = 0.0;
+  for (int pass = 0; pass < 2; ++pass) {
+    double sw = 0, sx = 0, sy = 0;
+    for (std::size_t k = 0; k < cx.size(); ++k)
+      if (use[k]) {
+        sw += cw[k];
+        sx += cw[k] * cx[k];
+        sy += cw[k] * cy[k];
+      }
+    if (sw <= 0) return 0.0;
+    const double mx = sx / sw, my = sy / sw;
+    double sxx = 0, sxy = 0;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < cx.size(); ++k)
+      if (use[k]) {
+        sxx += cw[k] * (cx[k] - mx) * (cx[k] - mx);
+        sxy += cw[k] * (cx[k] - mx) * (cy[k] - my);
+        ++n;
+      }
+    if (n < 3 || sxx <= 0) return 0.0;
+    b = sxy / sxx;
+    const double a = my - b * mx;
+    for (std::size_t k = 0; k < cx.size(); ++k) use[k] = std::abs(cy[k] - (a + b * cx[k])) <= 2 * spacing;
+  }
+  return std::atan(b) * 180.0 / M_PI;
+}
 }  // namespace
 
 ShearZones shear_zones(const std::vector<double>& x, const std::vector<double>& y,
@@ -91,6 +150,9 @@ ShearZones shear_zones(const std::vector<double>& x, const std::vector<double>& 
     L.mean_width = count ? sum / double(count) : kNaN;
     z.levels.push_back(std::move(L));
   }
+  z.band_angle_deg = band_angle_deg(x, y, g, z.max_gradient);
+  const double c = std::cos(z.band_angle_deg * M_PI / 180.0);
+  for (auto& L : z.levels) L.mean_width_normal = L.mean_width * c;
   return z;
 }
 

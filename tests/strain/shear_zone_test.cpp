@@ -109,3 +109,40 @@ TEST(ShearZone, ColumnsWithoutDataHaveNanWidthAndDoNotEnterTheMean) {
   EXPECT_TRUE(std::isnan(z.levels[0].width[3]));
   EXPECT_NEAR(z.levels[0].mean_width, expected_width(8.0, 0.3), tolerance(8.0));
 }
+
+// A straight band dipping 30 deg (displacement along it, tanh across it):
+// the columns cut it obliquely, so their widths are the vertical extent,
+// 1/cos(30) of the band's. The fitted angle and the normal widths recover
+// the band's own width within 10 % with the default gradient.
+TEST(ShearZone, ABandDipping30DegreesGivesItsAngleAndItsNormalWidth) {
+  const double w = 8.0, U = 4.0, theta = 30.0 * M_PI / 180.0;
+  const double c = std::cos(theta), s = std::sin(theta);
+  const auto f = test::make_field(
+      200, 260, 1.0,
+      [=](double x, double y) {
+        const double n = -(x - 100.0) * s + (y - 130.0) * c;  // across the band
+        const double a = 0.5 * U * (1 + std::tanh(n / w));
+        return std::make_pair(a * c, a * s);
+      },
+      0.0, 0.0);
+  strain::StrainOptions o;  // defaults
+  const auto st = strain::compute(f, o, 0.0);
+  const auto z = strain::shear_zones(st.x, st.y, st.dudy, o.shear_zone);
+  EXPECT_NEAR(z.band_angle_deg, 30.0, 1.0);
+  for (const auto& L : z.levels) {
+    const double truth = expected_width(w, L.level);
+    EXPECT_NEAR(L.mean_width_normal, truth, 0.1 * truth) << "p = " << L.level;
+    EXPECT_NEAR(L.mean_width, truth / c, 0.1 * truth / c) << "p = " << L.level;  // the vertical extent
+    std::printf("band at 30 deg, w = %g: p = %g, normal %.3f (truth %.3f), vertical %.3f, angle %.2f\n", w,
+                L.level, L.mean_width_normal, truth, L.mean_width, z.band_angle_deg);
+  }
+}
+
+TEST(ShearZone, ALevelBandHasAngleZeroAndEqualWidths) {
+  const auto f = tanh_band(4.0, 10.0, 120.37);
+  strain::StrainOptions o;
+  const auto st = strain::compute(f, o, 0.0);
+  const auto z = strain::shear_zones(st.x, st.y, st.dudy, o.shear_zone);
+  EXPECT_NEAR(z.band_angle_deg, 0.0, 1e-9);
+  for (const auto& L : z.levels) EXPECT_DOUBLE_EQ(L.mean_width_normal, L.mean_width);
+}

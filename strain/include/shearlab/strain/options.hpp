@@ -63,9 +63,12 @@ WindowMode parse_window_mode(const std::string& text, const std::string& where);
 
 struct GradientOptions {
   GradientMethod method = GradientMethod::PlaneFit;
-  /// Half-size of the plane-fit neighbourhood in grid nodes: 2 gives a 5 x 5
-  /// window. Range [1, 50]. Ignored when fit_window_bd > 0.
-  int fit_radius_nodes = 2;
+  /// Half-size of the plane-fit neighbourhood in grid nodes: 1 gives a 3 x 3
+  /// window. Range [1, 50]. Ignored when fit_window_bd > 0. The default has
+  /// the least total error (bias + noise) on narrow bands and on bead images
+  /// through PIV; 2 (5 x 5) wins only on wide, noisy bands (docs/strain.md,
+  /// "Choosing the fit size").
+  int fit_radius_nodes = 1;
   /// Side of the plane-fit window in bead diameters (needs a calibration);
   /// converted to a radius per axis of max(1, round(side / 2 / spacing))
   /// nodes. 0 = use fit_radius_nodes. Range [0, 100].

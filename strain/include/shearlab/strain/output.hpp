@@ -72,6 +72,8 @@ void write_strain_xdmf(const std::string& h5_path, const std::string& published 
 /// Zone width of one level in every unit known: grid unit, mm, b_d.
 struct WidthReport {
   double level = 0, mean_width = 0, mean_width_mm = kNaN, mean_width_bd = kNaN;
+  /// Across the band: mean_width x cos(band angle), in the same three units.
+  double mean_width_normal = 0, mean_width_normal_mm = kNaN, mean_width_normal_bd = kNaN;
   std::size_t truncated = 0;
 };
 std::vector<WidthReport> width_report(const ShearZones& z, double mm_per_unit, double bead_diameter_mm);

@@ -15,7 +15,9 @@
 // linear interpolation between the last node above and the first node below
 // (the end node itself where the run meets the field edge or a NaN; such
 // columns are counted in `truncated`). A column whose maximum is below the
-// threshold has width 0; a column without data has NaN.
+// threshold has width 0; a column without data has NaN. The band's angle comes
+// from a line through the column maxima, and mean_width_normal = mean_width
+// cos(angle) is the width across a straight inclined band.
 #pragma once
 
 #include <cstdint>
@@ -36,12 +38,22 @@ struct ZoneLevel {
   std::vector<double> width;       ///< per column, length unit of the grid
   std::vector<double> centre;      ///< per column: y of the column maximum
   double mean_width = 0;           ///< mean over columns with data (grid unit)
-  std::size_t truncated = 0;       ///< columns whose run meets an edge/NaN
+  /// mean_width x cos(band_angle): the width normal to a straight band whose
+  /// columns cut it obliquely (equal to mean_width for a level band).
+  double mean_width_normal = 0;
+  std::size_t truncated = 0;  ///< columns whose run meets an edge/NaN
 };
 
 struct ShearZones {
   std::vector<double> abs_gradient;  ///< |dVx/dy| per node (NaN where none)
   double max_gradient = 0;           ///< its maximum
+  /// The band's orientation: the angle (deg, image axes, + = descending to
+  /// the right) of the straight line fitted through the columns' maxima,
+  /// weighted by them, over the columns whose maximum reaches half the
+  /// map's (an outlier pass drops columns more than 2 grid spacings off).
+  /// 0 when fewer than 3 columns qualify. The widths are measured along
+  /// columns; for a straight band the normal width is cos(angle) times that.
+  double band_angle_deg = 0;
   std::vector<ZoneLevel> levels;
 };
 

@@ -18,6 +18,16 @@ double crossing(double ya, double ga, double yb, double gb, double t) {
   return ya + (yb - ya) * (ga - t) / (ga - gb);
 }
 
+// Row of column j's largest finite value of g (ny x nx), -1 if none.
+long column_max(const std::vector<double>& g, std::size_t nx, std::size_t ny, std::size_t j) {
+  long imax = -1;
+  for (std::size_t i = 0; i < ny; ++i) {
+    const double v = g[i * nx + j];
+    if (std::isfinite(v) && (imax < 0 || v > g[std::size_t(imax) * nx + j])) imax = long(i);
+  }
+  return imax;
+}
+
 // The line y = a + b x through the column maxima (weights: the maxima) of
 // the columns that reach half the map's maximum; a second pass without the
 // columns more than two grid spacings off the first line. Returns atan(b).
@@ -27,11 +37,7 @@ double band_angle_deg(const std::vector<double>& x, const std::vector<double>& y
   if (nx < 3 || ny < 2 || !(gmax > 0)) return 0.0;
   std::vector<double> cx, cy, cw;
   for (std::size_t j = 0; j < nx; ++j) {
-    long imax = -1;
-    for (std::size_t i = 0; i < ny; ++i) {
-      const double v = g[i * nx + j];
-      if (std::isfinite(v) && (imax < 0 || v > g[std::size_t(imax) * nx + j])) imax = long(i);
-    }
+    const long imax = column_max(g, nx, ny, j);
     if (imax < 0) continue;
     const double v = g[std::size_t(imax) * nx + j];
     if (v < 0.5 * gmax) continue;
@@ -102,12 +108,7 @@ ShearZones shear_zones(const std::vector<double>& x, const std::vector<double>& 
     double sum = 0;
     std::size_t count = 0;
     for (std::size_t j = 0; j < nx; ++j) {
-      // Column maximum.
-      long imax = -1;
-      for (std::size_t i = 0; i < ny; ++i) {
-        const double v = g[i * nx + j];
-        if (std::isfinite(v) && (imax < 0 || v > g[std::size_t(imax) * nx + j])) imax = long(i);
-      }
+      const long imax = column_max(g, nx, ny, j);
       if (imax < 0) continue;
       L.centre[j] = y[std::size_t(imax)];
       const double gmax = g[std::size_t(imax) * nx + j];

@@ -10,6 +10,7 @@
 //   bench_piv accuracy [JSON] accuracy on every synthetic case (JSON: a patch over the
 //                             OpenPIV-equivalent settings, e.g. '{"final_iterations":2}')
 //   bench_piv table           speed-accuracy table of the main choices
+//   bench_piv settings        accuracy and cost against density, diameter, noise, shear; peak locking
 //   bench_piv void            sand below a void (synth), automatic mask on/off
 //   bench_piv large           displacements beyond the one-quarter rule, auto first window on/off
 //   bench_piv uncertainty [JSON]  coverage of the per-vector uncertainty on synth pairs
@@ -70,6 +71,12 @@ const AnchorAcc* anchor_acc(const std::string& name) {
   for (const auto& a : kAnchorAcc)
     if (name == a.name) return &a;
   return nullptr;
+}
+
+std::string fmt_g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
 }
 
 double now() {
@@ -654,6 +661,111 @@ void uncertainty(const core::Json& extra) {
       100.0 * all_in / std::max(1L, all_n));
 }
 
+// Accuracy and cost against the image: particle density, diameter, noise and
+// shear, one at a time from a reference (synth particles, 512 x 512, d_p 3
+// px, 0.02 ppp, no noise, a uniform sub-pixel shift), for the defaults and the
+// beads preset: rms error of the valid interior vectors, their share, and the
+// time per pair (best of 3). Then peak locking for small particle images: u
+// runs linearly from 0 to 2 px down the image, and the error's amplitude at
+// the pixel period, |sum e exp(2 pi i u)| * 2 / n, is the locking bias.
+void settings_table() {
+  std::printf("\n== Accuracy against the images (synth particles, 512 x 512): defaults | beads preset ==\n");
+  std::printf("%-26s | %9s %7s %7s | %9s %7s %7s\n", "images", "rms (px)", "valid", "ms", "rms (px)", "valid",
+              "ms");
+  struct Case {
+    std::string label;
+    double ppp = 0.02, dp = 3, noise = 0, shear = 0;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"reference (3 px, 0.02 ppp)"});
+  for (double p : {0.005, 0.01, 0.05, 0.1}) cases.push_back({"density " + fmt_g(p) + " ppp", p});
+  for (double d : {1.0, 1.5, 2.0, 4.0, 6.0}) cases.push_back({"diameter " + fmt_g(d) + " px", 0.02, d});
+  for (double n : {2.0, 5.0, 10.0}) cases.push_back({"noise " + fmt_g(n) + " % of 255", 0.02, 3, n * 2.55});
+  for (double g : {0.02, 0.05, 0.1, 0.2}) cases.push_back({"shear " + fmt_g(g), 0.02, 3, 0, g});
+  core::Json beads = piv::to_json(piv::PivOptions{});
+  beads.merge_patch(piv::preset_json("beads"));
+  const piv::PivOptions presets[2] = {piv::PivOptions{}, piv::options_from_json(beads)};
+  for (const auto& c : cases) {
+    synth::SynthOptions so;
+    so.density_ppp = c.ppp;
+    so.particle_diameter_px = c.dp;
+    so.noise_sigma = c.noise;
+    so.seed = 21;
+    synth::FieldSpec fs;
+    fs.x0_px = fs.y0_px = 255.5;
+    fs.u0_px = 0.37;
+    fs.v0_px = -0.21;
+    if (c.shear > 0) {
+      fs.kind = synth::FieldKind::LinearShear;
+      fs.shear_rate = c.shear;
+    }
+    const auto seq = synth::make_sequence(so, fs, 2);
+    std::printf("%-26s", c.label.c_str());
+    for (const auto& o : presets) {
+      const piv::Analyzer an(o, so.width_px, so.height_px);
+      piv::PivResult r;
+      double best = 1e30;
+      for (int rep = 0; rep < 3; ++rep) {
+        const double t0 = now();
+        r = an.analyze(seq.frames[0], seq.frames[1]);
+        best = std::min(best, now() - t0);
+      }
+      const auto& f = r.field;
+      double e2 = 0;
+      int n = 0, all = 0;
+      for (std::size_t i = 2; i + 2 < f.ny(); ++i)
+        for (std::size_t j = 2; j + 2 < f.nx(); ++j) {
+          const std::size_t k = f.index(i, j);
+          ++all;
+          if (!f.valid[k]) continue;
+          const auto d = synth::displacement(fs, f.x[j], f.y[i]);
+          e2 += std::pow(f.u[k] - d.first, 2) + std::pow(f.v[k] - d.second, 2);
+          ++n;
+        }
+      std::printf(" | %9.4f %6.1f%% %7.1f", std::sqrt(e2 / std::max(n, 1)), 100.0 * n / std::max(all, 1),
+                  best * 1e3);
+    }
+    std::printf("\n");
+  }
+  std::printf("(rms of |error| over valid vectors two windows from the border; beads preset = 64>48>32 at 75 %%, CLAHE)\n");
+  std::printf("\n== Peak locking: u = 2 y / 511 px (0 to 2 px), v = 0; error amplitude at the pixel period ==\n");
+  std::printf("%-14s %12s %12s %12s\n", "diameter (px)", "defaults", "gauss2d", "no deform");
+  for (double d : {1.0, 1.5, 2.0, 3.0}) {
+    synth::SynthOptions so;
+    so.particle_diameter_px = d;
+    so.seed = 5;
+    // u sweeps 0 to 2 px down the image (a linear shear from the top row).
+    synth::FieldSpec ramp;
+    ramp.kind = synth::FieldKind::LinearShear;
+    ramp.shear_rate = 2.0 / 511.0;
+    ramp.y0_px = 0.0;
+    const auto seq = synth::make_sequence(so, ramp, 2);
+    std::printf("%-14s", fmt_g(d).c_str());
+    for (int variant = 0; variant < 3; ++variant) {
+      piv::PivOptions o;
+      if (variant == 1) o.subpixel = piv::SubPixel::Gauss2D;
+      if (variant == 2) o.deform = false;
+      const auto r = piv::analyze(seq.frames[0], seq.frames[1], o);
+      const auto& f = r.field;
+      double re = 0, im = 0;
+      int n = 0;
+      for (std::size_t i = 2; i + 2 < f.ny(); ++i)
+        for (std::size_t j = 2; j + 2 < f.nx(); ++j) {
+          const std::size_t k = f.index(i, j);
+          if (!f.valid[k]) continue;
+          const double u = synth::displacement(ramp, f.x[j], f.y[i]).first;
+          const double e = f.u[k] - u;
+          re += e * std::cos(2 * M_PI * u);
+          im += e * std::sin(2 * M_PI * u);
+          ++n;
+        }
+      std::printf(" %9.4f px", 2.0 * std::hypot(re, im) / std::max(n, 1));
+    }
+    std::printf("\n");
+  }
+  std::printf("(the amplitude of the error's component periodic in u with period 1 px: the bias towards whole pixels)\n");
+}
+
 // Displacements beyond the one-quarter rule: rms error and valid share with
 // and without the automatic first window (defaults 64 > 32 > 16), and the
 // time. synth particles, 512 x 512, interior nodes.
@@ -813,6 +925,7 @@ int main(int argc, char** argv) {
 #ifdef SHEARLAB_HAVE_SYNTH
     if (mode == "beads" || mode == "all") beads(argc > 2 ? core::Json::parse(argv[2]) : core::Json::object());
     if (mode == "large" || mode == "all") large_displacements();
+    if (mode == "settings" || mode == "all") settings_table();
     if (mode == "void" || mode == "all") sand_below_void();
     if (mode == "uncertainty" || mode == "all")
       uncertainty(argc > 2 ? core::Json::parse(argv[2]) : core::Json::object());

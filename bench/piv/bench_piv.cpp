@@ -727,8 +727,11 @@ void settings_table() {
     }
     std::printf("\n");
   }
-  std::printf("(rms of |error| over valid vectors two windows from the border; beads preset = 64>48>32 at 75 %%, CLAHE)\n");
-  std::printf("\n== Peak locking: u = 2 y / 511 px (0 to 2 px), v = 0; error amplitude at the pixel period ==\n");
+  std::printf(
+      "(rms of |error| over valid vectors two windows from the border; beads preset = 64>48>32 at 75 %%, "
+      "CLAHE)\n");
+  std::printf(
+      "\n== Peak locking: u = 2 y / 511 px (0 to 2 px), v = 0; error amplitude at the pixel period ==\n");
   std::printf("%-14s %12s %12s %12s\n", "diameter (px)", "defaults", "gauss2d", "no deform");
   for (double d : {1.0, 1.5, 2.0, 3.0}) {
     synth::SynthOptions so;
@@ -763,7 +766,9 @@ void settings_table() {
     }
     std::printf("\n");
   }
-  std::printf("(the amplitude of the error's component periodic in u with period 1 px: the bias towards whole pixels)\n");
+  std::printf(
+      "(the amplitude of the error's component periodic in u with period 1 px: the bias towards whole "
+      "pixels)\n");
 }
 
 // Displacements beyond the one-quarter rule: rms error and valid share with

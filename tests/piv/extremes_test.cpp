@@ -214,3 +214,33 @@ TEST(PivExtremes, ASmallDisplacementKeepsTheConfiguredWindows) {
   EXPECT_EQ(r.summary.passes[0].window_px, 32);
   EXPECT_NEAR(r.summary.probe_displacement_px, std::hypot(1.3, 0.6), 0.1);
 }
+
+// Half of both images saturated (glare over the right half): no valid
+// vector there, with or without the automatic mask, and the left half is
+// measured as if the glare were not there.
+TEST(PivExtremes, ASaturatedHalfGivesNoVectorsThereAndKeepsTheOtherHalf) {
+  piv::testing::ErfPairOptions eo;
+  core::ImageF A, B;
+  piv::testing::render_erf_pair(kShift, eo, A, B);
+  for (core::ImageF* im : {&A, &B})
+    for (int r = 0; r < kSize; ++r)
+      for (int c = kSize / 2; c < kSize; ++c) im->at(r, c) = 255.0f;
+  for (bool automatic : {false, true}) {
+    PivOptions o;
+    o.windows_px = {32, 16};
+    o.mask.auto_mask = automatic;
+    const auto r = Analyzer(o, kSize, kSize).analyze(A, B);
+    const auto& f = r.field;
+    int left = 0, left_ok = 0;
+    for (std::size_t i = 2; i + 2 < f.ny(); ++i)
+      for (std::size_t j = 0; j < f.nx(); ++j) {
+        const std::size_t k = f.index(i, j);
+        if (f.x[j] - 7.5 >= kSize / 2) EXPECT_FALSE(f.valid[k]) << "saturated node " << k;
+        if (f.x[j] + 7.5 < kSize / 2 - 16 && j >= 2) {
+          ++left;
+          left_ok += f.valid[k] && std::abs(f.u[k] - 1.3) < 0.05 && std::abs(f.v[k] + 0.6) < 0.05;
+        }
+      }
+    EXPECT_GT(left_ok, 0.97 * left) << (automatic ? "auto mask" : "no mask");
+  }
+}

@@ -269,55 +269,88 @@ Uncertainty Correlator::uncertainty(const Peak& pk) {
   auto sigma_along = [&](int ex, int ey) {
     // dC(x) = a(x) b(x + s0 + e) - a(x + e) b(x + s0), circular as the FFT
     // correlation is: the shares sum exactly to C(s0 + e) - C(s0 - e).
-    // Wrapped column indices once per direction (no modulo in the loop).
-    int* cb = idx_.data();
-    int* cbe = cb + n;
-    int* cae = cbe + n;
-    for (int c = 0; c < n; ++c) {
-      cb[c] = (c + pk.ix + 2 * n) % n;
-      cbe[c] = (c + pk.ix + ex + 2 * n) % n;
-      cae[c] = (c + ex) % n;
-    }
-    double mean = 0.0;
-    for (int r = 0; r < n; ++r) {
-      const float* ar = a_ + r * n;
-      const float* are = a_ + ((r + ey) % n) * n;
-      const float* br = b_ + ((r + pk.iy + 2 * n) % n) * n;
-      const float* bre = b_ + ((r + pk.iy + ey + 2 * n) % n) * n;
-      float* d = dc_.data() + r * n;
-      float row = 0.0f;
-      for (int c = 0; c < n; ++c) {
-        d[c] = ar[c] * bre[cbe[c]] - are[cae[c]] * br[cb[c]];
-        row += d[c];
+    float* dc = dc_.data();
+    if (pk.ix == 0 && pk.iy == 0) {
+      // The output pass's peak is at 0 nearly always: contiguous rows, only
+      // the last column (or row) wraps around.
+      for (int r = 0; r < n; ++r) {
+        const float* ar = a_ + r * n;
+        const float* br = b_ + r * n;
+        float* d = dc + r * n;
+        if (ex) {
+          for (int c = 0; c + 1 < n; ++c) d[c] = ar[c] * br[c + 1] - ar[c + 1] * br[c];
+          d[n - 1] = ar[n - 1] * br[0] - ar[0] * br[n - 1];
+        } else {
+          const float* ar1 = a_ + ((r + 1) % n) * n;
+          const float* br1 = b_ + ((r + 1) % n) * n;
+          for (int c = 0; c < n; ++c) d[c] = ar[c] * br1[c] - ar1[c] * br[c];
+        }
       }
-      mean += row;
+    } else {
+      // Wrapped column indices once per direction (no modulo in the loop).
+      int* cb = idx_.data();
+      int* cbe = cb + n;
+      int* cae = cbe + n;
+      for (int c = 0; c < n; ++c) {
+        cb[c] = (c + pk.ix + 2 * n) % n;
+        cbe[c] = (c + pk.ix + ex + 2 * n) % n;
+        cae[c] = (c + ex) % n;
+      }
+      for (int r = 0; r < n; ++r) {
+        const float* ar = a_ + r * n;
+        const float* are = a_ + ((r + ey) % n) * n;
+        const float* br = b_ + ((r + pk.iy + 2 * n) % n) * n;
+        const float* bre = b_ + ((r + pk.iy + ey + 2 * n) % n) * n;
+        float* d = dc + r * n;
+        for (int c = 0; c < n; ++c) d[c] = ar[c] * bre[cbe[c]] - are[cae[c]] * br[cb[c]];
+      }
     }
-    mean /= count;
+    float total = 0.0f;
+#pragma omp simd reduction(+ : total)
+    for (int k = 0; k < count; ++k) total += dc[k];
+    const float mean = total / count;
+    float self = 0.0f;
+#pragma omp simd reduction(+ : self)
+    for (int k = 0; k < count; ++k) {
+      dc[k] -= mean;
+      self += dc[k] * dc[k];
+    }
     // Summed-area table of the deviations, for the box sums of the covariance.
     const int w = n + 1;
-    for (int c = 0; c <= n; ++c) prefix_[c] = 0.0;
-    double self = 0.0;
+    float* P = prefix_.data();
+    for (int c = 0; c <= n; ++c) P[c] = 0.0f;
     for (int r = 0; r < n; ++r) {
-      prefix_[(r + 1) * w] = 0.0;
-      double row = 0.0;
+      float* pr = P + (r + 1) * w;
+      const float* pp = P + r * w;
+      const float* d = dc + r * n;
+      pr[0] = 0.0f;
+      float row = 0.0f;
       for (int c = 0; c < n; ++c) {
-        const double d = dc_[r * n + c] - mean;
-        self += d * d;
-        row += d;
-        prefix_[(r + 1) * w + c + 1] = prefix_[r * w + c + 1] + row;
+        row += d[c];
+        pr[c + 1] = pp[c + 1] + row;
       }
     }
     double cov = 0.0;
     for (int r = 0; r < n; ++r) {
-      const int r0 = std::max(0, r - L), r1 = std::min(n, r + L + 1);
-      for (int c = 0; c < n; ++c) {
+      const float* p1 = P + std::min(n, r + L + 1) * w;
+      const float* p0 = P + std::max(0, r - L) * w;
+      const float* d = dc + r * n;
+      float rc = 0.0f;
+      auto edge = [&](int c) {
         const int c0 = std::max(0, c - L), c1 = std::min(n, c + L + 1);
-        const double box =
-            prefix_[r1 * w + c1] - prefix_[r0 * w + c1] - prefix_[r1 * w + c0] + prefix_[r0 * w + c0];
-        cov += (dc_[r * n + c] - mean) * box;
-      }
+        rc += d[c] * (p1[c1] - p0[c1] - p1[c0] + p0[c0]);
+      };
+      const int lo = std::min(L, n), hi = std::max(lo, n - L - 1);
+      for (int c = 0; c < lo; ++c) edge(c);
+      // Interior columns: no clamping, so the loop vectorises.
+      float inner = 0.0f;
+#pragma omp simd reduction(+ : inner)
+      for (int c = lo; c < hi; ++c) inner += d[c] * (p1[c + L + 1] - p0[c + L + 1] - p1[c - L] + p0[c - L]);
+      rc += inner;
+      for (int c = hi; c < n; ++c) edge(c);
+      cov += rc;
     }
-    return static_cast<float>(std::sqrt(cov > 0.0 ? cov : self));
+    return static_cast<float>(std::sqrt(cov > 0.0 ? cov : double(self)));
   };
   // Parabolic keeps its own propagation; the Gaussian fits (3-point or the
   // 2-D one, whose axes agree with it near a round peak) the Gaussian one.

@@ -64,9 +64,9 @@ class Correlator {
   bool unbias_ = true;
   SubPixel subpixel_ = SubPixel::Gauss3;
   float *a_, *b_, *corr_;
-  std::vector<float> dc_;       ///< uncertainty(): per-pixel asymmetry
-  std::vector<double> prefix_;  ///< uncertainty(): its summed-area table
-  std::vector<int> idx_;        ///< uncertainty(): wrapped column indices
+  std::vector<float> dc_;      ///< uncertainty(): per-pixel asymmetry
+  std::vector<float> prefix_;  ///< uncertainty(): its summed-area table
+  std::vector<int> idx_;       ///< uncertainty(): wrapped column indices
   fftwf_complex *fa_, *fb_;
   fftwf_plan forward_, inverse_;
 };

@@ -92,6 +92,10 @@ piv::PivOptions openpiv_settings() {
   o.interpolation = piv::Interpolation::BSpline3;
   o.subpixel = piv::SubPixel::Gauss3;
   o.predictor_smoothing = 0.0;
+  // OpenPIV's passes and outputs only: no probe that may add a larger first
+  // pass (2image's 8.9 px would add a 64 px one), no uncertainty.
+  o.auto_first_window = false;
+  o.uncertainty = false;
   return o;
 }
 
@@ -245,6 +249,7 @@ struct Config {
 };
 std::vector<Config> speed_configs() {
   piv::PivOptions accurate = openpiv_settings();
+  accurate.uncertainty = true;  // shearlab's outputs, OpenPIV's windows
   accurate.final_iterations = 1;
   accurate.predictor_smoothing = 1.0;
   accurate.interpolation = piv::Interpolation::BSpline5;

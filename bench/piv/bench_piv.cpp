@@ -253,8 +253,13 @@ std::vector<Config> speed_configs() {
   accurate.final_iterations = 1;
   accurate.predictor_smoothing = 1.0;
   accurate.interpolation = piv::Interpolation::BSpline5;
+  // The least iterations that keep every anchor case at <= 0.75x OpenPIV's
+  // rms error (docs/piv.md, "Speed").
+  piv::PivOptions three = accurate;
+  three.final_iterations = 3;
   return {{"OpenPIV settings: 32>16, 2 passes, bspline3", openpiv_settings()},
           {"32>16 +1 iter, smoothing 1, bspline5", accurate},
+          {"32>16 +3 iter, smoothing 1, bspline5", three},
           {"shearlab defaults: 64>32>16 +2, bspline5", piv::PivOptions{}}};
 }
 

@@ -195,6 +195,63 @@ void band_errors() {
 #endif
 }
 
+#ifdef SHEARLAB_HAVE_SYNTH
+// DIC Challenge Sample 14 through PIV (defaults) and strain: the gain of
+// exx (the column mean over the truth, by least squares in 128 px bands of
+// x) against the local period of the chirp u = 0.1 sin(n k1 (x - 100)^2),
+// exx = du/dx = 0.2 n k1 (x - 100) cos(...), per estimator.
+void sample14() {
+  const std::string d = std::string(SHEARLAB_TEST_DATA_DIR) + "/dice_challenge14/";
+  const auto ref = piv::load_image(d + "Sample14 Reference.tif");
+  const double k1 = 3.3115e-6;
+  const int radii[] = {0, 1, 2, 3};
+  std::printf(
+      "\n== DIC Challenge Sample 14 through PIV (defaults, 16 px windows, 8 px grid): gain of exx ==\n");
+  for (int n : {3, 5}) {
+    const auto def = piv::load_image(d + "Sample14 L" + std::to_string(n) + " Amp0.1b.tif");
+    const auto r = piv::analyze(ref, def, piv::PivOptions{});
+    std::printf("L%d: local period (px) | central diff | 3x3 fit | 5x5 fit | 7x7 fit\n", n);
+    std::vector<strain::StrainField> fields;
+    for (int rr : radii) {
+      strain::StrainOptions o;
+      if (rr == 0)
+        o.gradient.method = strain::GradientMethod::CentralDifference;
+      else
+        o.gradient.fit_radius_nodes = rr;
+      fields.push_back(strain::compute(r.field, o, 0.0));
+    }
+    const auto& f = r.field;
+    for (double x0 = 228.0; x0 + 128 < f.x.back(); x0 += 128.0) {
+      const double xm = x0 + 64 - 100;
+      std::printf("  %8.0f      ", 2 * kPi / (2 * n * k1 * xm));
+      for (const auto& sf : fields) {
+        double mt = 0, tt = 0;
+        for (std::size_t j = 0; j < f.nx(); ++j) {
+          const double x = f.x[j];
+          if (x < x0 || x >= x0 + 128) continue;
+          double sum = 0;
+          int c = 0;
+          for (std::size_t i = 4; i + 4 < f.ny(); ++i) {
+            const double e = sf.exx[f.index(i, j)];
+            if (std::isfinite(e)) {
+              sum += e;
+              ++c;
+            }
+          }
+          if (!c) continue;
+          const double tr = 0.2 * n * k1 * (x - 100) * std::cos(n * k1 * (x - 100) * (x - 100));
+          mt += sum / c * tr;
+          tt += tr * tr;
+        }
+        std::printf(" | %8.3f", tt > 0 ? mt / tt : NAN);
+      }
+      std::printf("\n");
+    }
+  }
+  std::printf("(gain 1 = the commanded strain's amplitude; the final PIV window is 16 px)\n");
+}
+#endif
+
 int main(int argc, char** argv) {
   double sigma = 0.05, h = 8.0;
   bool quick = false;
@@ -208,8 +265,16 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--bands")) {
       band_errors();
       return 0;
-    } else {
-      std::fprintf(stderr, "usage: bench_strain [--sigma PX] [--spacing PX] [--quick] | --bands\n");
+    }
+#ifdef SHEARLAB_HAVE_SYNTH
+    else if (!std::strcmp(argv[a], "--sample14")) {
+      sample14();
+      return 0;
+    }
+#endif
+    else {
+      std::fprintf(stderr,
+                   "usage: bench_strain [--sigma PX] [--spacing PX] [--quick] | --bands | --sample14\n");
       return 2;
     }
   }

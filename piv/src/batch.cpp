@@ -77,6 +77,17 @@ core::PivHeader make_header(const Analyzer& an, const std::vector<std::string>& 
 
 }  // namespace
 
+// The pair's frame masks (MaskOptions::frame_masks_dir), united; null if none.
+std::unique_ptr<std::vector<std::uint8_t>> pair_mask(const PivOptions& o, const std::string& path_a,
+                                                     const std::string& path_b, int width, int height) {
+  if (o.mask.frame_masks_dir.empty()) return nullptr;
+  auto m = std::make_unique<std::vector<std::uint8_t>>(
+      load_frame_mask(o.mask.frame_masks_dir, path_a, width, height));
+  const auto mb = load_frame_mask(o.mask.frame_masks_dir, path_b, width, height);
+  for (std::size_t k = 0; k < m->size(); ++k) (*m)[k] = (*m)[k] || mb[k];
+  return m;
+}
+
 std::string file_stem(const std::string& path) {
   std::string n = core::file_name(path);
   const auto dot = n.find_last_of('.');
@@ -132,8 +143,10 @@ BatchSummary run_pair(const std::string& path_a, const std::string& path_b, cons
   if (is_h5(ext)) core::guard_output(core::xdmf_sidecar_path(batch.output), batch.force);
   const std::string stem = file_stem(path_a);
   guard_pngs(batch.png_dir, {stem}, batch.force);
+  if (!options.mask.frame_masks_dir.empty())
+    for (const std::string* f : {&path_a, &path_b}) frame_mask_path(options.mask.frame_masks_dir, *f);
 
-  const PivResult r = an.analyze(a, b);
+  const PivResult r = an.analyze(a, b, true, pair_mask(options, path_a, path_b, a.width, a.height).get());
   core::PivPair p;
   p.frame_a = 0;
   p.frame_b = 1;
@@ -371,6 +384,11 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
     stems.push_back(file_stem(plan.frame_paths[plan.pairs[k].first]));
   }
   guard_pngs(batch.png_dir, stems, batch.force);
+  // Every frame to analyse has its mask, before anything is written.
+  if (!options.mask.frame_masks_dir.empty())
+    for (int k : todo)
+      for (int f : {plan.pairs[k].first, plan.pairs[k].second})
+        frame_mask_path(options.mask.frame_masks_dir, plan.frame_paths[f]);
 
   core::Progress progress("piv", static_cast<double>(todo.size()), "pairs", batch.progress && !todo.empty());
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
@@ -413,7 +431,9 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
           const int k = todo[t];
           const core::ImageF a = load_checked(plan.pairs[k].first);
           const core::ImageF b = load_checked(plan.pairs[k].second);
-          const PivResult r = an.analyze(a, b, false);
+          const auto pm = pair_mask(options, plan.frame_paths[plan.pairs[k].first],
+                                    plan.frame_paths[plan.pairs[k].second], a.width, a.height);
+          const PivResult r = an.analyze(a, b, false, pm.get());
 #pragma omp critical(shearlab_piv_store)
           store(k, a, r);
           progress.advance();
@@ -443,7 +463,9 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
         const core::ImageF& a = get(plan.pairs[k].first);
         const core::ImageF a_copy = a;  // `get` for B may evict A's slot
         const core::ImageF& b = get(plan.pairs[k].second);
-        const PivResult r = an.analyze(a_copy, b, true);
+        const auto pm = pair_mask(options, plan.frame_paths[plan.pairs[k].first],
+                                  plan.frame_paths[plan.pairs[k].second], a_copy.width, a_copy.height);
+        const PivResult r = an.analyze(a_copy, b, true, pm.get());
         store(k, a_copy, r);
         progress.advance();
       }

@@ -455,7 +455,8 @@ struct Analyzer::Impl {
   /// The largest displacement (px) the probe finds, 0 if none; m: the mask.
   double probe(const core::ImageF& a, const core::ImageF& b, const Mask& m, int nt) const;
 
-  PivResult run(const core::ImageF& a, const core::ImageF& b, bool parallel) const;
+  PivResult run(const core::ImageF& a, const core::ImageF& b, bool parallel,
+                const std::vector<std::uint8_t>* pair_excluded) const;
 };
 
 Analyzer::Analyzer(const PivOptions& options, int width, int height) : impl_(std::make_unique<Impl>()) {
@@ -561,7 +562,8 @@ const Grid& Analyzer::output_grid() const { return impl_->grids.back(); }
 const PivOptions& Analyzer::options() const { return impl_->opt; }
 const Mask& Analyzer::mask() const { return impl_->mask; }
 
-PivResult Analyzer::analyze(const core::ImageF& a, const core::ImageF& b, bool parallel) const {
+PivResult Analyzer::analyze(const core::ImageF& a, const core::ImageF& b, bool parallel,
+                            const std::vector<std::uint8_t>* pair_excluded) const {
   const auto& s = *impl_;
   if (a.width != s.width || a.height != s.height || b.width != s.width || b.height != s.height) {
     std::ostringstream os;
@@ -570,10 +572,15 @@ PivResult Analyzer::analyze(const core::ImageF& a, const core::ImageF& b, bool p
        << ": all frames must have the same size";
     throw InputError(os.str());
   }
-  return s.run(a, b, parallel);
+  if (pair_excluded && pair_excluded->size() != std::size_t(s.width) * s.height)
+    throw InputError("the pair's mask has " + std::to_string(pair_excluded->size()) +
+                     " pixels but the frames " + std::to_string(std::size_t(s.width) * s.height) +
+                     ": make it the frames' size");
+  return s.run(a, b, parallel, pair_excluded);
 }
 
-PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in, bool parallel) const {
+PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in, bool parallel,
+                              const std::vector<std::uint8_t>* pair_excluded) const {
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
   const int nt = parallel ? threads : 1;
@@ -602,12 +609,19 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
   std::vector<const std::vector<std::uint8_t>*> pass_mask;
   // The automatic mask is this pair's: made from the images as read (before
   // any preprocessing, which would lift a void's noise into texture).
+  // The frames' own masks join it the same way.
+  const bool per_pair = opt.mask.auto_mask || pair_excluded != nullptr;
   Mask run_mask;
-  if (opt.mask.auto_mask) {
+  if (per_pair) {
     run_mask = mask;
-    sum.auto_masked_px = add_auto_mask(opt.mask, a_in, b_in, run_mask);
+    if (pair_excluded) {
+      if (run_mask.excluded.empty()) run_mask.excluded.assign(std::size_t(width) * height, 0);
+      for (std::size_t k = 0; k < run_mask.excluded.size(); ++k)
+        run_mask.excluded[k] = run_mask.excluded[k] || (*pair_excluded)[k];
+    }
+    if (opt.mask.auto_mask) sum.auto_masked_px = add_auto_mask(opt.mask, a_in, b_in, run_mask);
   }
-  const Mask& mk = opt.mask.auto_mask ? run_mask : mask;
+  const Mask& mk = per_pair ? run_mask : mask;
   if (!probe_at.empty() && !large_grids.empty()) {
     sum.probe_displacement_px = probe(A, B, mk, nt);
     const double need = 4.0 * sum.probe_displacement_px;
@@ -626,7 +640,7 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
     pass_mask.push_back(&node_mask[q]);
   }
   std::vector<std::vector<std::uint8_t>> run_states;
-  if (opt.mask.auto_mask) {
+  if (per_pair) {
     const std::vector<int> integral = mask_integral(run_mask);
     run_states.resize(pass_grid.size());
     for (std::size_t q = 0; q < pass_grid.size(); ++q) {

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "shearlab/core/error.hpp"
+#include "shearlab/core/fs.hpp"
 #include "shearlab/piv/piv.hpp"
 
 namespace shearlab::piv {
@@ -59,6 +60,36 @@ Mask build_mask(const MaskOptions& o, int width, int height) {
     std::copy(p, p + width, &m.excluded[static_cast<std::size_t>(r) * width]);
   }
   return m;
+}
+
+std::string frame_mask_path(const std::string& dir, const std::string& frame_path) {
+  const std::string name = core::file_name(frame_path);
+  const std::string stem = name.substr(0, name.rfind('.'));
+  const std::string base = dir.empty() || dir.back() == '/' ? dir : dir + "/";
+  std::string path = base + name;
+  for (const char* ext : {".png", ".tif", ".tiff", ".bmp"}) {
+    if (core::file_exists(path) && !core::is_directory(path)) return path;
+    path = base + stem + ext;
+  }
+  if (core::file_exists(path) && !core::is_directory(path)) return path;
+  throw InputError("frame '" + name + "' has no mask in piv.mask.frame_masks_dir '" + dir + "': add '" +
+                   base + name + "' (or " + stem +
+                   ".png/.tif/.bmp; black = excluded) or leave frame_masks_dir empty");
+}
+
+std::vector<std::uint8_t> load_frame_mask(const std::string& dir, const std::string& frame_path, int width,
+                                          int height) {
+  const std::string path = frame_mask_path(dir, frame_path);
+  const core::ImageF img = load_image(path);
+  if (img.width != width || img.height != height) {
+    std::ostringstream os;
+    os << "frame mask '" << path << "' is " << img.width << "x" << img.height << " but the frames are "
+       << width << "x" << height << ": make it the frames' size";
+    throw InputError(os.str());
+  }
+  std::vector<std::uint8_t> ex(img.data.size());
+  for (std::size_t k = 0; k < ex.size(); ++k) ex[k] = img.data[k] == 0.0f;
+  return ex;
 }
 
 double noise_sigma(const core::ImageF& image) {

@@ -91,6 +91,9 @@ const core::Fields<MaskOptions>& mask_fields() {
     f.add("max_masked_fraction", &M::max_masked_fraction, "",
           "Largest masked fraction of a window that is still computed")
         .range(closed(0, 1));
+    f.add("frame_masks_dir", &M::frame_masks_dir, "",
+          "Folder of one mask image per frame (same name; black = excluded); a pair excludes both; \"\" = "
+          "none");
     f.add("auto_mask", &M::auto_mask, "",
           "Automatic mask per pair: textureless (void, blank wall), saturated or out-of-range regions");
     f.add("auto_box_px", &M::auto_box_px, "px", "Box side of the automatic mask's local statistics (odd)")

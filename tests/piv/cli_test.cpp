@@ -9,7 +9,9 @@
 #include "piv_test_util.hpp"
 #include "shearlab/core/csv.hpp"
 #include "shearlab/core/hdf5.hpp"
+#include "shearlab/core/image_io.hpp"
 #include "shearlab/core/piv_file.hpp"
+#include "shearlab/synth/synth.hpp"
 
 using namespace shearlab;
 using shearlab::test::run_cli;
@@ -294,4 +296,61 @@ TEST(PivCli, AutoMaskFlagLeavesTheVoidWithoutVectors) {
       sand_valid += valid[k] != 0;
     }
   EXPECT_GE(sand_valid, 0.9 * sand);
+}
+
+// piv.mask.frame_masks_dir: one mask per frame for a surface that moves. On
+// sand below a rising void (synth), masks that black out each frame's void
+// leave it without valid or replaced vectors in every pair; a frame without
+// its mask is a one-line error before anything is written.
+TEST(PivCli, FrameMasksFollowAMovingSurface) {
+  test::TempDir t;
+  synth::SynthOptions so;
+  so.width_px = so.height_px = 256;
+  so.noise_sigma = 3;
+  so.void_depth_px = 90;
+  synth::FieldSpec fs;
+  fs.u0_px = 0.3;
+  fs.v0_px = -1.5;  // the surface rises 1.5 px a frame
+  const auto seq = synth::make_sequence(so, fs, 3);
+  fs::create_directories(t / "frames");
+  fs::create_directories(t / "masks");
+  for (int k = 0; k < 3; ++k) {
+    const std::string name = "frame_" + std::to_string(k) + ".png";
+    core::write_image(t / ("frames/" + name), seq.frames[k], 8);
+    core::ImageF m(256, 256, 255.0f);
+    for (int c = 0; c < 256; ++c)
+      for (int r = 0; r < 256 && r < seq.scenes[k].surface_y[c] + 1; ++r) m.at(r, c) = 0.0f;
+    core::write_image(t / ("masks/" + name), m, 8);
+  }
+  auto r = run_cli("piv " + q(t / "frames") + " -o " + q(t / "f.h5") +
+                   " -q --set mask.frame_masks_dir=" + q(t / "masks"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto pairs = core::read_piv_pairs(t / "f.h5");
+  ASSERT_EQ(pairs.size(), 2u);
+  for (std::size_t p = 0; p < 2; ++p) {
+    const auto& f = pairs[p].field;
+    const auto& rep = f.extra.at("replaced");
+    int sand = 0, sand_valid = 0;
+    for (std::size_t i = 0; i < f.ny(); ++i)
+      for (std::size_t j = 0; j < f.nx(); ++j) {
+        const std::size_t k = f.index(i, j);
+        // The higher surface of the pair is frame p + 1's.
+        const double top = seq.scenes[p + 1].surface_y[std::size_t(f.x[j])];
+        if (f.y[i] < top) {
+          EXPECT_FALSE(f.valid[k]) << "pair " << p << " node " << k;
+          EXPECT_EQ(rep[k], 0.0) << "pair " << p << " node " << k;
+        } else if (f.y[i] - 7.5 > seq.scenes[p].surface_y[std::size_t(f.x[j])] + 2) {
+          ++sand;
+          sand_valid += f.valid[k];
+        }
+      }
+    EXPECT_GE(sand_valid, 0.9 * sand) << "pair " << p;
+  }
+  fs::remove(t / "masks/frame_2.png");
+  r = run_cli("piv " + q(t / "frames") + " -o " + q(t / "g.h5") +
+              " -q --set mask.frame_masks_dir=" + q(t / "masks"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("frame 'frame_2.png' has no mask"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(test::exists(t / "g.h5"));
 }

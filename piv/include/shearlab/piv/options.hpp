@@ -123,6 +123,13 @@ struct MaskOptions {
   std::vector<std::vector<std::array<double, 2>>> polygons;
   /// Largest masked fraction of a window that is still computed, [0, 1].
   double max_masked_fraction = 0.5;
+  /// A folder of masks, one per frame, for a mask that moves (a free
+  /// surface, a moving wall): for frame "frame_007.png" the file
+  /// "frame_007.png" in it, or else "frame_007" with .png, .tif, .tiff or
+  /// .bmp. Black (0) pixels are excluded, as in `image`. A pair excludes
+  /// the union of its two frames' masks, on top of `image` and `polygons`.
+  /// "" = none. Every frame analysed needs its mask (InputError otherwise).
+  std::string frame_masks_dir;
   /// Automatic mask, made for every pair from its two images and added to
   /// the static one above, so it follows a moving surface. A pixel is
   /// excluded where, over the auto_box_px box around it, in A or in B:

@@ -72,6 +72,16 @@ Mask build_mask(const MaskOptions& options, int width, int height);
 /// excluded).
 std::size_t add_auto_mask(const MaskOptions& options, const core::ImageF& a, const core::ImageF& b, Mask& m);
 
+/// The file of frame_path's own mask in dir (MaskOptions::frame_masks_dir);
+/// InputError naming the file to add if there is none.
+std::string frame_mask_path(const std::string& dir, const std::string& frame_path);
+
+/// The excluded pixels (1) of frame_path's own mask in MaskOptions::
+/// frame_masks_dir (see there for the name), of size width x height.
+/// Throws InputError if it is missing, unreadable or of another size.
+std::vector<std::uint8_t> load_frame_mask(const std::string& dir, const std::string& frame_path, int width,
+                                          int height);
+
 /// Noise sigma of an image (grey levels of its scale) by Immerkaer's
 /// Laplacian-difference operator (CVIU 64:300, 1996), with the median of the
 /// absolute response instead of its mean so that texture does not count.
@@ -140,7 +150,10 @@ class Analyzer {
   /// Analyses one pair. Throws InputError if a or b has another size than
   /// the analyzer's. parallel=false runs on the calling thread only (used
   /// when pairs are spread over threads).
-  PivResult analyze(const core::ImageF& a, const core::ImageF& b, bool parallel = true) const;
+  /// pair_excluded (width x height, 1 = excluded), if given: pixels this pair
+  /// excludes on top of the analyzer's mask (the frames' own masks).
+  PivResult analyze(const core::ImageF& a, const core::ImageF& b, bool parallel = true,
+                    const std::vector<std::uint8_t>* pair_excluded = nullptr) const;
 
   /// Grid of the final pass (the output grid).
   const Grid& output_grid() const;

@@ -847,7 +847,11 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
     const bool last = p + 1 == npass_max || (p + 1 >= nbase && p >= 1 && opt.convergence_px > 0.0 &&
                                              rep.rms_change_px < opt.convergence_px);
     if (last) {
-      if (opt.uncertainty) {
+      // Correlation statistics read the asymmetry of a peak at the residual
+      // of windows deformed onto each other; with integer offsets only
+      // (deform false) the residual is up to half a pixel and the estimate
+      // means nothing, so the channels stay NaN.
+      if (opt.uncertainty && deform) {
         // Only the output pass: its windows are refilled and their pixel
         // shares re-read, which costs far less than the correlation did.
         cur.unc_u.assign(n, std::numeric_limits<float>::quiet_NaN());
@@ -865,6 +869,20 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
             cur.unc_v[k] = un.v;
           }
         }
+        // A vector its own statistics call unknown to within the limit is
+        // rejected and left empty: replacing it now would invent it.
+        if (vo.max_uncertainty_px > 0.0)
+          for (std::size_t k = 0; k < n; ++k) {
+            if (cur.status[k] != kValid) continue;
+            const float s = std::hypot(cur.unc_u[k], cur.unc_v[k]);
+            if (!(s <= vo.max_uncertainty_px)) {
+              cur.status[k] = kRejected;
+              cur.u[k] = cur.v[k] = kNaN;
+              cur.unc_u[k] = cur.unc_v[k] = std::numeric_limits<float>::quiet_NaN();
+              ++sum.passes.back().rejected;
+              ++sum.passes.back().uncertain;
+            }
+          }
       }
       break;
     }

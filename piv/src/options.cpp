@@ -70,6 +70,9 @@ const core::Fields<ValidationOptions>& validation_fields() {
         .range(closed_open(0, 1));
     f.add("max_displacement_px", &V::max_displacement_px, "px", "Reject longer vectors; 0 = off")
         .range(closed(0, 1e6));
+    f.add("max_uncertainty_px", &V::max_uncertainty_px, "px",
+          "Reject output vectors whose own uncertainty (rss of sigma_u, sigma_v) is larger; 0 = off")
+        .range(open_closed(0, 100).or_off(0));
     f.add("min_window_std", &V::min_window_std, "grey levels",
           "Windows with a lower grey-level std are blank or saturated: no vector")
         .range(closed(0, 1e6));

@@ -244,3 +244,39 @@ TEST(PivExtremes, ASaturatedHalfGivesNoVectorsThereAndKeepsTheOtherHalf) {
     EXPECT_GT(left_ok, 0.97 * left) << (automatic ? "auto mask" : "no mask");
   }
 }
+
+// A shear of 0.2 (the edges move +-32 px) breaks some windows: without the
+// uncertainty limit 31 vectors off by more than 0.5 px pass validation;
+// with the default validation.max_uncertainty_px (0.3) 8 do, and the rest
+// are left empty, while the right vectors stay.
+TEST(PivExtremes, AnAliasingShearLeavesItsWrongVectorsEmptyByTheirUncertainty) {
+  const piv::testing::DisplacementField shear = [](double, double y, double& u, double& v) {
+    u = 0.2 * (y - 160.0), v = 0.0;
+  };
+  piv::testing::ErfPairOptions eo;
+  core::ImageF A, B;
+  piv::testing::render_erf_pair(shear, eo, A, B);
+  auto wrong_share = [&](double limit) {
+    PivOptions o;
+    o.windows_px = {32, 16};
+    o.validation.max_uncertainty_px = limit;
+    const auto r = Analyzer(o, kSize, kSize).analyze(A, B);
+    int valid = 0, wrong = 0;
+    const auto& f = r.field;
+    for (std::size_t i = 2; i + 2 < f.ny(); ++i)
+      for (std::size_t j = 2; j + 2 < f.nx(); ++j) {
+        const std::size_t k = f.index(i, j);
+        if (!f.valid[k]) continue;
+        ++valid;
+        double u, v;
+        shear(f.x[j], f.y[i], u, v);
+        wrong += std::hypot(f.u[k] - u, f.v[k] - v) > 0.5;
+      }
+    std::printf("max_uncertainty_px %g: %d valid, %d wrong\n", limit, valid, wrong);
+    return std::make_pair(wrong, valid);
+  };
+  const auto off = wrong_share(0.0), on = wrong_share(0.3);
+  EXPECT_GT(off.first, 20);  // the failure this guards against: 31 wrong vectors pass
+  EXPECT_LT(on.first, 0.35 * off.first);
+  EXPECT_GT(on.second, 0.9 * off.second);  // the right vectors stay
+}

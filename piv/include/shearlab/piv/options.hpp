@@ -103,6 +103,15 @@ struct ValidationOptions {
   /// A window whose grey-level standard deviation is below this (grey
   /// levels) is blank or saturated: no vector. [0, 1e6].
   double min_window_std = 0.5;
+  /// Reject an output vector whose own uncertainty (PivOptions::uncertainty,
+  /// the root sum of squares of sigma_u and sigma_v) exceeds this (px): its
+  /// correlation says it is not known to better than that. Applied after the
+  /// output pass, so the vector is left empty (NaN, not replaced). Needs
+  /// `uncertainty`. On synth particles with a shear of 0.2, which aliases,
+  /// 0.3 px rejects 92 % of the vectors off by more than 0.5 px and 3.5 % of
+  /// the others; on ordinary images 0-4.5 % (docs/piv.md, "Uncertainty").
+  /// 0 = off, else (0, 100].
+  double max_uncertainty_px = 0.3;
 };
 
 /// Static mask and region of interest. No vector is computed where the
@@ -229,7 +238,9 @@ struct PivOptions {
   /// statistics (Wieneke 2015, Meas. Sci. Technol. 26:074002) on the output
   /// pass's deformed windows: the channels "uncertainty_u_px",
   /// "uncertainty_v_px" and their root sum of squares "uncertainty_px" (NaN
-  /// where no vector was measured: rejected, replaced, masked). It describes the
+  /// where no vector was measured: rejected, replaced, masked; everywhere
+  /// when deform is false, since the method needs the windows deformed onto
+  /// each other). It describes the
   /// vector before final_smoothing. Its cost and its coverage of the actual
   /// error are in docs/piv.md, "Uncertainty". false = not computed.
   bool uncertainty = true;

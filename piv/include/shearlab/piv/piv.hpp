@@ -107,6 +107,7 @@ struct PassReport {
   int masked = 0;                    ///< not computed because of the mask
   int rejected = 0;                  ///< failed a limit or the median test
   int replaced = 0;                  ///< of the rejected, filled by replacement
+  int uncertain = 0;                 ///< output pass: rejected by validation.max_uncertainty_px
   double rms_change_px = 0.0;        ///< rms residual correction of this pass (0 for pass 0)
   int beyond_quarter = 0;            ///< valid vectors longer than a quarter of the window
   double predictor_smoothing = 0.0;  ///< sigma (grid spacings) of the predictor this pass made for the next

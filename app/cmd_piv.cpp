@@ -206,7 +206,8 @@ void register_piv(CLI::App& root) {
   cmd->add_flag("--auto-mask", a->auto_mask,
                 "Mask each pair's textureless (void, blank wall), saturated regions automatically "
                 "(piv.mask.auto_mask; thresholds: shearlab config --keys piv)");
-  cmd->add_option("--png", a->png, "Folder for pictures per pair: quiver over image A, |V|, u and v maps");
+  cmd->add_option("--png", a->png,
+                  "Folder for pictures per pair: quiver over image A, |V|, u, v and uncertainty maps");
   cmd->add_flag("--force", a->force, "Overwrite existing outputs (a sequence file is rebuilt from scratch)");
   a->o_threads = cmd->add_option("--threads", a->threads, "OpenMP threads (0 = all cores; default: all)");
   cmd->add_option("--mm-per-px", a->mm_per_px, "Image scale (mm per px): adds u_mm, v_mm to the HDF5 file");

@@ -235,7 +235,9 @@ TEST(PivExtremes, ASaturatedHalfGivesNoVectorsThereAndKeepsTheOtherHalf) {
     for (std::size_t i = 2; i + 2 < f.ny(); ++i)
       for (std::size_t j = 0; j < f.nx(); ++j) {
         const std::size_t k = f.index(i, j);
-        if (f.x[j] - 7.5 >= kSize / 2) EXPECT_FALSE(f.valid[k]) << "saturated node " << k;
+        if (f.x[j] - 7.5 >= kSize / 2) {
+          EXPECT_FALSE(f.valid[k]) << "saturated node " << k;
+        }
         if (f.x[j] + 7.5 < kSize / 2 - 16 && j >= 2) {
           ++left;
           left_ok += f.valid[k] && std::abs(f.u[k] - 1.3) < 0.05 && std::abs(f.v[k] + 0.6) < 0.05;

@@ -5,7 +5,8 @@
 //   piv::Analyzer analyzer(opt, a.width, a.height);   // validates, builds mask
 //   piv::PivResult r = analyzer.analyze(a, b);
 //   // r.field: window centres in frame A (px, image axes), u, v (px, A -> B),
-//   // valid, extra channels "peak_ratio", "correlation", "replaced".
+//   // valid, extra channels "peak_ratio", "correlation", "replaced" and
+//   // the uncertainty "uncertainty_u_px", "uncertainty_v_px", "uncertainty_px".
 //
 // The engine (Scarano 2002 "iterative image deformation", in the symmetric
 // form of Wereley & Meinhart 2001):
@@ -131,7 +132,9 @@ struct PivSummary {
 
 struct PivResult {
   /// Final pass grid; u, v in px (A -> B); valid; extra: "peak_ratio",
-  /// "correlation", "replaced" (1 = filled by replacement).
+  /// "correlation", "replaced" (1 = filled by replacement) and, with
+  /// PivOptions::uncertainty, "uncertainty_u_px", "uncertainty_v_px",
+  /// "uncertainty_px".
   core::VectorField field;
   PivSummary summary;
 };
@@ -174,8 +177,9 @@ PivResult analyze(const core::ImageF& a, const core::ImageF& b, const PivOptions
 void write_piv_csv(const std::string& path, const core::VectorField& field);
 
 /// Pictures of one pair into dir: <stem>_quiver.png (arrows over image A),
-/// <stem>_magnitude.png, <stem>_u.png, <stem>_v.png (colour maps with
-/// colour bar and reference arrow), each also as .svg. Rejected-and-replaced
+/// <stem>_magnitude.png, <stem>_u.png, <stem>_v.png and, when the field has
+/// it, <stem>_uncertainty.png (colour maps with colour bar and reference
+/// arrow), each also as .svg. Rejected-and-replaced
 /// vectors are red.
 void write_piv_pngs(const std::string& dir, const std::string& stem, const core::ImageF& image_a,
                     const core::VectorField& field);

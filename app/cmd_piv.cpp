@@ -154,12 +154,23 @@ void run(PivArgs a) {
         s.probe_max_displacement_px, s.first_window_px, opt.windows_px.front(), s.first_window_px);
   if (s.beyond_quarter > 0) {
     const int w = s.first_window_px;
-    std::fprintf(stderr,
-                 "shearlab piv: warning: %zu first-pass vectors move more than a quarter of the first %d px "
-                 "window (%.3g px): too few particle pairs stay inside it (the one-quarter rule), so those "
-                 "vectors may be wrong; start with a window of at least 4x the largest displacement, e.g. "
-                 "--windows %d,%d\n",
-                 s.beyond_quarter, w, 0.25 * w, 2 * w, w);
+    // With the probe, pairs may start with different windows: the count is
+    // against each pair's own, w is the largest.
+    if (!opt.windows_px.empty() && w > opt.windows_px.front())
+      std::fprintf(
+          stderr,
+          "shearlab piv: warning: %zu first-pass vectors move more than a quarter of their pair's first "
+          "window (up to %d px): too few particle pairs stay inside it (the one-quarter rule), so "
+          "those vectors may be wrong; start with larger windows, e.g. --windows %d,%d\n",
+          s.beyond_quarter, w, 2 * w, w);
+    else
+      std::fprintf(
+          stderr,
+          "shearlab piv: warning: %zu first-pass vectors move more than a quarter of the first %d px "
+          "window (%.3g px): too few particle pairs stay inside it (the one-quarter rule), so those "
+          "vectors may be wrong; start with a window of at least 4x the largest displacement, e.g. "
+          "--windows %d,%d\n",
+          s.beyond_quarter, w, 0.25 * w, 2 * w, w);
   }
 }
 

@@ -116,7 +116,6 @@ float subpixel_1d(float cm, float c0, float cp, SubPixel kind) {
 
 Peak Correlator::run(SubPixel subpixel, float min_std, bool unbias) {
   unbias_ = unbias;
-  subpixel_ = subpixel;
   const int n = n_, count = n * n;
   Peak pk;
   const float ea = center(a_, count), eb = center(b_, count);
@@ -176,6 +175,7 @@ Peak Correlator::run(SubPixel subpixel, float min_std, bool unbias) {
   };
   const float cc = at(r0, c0);
   pk.c0 = cc;
+  pk.kind = subpixel;
   pk.cxm = at(r0, c0 - 1);
   pk.cxp = at(r0, c0 + 1);
   pk.cym = at(r0 - 1, c0);
@@ -354,7 +354,7 @@ Uncertainty Correlator::uncertainty(const Peak& pk) {
   };
   // Parabolic keeps its own propagation; the Gaussian fits (3-point or the
   // 2-D one, whose axes agree with it near a round peak) the Gaussian one.
-  const SubPixel kind = subpixel_ == SubPixel::Parabolic ? SubPixel::Parabolic : SubPixel::Gauss3;
+  const SubPixel kind = pk.kind == SubPixel::Parabolic ? SubPixel::Parabolic : SubPixel::Gauss3;
   Uncertainty u;
   u.u = std::abs(fit_sensitivity(pk.cxm, pk.c0, pk.cxp, sigma_along(1, 0) * pk.gain, kind));
   u.v = std::abs(fit_sensitivity(pk.cym, pk.c0, pk.cyp, sigma_along(0, 1) * pk.gain, kind));

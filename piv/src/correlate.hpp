@@ -17,10 +17,14 @@ struct Peak {
   float peak_ratio = 0.0f;   ///< highest / highest outside its 5x5 neighbourhood (capped at 100)
   bool ok = false;           ///< false: blank window (std below the limit) or no fit
   int ix = 0, iy = 0;        ///< integer peak (signed shift)
-  /// The samples the sub-pixel fit used (normalised, divided by the overlap
-  /// fraction where unbiased): the peak and its +-1 neighbours along x, y.
+  /// The samples the sub-pixel fit used (FFTW's unnormalised correlation,
+  /// divided by the overlap fraction where unbiased): the peak and its +-1
+  /// neighbours along x, y. The fits are scale-free, so no normalisation.
   float c0 = 0.0f, cxm = 0.0f, cxp = 0.0f, cym = 0.0f, cyp = 0.0f;
-  float gain = 1.0f;  ///< the factor from a raw sum to those samples: 1/(energy norm x overlap)
+  /// From a direct sum of products to those samples: count / overlap
+  /// fraction at the peak (the +-1 samples' own fractions differ by ~1/n).
+  float gain = 1.0f;
+  SubPixel kind = SubPixel::Gauss3;  ///< the estimator run() used (uncertainty() propagates through it)
 };
 
 /// Standard uncertainty of a vector's two components (px), from correlation
@@ -62,7 +66,6 @@ class Correlator {
  private:
   int n_;
   bool unbias_ = true;
-  SubPixel subpixel_ = SubPixel::Gauss3;
   float *a_, *b_, *corr_;
   std::vector<float> dc_;      ///< uncertainty(): per-pixel asymmetry
   std::vector<float> prefix_;  ///< uncertainty(): its summed-area table

@@ -875,7 +875,9 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
           for (std::size_t k = 0; k < n; ++k) {
             if (cur.status[k] != kValid) continue;
             const float s = std::hypot(cur.unc_u[k], cur.unc_v[k]);
-            if (!(s <= vo.max_uncertainty_px)) {
+            // NaN: the peak's shape gave no estimate (a very broad peak):
+            // not evidence against the vector, which stays.
+            if (s > vo.max_uncertainty_px) {
               cur.status[k] = kRejected;
               cur.u[k] = cur.v[k] = kNaN;
               cur.unc_u[k] = cur.unc_v[k] = std::numeric_limits<float>::quiet_NaN();

@@ -120,9 +120,11 @@ std::size_t add_auto_mask(const MaskOptions& o, const core::ImageF& a, const cor
   float top = 0.0f;
   for (const core::ImageF* im : {&a, &b})
     for (float v : im->data) top = std::max(top, v);
-  // Thresholds are on the 8-bit scale; a pair with values above 255 is on
-  // the 16-bit one.
-  const double scale = top > 255.0f ? 257.0 : 1.0;
+  // Thresholds are on the 8-bit scale. A pair with values above 255 is on
+  // the scale of the smallest bit depth that holds its top value (a 12-bit
+  // camera in a 16-bit file: 4095 / 255), not necessarily 16 bits.
+  double scale = 1.0;
+  if (top > 255.0f) scale = (std::exp2(std::ceil(std::log2(double(top) + 1.0))) - 1.0) / 255.0;
   const cv::Size box(o.auto_box_px, o.auto_box_px);
   const bool mean_range =
       o.auto_mean_range.size() == 2 && (o.auto_mean_range[0] > 0.0 || o.auto_mean_range[1] < 255.0);

@@ -1,6 +1,7 @@
 // Placing particles and beads, and moving them by the field.
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "grid.hpp"
 #include "rng.hpp"
@@ -247,10 +248,32 @@ void advance_scene(const SynthOptions& options, const FieldSpec& field, Scene& s
     scene.x[i] += u;
     scene.y[i] += v;
   }
-  // The free surface moves with the material below it (vertically; its
-  // sideways motion along a near-level line changes nothing visible).
-  for (std::size_t c = 0; c < scene.surface_y.size(); ++c)
-    scene.surface_y[c] += displacement(field, static_cast<double>(c), scene.surface_y[c]).second;
+  // The free surface moves with the material: each column's surface point
+  // goes to (x + u, y + v), and the moved line is resampled at the columns
+  // (linearly; beyond its ends it keeps its end rows). Sideways motion
+  // matters on a sloped surface: it shifts the line by u tan(slope).
+  if (!scene.surface_y.empty()) {
+    const std::size_t n = scene.surface_y.size();
+    std::vector<double> mx(n), my(n);
+    for (std::size_t c = 0; c < n; ++c) {
+      const auto [u, v] = displacement(field, static_cast<double>(c), scene.surface_y[c]);
+      mx[c] = static_cast<double>(c) + u;
+      my[c] = scene.surface_y[c] + v;
+    }
+    std::size_t k = 0;
+    for (std::size_t c = 0; c < n; ++c) {
+      const double x = static_cast<double>(c);
+      while (k + 2 < n && mx[k + 1] < x) ++k;
+      if (x <= mx.front())
+        scene.surface_y[c] = my.front();
+      else if (x >= mx.back())
+        scene.surface_y[c] = my.back();
+      else {
+        const double t = mx[k + 1] > mx[k] ? std::clamp((x - mx[k]) / (mx[k + 1] - mx[k]), 0.0, 1.0) : 0.0;
+        scene.surface_y[c] = my[k] + t * (my[k + 1] - my[k]);
+      }
+    }
+  }
   std::fill(scene.born.begin(), scene.born.end(), 0);
   if (options.kind != ImageKind::Particles || options.out_of_plane_loss <= 0.0) return;
   // Out-of-plane loss: a particle leaves the light sheet and a new one enters

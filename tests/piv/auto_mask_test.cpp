@@ -128,3 +128,31 @@ TEST(PivAutoMask, SaturatedGlareAndOutOfRangeMeansAreExcluded) {
   EXPECT_TRUE(m2.excluded[15 * 128 + 15]);
   EXPECT_FALSE(m2.excluded[50 * 128 + 20]);
 }
+
+// A 12-bit camera in 16-bit files (values up to 4095): the thresholds scale
+// by 4095 / 255, not 65535 / 255, so the texture stays and the void goes.
+TEST(PivAutoMask, TwelveBitImagesKeepTheirTextureAndLoseTheirVoid) {
+  synth::SynthOptions so;
+  so.width_px = so.height_px = 128;
+  so.noise_sigma = 2;
+  so.void_depth_px = 40;
+  synth::FieldSpec fs;
+  auto img = synth::make_sequence(so, fs, 1).frames[0];
+  for (float& v : img.data) v *= 4095.0f / 255.0f;
+  MaskOptions mo;
+  Mask m;
+  m.width = m.height = m.roi_x1 = m.roi_y1 = 128;
+  add_auto_mask(mo, img, img, m);
+  std::size_t sand = 0, sand_masked = 0, void_masked = 0;
+  for (int r = 0; r < 128; ++r)
+    for (int c = 0; c < 128; ++c) {
+      const bool ex = m.excluded[std::size_t(r) * 128 + c];
+      if (r < 30) void_masked += ex;
+      if (r > 50) {
+        ++sand;
+        sand_masked += ex;
+      }
+    }
+  EXPECT_EQ(void_masked, 30u * 128u);
+  EXPECT_LT(double(sand_masked) / sand, 0.05);
+}

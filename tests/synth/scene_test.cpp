@@ -200,3 +200,34 @@ TEST(SynthScene, InvalidOptionsAreRejectedBeforeWork) {
 
 }  // namespace
 }  // namespace shearlab::synth
+
+namespace shearlab::synth {
+// The void's surface moves with the material (void_depth_px): on a line
+// sloped at 30 deg under a uniform (3, -0.5) px per frame, every column's
+// surface row after k frames is the initial line shifted by k (3, -0.5):
+// y_k(c) = y_0(c - 3k) - 0.5k, and the rendered void follows it.
+TEST(SynthVoid, ASlopedSurfaceMovesWithTheMaterialSidewaysAndUp) {
+  SynthOptions o;
+  o.width_px = 200;
+  o.height_px = 160;
+  o.void_depth_px = 60;
+  o.void_slope_deg = 30;
+  FieldSpec f;
+  f.u0_px = 3.0;
+  f.v0_px = -0.5;
+  const auto seq = make_sequence(o, f, 5);
+  const double slope = std::tan(30.0 * M_PI / 180.0), xc = 99.5;
+  for (int k = 0; k < 5; ++k)
+    for (int c = 20; c < 180; ++c) {
+      const double want = 60 + slope * (c - 3.0 * k - xc) - 0.5 * k;
+      EXPECT_NEAR(seq.scenes[std::size_t(k)].surface_y[std::size_t(c)], want, 1e-9)
+          << "frame " << k << " column " << c;
+    }
+  // Well above the line there is only the void (level 0, no noise here).
+  const auto& img = seq.frames[4];
+  for (int c = 20; c < 180; ++c) {
+    const double top = seq.scenes[4].surface_y[std::size_t(c)];
+    for (int r = 0; r + 1 < top; ++r) EXPECT_EQ(img.at(r, c), 0.0f) << r << "," << c;
+  }
+}
+}  // namespace shearlab::synth

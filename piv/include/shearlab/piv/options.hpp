@@ -153,8 +153,10 @@ struct MaskOptions {
   /// Side of the box (px, odd, [3, 255]) of the local statistics; about a
   /// particle or bead image or two.
   int auto_box_px = 15;
-  /// Textureless below this local std: grey levels of the 8-bit scale (x 257
-  /// for a pair whose values exceed 255), [0, 1e4].
+  /// Textureless below this local std: grey levels of the 8-bit scale. A
+  /// pair with values above 255 scales it by (2^b - 1) / 255 with b the
+  /// fewest bits that hold its top value (x 16.06 for a 12-bit camera in a
+  /// 16-bit file, x 257 for the full 16 bits). [0, 1e4].
   double auto_min_std = 4.0;
   /// Textureless below this many times the noise sigma of the image
   /// (Immerkaer 1996, from the median of the Laplacian-difference response:
@@ -226,8 +228,8 @@ struct PivOptions {
   double final_smoothing = 0.0;
   /// Before pass 0, a probe correlates 3 x 3 windows of twice the first
   /// window (circular, so unambiguous up to the first window's size) on the
-  /// undeformed images. If its largest clear displacement (peak ratio >= 1.5,
-  /// correlation >= 0.3) exceeds a quarter of the first window (the
+  /// undeformed images. If its largest clear displacement (peak ratio >= 1.2,
+  /// correlation >= 0.1: low, since a shear smears the peak) exceeds a quarter of the first window (the
   /// one-quarter rule, Keane & Adrian 1990), passes with windows of 2, 4, ...
   /// times the first (up to 512 px and the ROI, same overlap) are put in
   /// front until one holds 4x that displacement. Without it a displacement
@@ -238,7 +240,8 @@ struct PivOptions {
   /// statistics (Wieneke 2015, Meas. Sci. Technol. 26:074002) on the output
   /// pass's deformed windows: the channels "uncertainty_u_px",
   /// "uncertainty_v_px" and their root sum of squares "uncertainty_px" (NaN
-  /// where no vector was measured: rejected, replaced, masked; everywhere
+  /// where no vector was measured: rejected, replaced, masked; where a very
+  /// broad peak's shape gives no estimate (the vector is kept); everywhere
   /// when deform is false, since the method needs the windows deformed onto
   /// each other). It describes the
   /// vector before final_smoothing. Its cost and its coverage of the actual

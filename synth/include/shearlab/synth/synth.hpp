@@ -195,7 +195,8 @@ struct SynthOptions {
   /// the surface line y = void_depth_px + tan(void_slope_deg) (x - xc) (xc
   /// the image's centre column) hold void_level grey and noise only. The
   /// surface moves with the material: each frame every column's surface
-  /// point moves by the field's vertical displacement there. Pixels cut by
+  /// point moves by the field there, and the moved line is resampled at the
+  /// columns (so a sloped line also shifts sideways). Pixels cut by
   /// the line are blended by the covered fraction. px, [0, height]; 0 = none.
   double void_depth_px = 0.0;
   /// Slope of the surface line (deg, + = deeper to the right), [-60, 60].

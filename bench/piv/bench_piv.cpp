@@ -671,6 +671,38 @@ void uncertainty(const core::Json& extra) {
       100.0 * all_in / std::max(1L, all_n));
 }
 
+// The best wall time (s) of 3 analyses of a sequence's first pair; r gets
+// the result.
+double best_of_3(const piv::Analyzer& an, const synth::Sequence& seq, piv::PivResult& r) {
+  double best = 1e30;
+  for (int rep = 0; rep < 3; ++rep) {
+    const double t0 = now();
+    r = an.analyze(seq.frames[0], seq.frames[1]);
+    best = std::min(best, now() - t0);
+  }
+  return best;
+}
+
+// rms |error| (px) of the valid vectors two nodes from the border against
+// synth's exact field, and their share of those nodes (%).
+struct InteriorError {
+  double rms_px = 0, valid_pct = 0;
+};
+InteriorError interior_error(const core::VectorField& f, const synth::FieldSpec& fs) {
+  double e2 = 0;
+  int n = 0, all = 0;
+  for (std::size_t i = 2; i + 2 < f.ny(); ++i)
+    for (std::size_t j = 2; j + 2 < f.nx(); ++j) {
+      const std::size_t k = f.index(i, j);
+      ++all;
+      if (!f.valid[k]) continue;
+      const auto d = synth::displacement(fs, f.x[j], f.y[i]);
+      e2 += std::pow(f.u[k] - d.first, 2) + std::pow(f.v[k] - d.second, 2);
+      ++n;
+    }
+  return {std::sqrt(e2 / std::max(n, 1)), 100.0 * n / std::max(all, 1)};
+}
+
 // Accuracy and cost against the image: particle density, diameter, noise and
 // shear, one at a time from a reference (synth particles, 512 x 512, d_p 3
 // px, 0.02 ppp, no noise, a uniform sub-pixel shift), for the defaults and the
@@ -712,28 +744,10 @@ void settings_table() {
     const auto seq = synth::make_sequence(so, fs, 2);
     std::printf("%-26s", c.label.c_str());
     for (const auto& o : presets) {
-      const piv::Analyzer an(o, so.width_px, so.height_px);
       piv::PivResult r;
-      double best = 1e30;
-      for (int rep = 0; rep < 3; ++rep) {
-        const double t0 = now();
-        r = an.analyze(seq.frames[0], seq.frames[1]);
-        best = std::min(best, now() - t0);
-      }
-      const auto& f = r.field;
-      double e2 = 0;
-      int n = 0, all = 0;
-      for (std::size_t i = 2; i + 2 < f.ny(); ++i)
-        for (std::size_t j = 2; j + 2 < f.nx(); ++j) {
-          const std::size_t k = f.index(i, j);
-          ++all;
-          if (!f.valid[k]) continue;
-          const auto d = synth::displacement(fs, f.x[j], f.y[i]);
-          e2 += std::pow(f.u[k] - d.first, 2) + std::pow(f.v[k] - d.second, 2);
-          ++n;
-        }
-      std::printf(" | %9.4f %6.1f%% %7.1f", std::sqrt(e2 / std::max(n, 1)), 100.0 * n / std::max(all, 1),
-                  best * 1e3);
+      const double best = best_of_3(piv::Analyzer(o, so.width_px, so.height_px), seq, r);
+      const InteriorError e = interior_error(r.field, fs);
+      std::printf(" | %9.4f %6.1f%% %7.1f", e.rms_px, e.valid_pct, best * 1e3);
     }
     std::printf("\n");
   }
@@ -812,30 +826,12 @@ void large_displacements() {
     for (int on = 1; on >= 0; --on) {
       piv::PivOptions o;
       o.auto_first_window = on == 1;
-      const piv::Analyzer an(o, so.width_px, so.height_px);
       piv::PivResult r;
-      double best = 1e30;
-      for (int rep = 0; rep < 3; ++rep) {
-        const double t0 = now();
-        r = an.analyze(seq.frames[0], seq.frames[1]);
-        best = std::min(best, now() - t0);
-      }
+      ms[on] = 1e3 * best_of_3(piv::Analyzer(o, so.width_px, so.height_px), seq, r);
       if (on) first = r.summary.passes.front().window_px;
-      const auto& f = r.field;
-      double e2 = 0;
-      int n = 0, all = 0;
-      for (std::size_t i = 2; i + 2 < f.ny(); ++i)
-        for (std::size_t j = 2; j + 2 < f.nx(); ++j) {
-          const std::size_t k = f.index(i, j);
-          ++all;
-          if (!f.valid[k]) continue;
-          const auto d = synth::displacement(fs, f.x[j], f.y[i]);
-          e2 += std::pow(f.u[k] - d.first, 2) + std::pow(f.v[k] - d.second, 2);
-          ++n;
-        }
-      rms[on] = std::sqrt(e2 / std::max(n, 1));
-      valid[on] = 100.0 * n / std::max(all, 1);
-      ms[on] = best * 1e3;
+      const InteriorError e = interior_error(r.field, fs);
+      rms[on] = e.rms_px;
+      valid[on] = e.valid_pct;
     }
     std::printf("%-22s %6d | %9.4f %6.1f%% %8.1f | %9.4f %6.1f%% %8.1f\n", c.label.c_str(), first, rms[1],
                 valid[1], ms[1], rms[0], valid[0], ms[0]);

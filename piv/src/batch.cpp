@@ -75,18 +75,44 @@ core::PivHeader make_header(const Analyzer& an, const std::vector<std::string>& 
   return hd;
 }
 
-}  // namespace
+using FrameMask = std::vector<std::uint8_t>;
 
-// The pair's frame masks (MaskOptions::frame_masks_dir), united; null if none.
-std::unique_ptr<std::vector<std::uint8_t>> pair_mask(const PivOptions& o, const std::string& path_a,
-                                                     const std::string& path_b, int width, int height) {
-  if (o.mask.frame_masks_dir.empty()) return nullptr;
-  auto m = std::make_unique<std::vector<std::uint8_t>>(
-      load_frame_mask(o.mask.frame_masks_dir, path_a, width, height));
-  const auto mb = load_frame_mask(o.mask.frame_masks_dir, path_b, width, height);
-  for (std::size_t k = 0; k < m->size(); ++k) (*m)[k] = (*m)[k] || mb[k];
+// The union of a pair's two frame masks (excluded = 1).
+std::unique_ptr<FrameMask> unite(const FrameMask& a, const FrameMask& b) {
+  auto m = std::make_unique<FrameMask>(a);
+  for (std::size_t k = 0; k < m->size(); ++k) (*m)[k] = (*m)[k] || b[k];
   return m;
 }
+
+// The pair's frame masks (MaskOptions::frame_masks_dir), united; null if none.
+std::unique_ptr<FrameMask> pair_mask(const PivOptions& o, const std::string& path_a,
+                                     const std::string& path_b, int width, int height) {
+  if (o.mask.frame_masks_dir.empty()) return nullptr;
+  return unite(load_frame_mask(o.mask.frame_masks_dir, path_a, width, height),
+               load_frame_mask(o.mask.frame_masks_dir, path_b, width, height));
+}
+
+// The last two frames' decoded data, by frame index: consecutive pairs share
+// a frame, so each image (and frame mask) is read once.
+template <class T>
+class RecentFrames {
+ public:
+  template <class Load>
+  const T& get(int frame, Load&& load) {
+    for (int c = 0; c < 2; ++c)
+      if (index_[c] == frame) return value_[c];
+    const int slot = index_[0] < index_[1] ? 0 : 1;
+    value_[slot] = load(frame);
+    index_[slot] = frame;
+    return value_[slot];
+  }
+
+ private:
+  int index_[2] = {-1, -1};
+  T value_[2];
+};
+
+}  // namespace
 
 std::string file_stem(const std::string& path) {
   std::string n = core::file_name(path);
@@ -448,23 +474,20 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
       }
       if (error) std::rethrow_exception(error);
     } else {
-      // Consecutive pairs share frames: keep the last two decoded.
-      int cached_index[2] = {-1, -1};
-      core::ImageF cached[2];
-      auto get = [&](int frame) -> const core::ImageF& {
-        for (int c = 0; c < 2; ++c)
-          if (cached_index[c] == frame) return cached[c];
-        const int slot = cached_index[0] < cached_index[1] ? 0 : 1;
-        cached[slot] = load_checked(frame);
-        cached_index[slot] = frame;
-        return cached[slot];
+      RecentFrames<core::ImageF> images;
+      RecentFrames<FrameMask> masks;
+      auto load_mask = [&](int frame) {
+        return load_frame_mask(options.mask.frame_masks_dir, plan.frame_paths[frame], first.width,
+                               first.height);
       };
       for (int k : todo) {
-        const core::ImageF& a = get(plan.pairs[k].first);
-        const core::ImageF a_copy = a;  // `get` for B may evict A's slot
-        const core::ImageF& b = get(plan.pairs[k].second);
-        const auto pm = pair_mask(options, plan.frame_paths[plan.pairs[k].first],
-                                  plan.frame_paths[plan.pairs[k].second], a_copy.width, a_copy.height);
+        const core::ImageF a_copy = images.get(plan.pairs[k].first, load_checked);  // B's may evict A's slot
+        const core::ImageF& b = images.get(plan.pairs[k].second, load_checked);
+        std::unique_ptr<FrameMask> pm;
+        if (!options.mask.frame_masks_dir.empty()) {
+          const FrameMask ma = masks.get(plan.pairs[k].first, load_mask);  // a copy, as A's image
+          pm = unite(ma, masks.get(plan.pairs[k].second, load_mask));
+        }
         const PivResult r = an.analyze(a_copy, b, true, pm.get());
         store(k, a_copy, r);
         progress.advance();

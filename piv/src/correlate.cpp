@@ -305,16 +305,7 @@ Uncertainty Correlator::uncertainty(const Peak& pk) {
         for (int c = 0; c < n; ++c) d[c] = ar[c] * bre[cbe[c]] - are[cae[c]] * br[cb[c]];
       }
     }
-    float total = 0.0f;
-#pragma omp simd reduction(+ : total)
-    for (int k = 0; k < count; ++k) total += dc[k];
-    const float mean = total / count;
-    float self = 0.0f;
-#pragma omp simd reduction(+ : self)
-    for (int k = 0; k < count; ++k) {
-      dc[k] -= mean;
-      self += dc[k] * dc[k];
-    }
+    const float self = center(dc, count);  // deviations from the mean share, and their energy
     // Summed-area table of the deviations, for the box sums of the covariance.
     const int w = n + 1;
     float* P = prefix_.data();

@@ -18,26 +18,28 @@ double crossing(double ya, double ga, double yb, double gb, double t) {
   return ya + (yb - ya) * (ga - t) / (ga - gb);
 }
 
-// Row of column j's largest finite value of g (ny x nx), -1 if none.
-long column_max(const std::vector<double>& g, std::size_t nx, std::size_t ny, std::size_t j) {
-  long imax = -1;
-  for (std::size_t i = 0; i < ny; ++i) {
-    const double v = g[i * nx + j];
-    if (std::isfinite(v) && (imax < 0 || v > g[std::size_t(imax) * nx + j])) imax = long(i);
-  }
-  return imax;
+// Per column j, the row of its largest finite value of g (ny x nx), -1 if
+// none: the same for every level and for the band's angle, so found once.
+std::vector<long> column_maxima(const std::vector<double>& g, std::size_t nx, std::size_t ny) {
+  std::vector<long> rows(nx, -1);
+  for (std::size_t j = 0; j < nx; ++j)
+    for (std::size_t i = 0; i < ny; ++i) {
+      const double v = g[i * nx + j];
+      if (std::isfinite(v) && (rows[j] < 0 || v > g[std::size_t(rows[j]) * nx + j])) rows[j] = long(i);
+    }
+  return rows;
 }
 
 // The line y = a + b x through the column maxima (weights: the maxima) of
 // the columns that reach half the map's maximum; a second pass without the
 // columns more than two grid spacings off the first line. Returns atan(b).
 double band_angle_deg(const std::vector<double>& x, const std::vector<double>& y,
-                      const std::vector<double>& g, double gmax) {
+                      const std::vector<double>& g, const std::vector<long>& maxima, double gmax) {
   const std::size_t nx = x.size(), ny = y.size();
   if (nx < 3 || ny < 2 || !(gmax > 0)) return 0.0;
   std::vector<double> cx, cy, cw;
   for (std::size_t j = 0; j < nx; ++j) {
-    const long imax = column_max(g, nx, ny, j);
+    const long imax = maxima[j];
     if (imax < 0) continue;
     const double v = g[std::size_t(imax) * nx + j];
     if (v < 0.5 * gmax) continue;
@@ -96,6 +98,7 @@ ShearZones shear_zones(const std::vector<double>& x, const std::vector<double>& 
     z.max_gradient = std::max(z.max_gradient, z.abs_gradient[k]);
   }
   const auto& g = z.abs_gradient;
+  const std::vector<long> maxima = column_maxima(g, nx, ny);
   for (double p : o.levels) {
     ZoneLevel L;
     L.level = p;
@@ -108,7 +111,7 @@ ShearZones shear_zones(const std::vector<double>& x, const std::vector<double>& 
     double sum = 0;
     std::size_t count = 0;
     for (std::size_t j = 0; j < nx; ++j) {
-      const long imax = column_max(g, nx, ny, j);
+      const long imax = maxima[j];
       if (imax < 0) continue;
       L.centre[j] = y[std::size_t(imax)];
       const double gmax = g[std::size_t(imax) * nx + j];
@@ -151,7 +154,7 @@ ShearZones shear_zones(const std::vector<double>& x, const std::vector<double>& 
     L.mean_width = count ? sum / double(count) : kNaN;
     z.levels.push_back(std::move(L));
   }
-  z.band_angle_deg = band_angle_deg(x, y, g, z.max_gradient);
+  z.band_angle_deg = band_angle_deg(x, y, g, maxima, z.max_gradient);
   const double c = std::cos(z.band_angle_deg * M_PI / 180.0);
   for (auto& L : z.levels) L.mean_width_normal = L.mean_width * c;
   return z;

@@ -167,9 +167,8 @@ TEST(PivExtremes, ADisplacementBeyondHalfTheFirstWindowIsRecoveredByTheAutomatic
   const piv::testing::DisplacementField big = [](double, double, double& u, double& v) {
     u = 27.3, v = -4.4;
   };
-  piv::testing::ErfPairOptions eo;
   core::ImageF A, B;
-  piv::testing::render_erf_pair(big, eo, A, B);
+  piv::testing::render_erf_pair(big, {}, A, B);  // the default 320 px pair
   PivOptions o;
   o.windows_px = {32, 16};
   const auto r = Analyzer(o, kSize, kSize).analyze(A, B);
@@ -193,9 +192,8 @@ TEST(PivExtremes, AStrongShearGrowsTheFirstWindowAndIsMeasured) {
   const piv::testing::DisplacementField shear = [](double, double y, double& u, double& v) {
     u = 0.1 * (y - 160.0), v = 0.0;
   };
-  piv::testing::ErfPairOptions eo;
   core::ImageF A, B;
-  piv::testing::render_erf_pair(shear, eo, A, B);
+  piv::testing::render_erf_pair(shear, {}, A, B);  // the default 320 px pair
   PivOptions o;
   o.windows_px = {32, 16};
   const auto r = Analyzer(o, kSize, kSize).analyze(A, B);
@@ -207,9 +205,8 @@ TEST(PivExtremes, AStrongShearGrowsTheFirstWindowAndIsMeasured) {
 
 // A small displacement leaves the configured passes alone.
 TEST(PivExtremes, ASmallDisplacementKeepsTheConfiguredWindows) {
-  piv::testing::ErfPairOptions eo;
   core::ImageF A, B;
-  piv::testing::render_erf_pair(kShift, eo, A, B);
+  piv::testing::render_erf_pair(kShift, {}, A, B);  // the default 320 px pair
   const auto r = run(A, B);
   EXPECT_EQ(r.summary.passes[0].window_px, 32);
   EXPECT_NEAR(r.summary.probe_displacement_px, std::hypot(1.3, 0.6), 0.1);
@@ -219,9 +216,8 @@ TEST(PivExtremes, ASmallDisplacementKeepsTheConfiguredWindows) {
 // vector there, with or without the automatic mask, and the left half is
 // measured as if the glare were not there.
 TEST(PivExtremes, ASaturatedHalfGivesNoVectorsThereAndKeepsTheOtherHalf) {
-  piv::testing::ErfPairOptions eo;
   core::ImageF A, B;
-  piv::testing::render_erf_pair(kShift, eo, A, B);
+  piv::testing::render_erf_pair(kShift, {}, A, B);  // the default 320 px pair
   for (core::ImageF* im : {&A, &B})
     for (int r = 0; r < kSize; ++r)
       for (int c = kSize / 2; c < kSize; ++c) im->at(r, c) = 255.0f;
@@ -255,9 +251,8 @@ TEST(PivExtremes, AnAliasingShearLeavesItsWrongVectorsEmptyByTheirUncertainty) {
   const piv::testing::DisplacementField shear = [](double, double y, double& u, double& v) {
     u = 0.2 * (y - 160.0), v = 0.0;
   };
-  piv::testing::ErfPairOptions eo;
   core::ImageF A, B;
-  piv::testing::render_erf_pair(shear, eo, A, B);
+  piv::testing::render_erf_pair(shear, {}, A, B);  // the default 320 px pair
   auto wrong_share = [&](double limit) {
     PivOptions o;
     o.windows_px = {32, 16};

@@ -40,8 +40,8 @@ void check_same_size(const core::ImageF& ref, const std::string& ref_path, const
 void guard_pngs(const std::string& dir, const std::vector<std::string>& stems, bool force) {
   if (dir.empty() || force) return;
   for (const auto& s : stems)
-    for (const char* kind : {"_quiver.png", "_magnitude.png", "_u.png", "_v.png"}) {
-      const std::string p = dir + "/" + s + kind;
+    for (const std::string& name : piv_picture_files(s)) {
+      const std::string p = dir + "/" + name;
       if (core::file_exists(p))
         throw OutputError("'" + p +
                           "' exists: pass --force to overwrite the pictures, or choose another --png folder");

@@ -46,6 +46,19 @@ void write_piv_csv(const std::string& path, const core::VectorField& f) {
 }
 
 namespace {
+// The pictures' names after the stem: the quiver, then the maps in the order
+// write_piv_pngs draws them.
+constexpr const char* kPictures[] = {"quiver", "magnitude", "u", "v", "uncertainty"};
+}  // namespace
+
+std::vector<std::string> piv_picture_files(const std::string& stem) {
+  std::vector<std::string> files;
+  for (const char* kind : kPictures)
+    for (const char* ext : {".png", ".svg"}) files.push_back(stem + "_" + kind + ext);
+  return files;
+}
+
+namespace {
 // Arrows over the grey picture: bright where valid, red where not.
 constexpr core::Rgb kValidArrow{255, 220, 0}, kInvalidArrow{230, 20, 20};
 

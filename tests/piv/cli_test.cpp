@@ -234,6 +234,29 @@ TEST(PivCli, PngOptionWritesTheFourPicturesPerPair) {
     EXPECT_GT(fs::file_size(t / ("png/uniform_s0.3_A_" + std::string(s) + ".png")), 1000u) << s;
 }
 
+// Every picture the pair gets is guarded: an existing uncertainty map or
+// SVG is refused in one line and left as it was, unless --force.
+TEST(PivCli, ExistingUncertaintyMapOrSvgIsNotOverwrittenWithoutForce) {
+  TempDir t;
+  const std::string args = "piv " + pair_args() + " -o " + q(t / "f.csv") + kFast + " --png " + q(t / "png");
+  ASSERT_EQ(run_cli(args).exit_code, 0);
+  EXPECT_GT(fs::file_size(t / "png/uniform_s0.3_A_uncertainty.png"), 1000u);
+  for (const char* name : {"uniform_s0.3_A_uncertainty.png", "uniform_s0.3_A_v.svg"}) {
+    fs::remove(t / "f.csv");
+    for (const auto& e : fs::directory_iterator(t / "png"))
+      if (e.path().filename() != name) fs::remove(e.path());
+    { std::ofstream(t / ("png/" + std::string(name))) << "mine"; }
+    auto r = run_cli(args);
+    EXPECT_NE(r.exit_code, 0) << name;
+    EXPECT_NE(r.err.find(name), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(test::slurp(t / ("png/" + std::string(name))), "mine") << name;
+    EXPECT_FALSE(test::exists(t / "f.csv")) << name;
+    EXPECT_EQ(run_cli(args + " --force").exit_code, 0) << name;
+    EXPECT_NE(test::slurp(t / ("png/" + std::string(name))), "mine") << name;
+  }
+}
+
 TEST(PivCli, DefaultsPrintedByConfigAreAcceptedBack) {
   TempDir t;
   auto r = run_cli("config --defaults piv");

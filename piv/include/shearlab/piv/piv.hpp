@@ -181,6 +181,10 @@ void write_piv_csv(const std::string& path, const core::VectorField& field);
 /// it, <stem>_uncertainty.png (colour maps with colour bar and reference
 /// arrow), each also as .svg. Rejected-and-replaced
 /// vectors are red.
+/// Every file write_piv_pngs may write for stem (PNG and SVG of each picture,
+/// the uncertainty map included), for the no-overwrite check.
+std::vector<std::string> piv_picture_files(const std::string& stem);
+
 void write_piv_pngs(const std::string& dir, const std::string& stem, const core::ImageF& image_a,
                     const core::VectorField& field);
 

@@ -32,11 +32,16 @@ TempDir::~TempDir() {
 bool exists(const std::string& path) { return std::filesystem::exists(path); }
 
 std::string shared_results(const std::string& name, const std::function<void(const std::string&)>& make) {
-  struct stat st {};
+  // Keyed by this test program and by the CLI it runs: a fixture made by
+  // an older shearlab (the test program unchanged) must not be reused.
+  struct stat st {
+  }, cl{};
   stat("/proc/self/exe", &st);
+  stat(cli().c_str(), &cl);
   const std::string dir =
       (std::filesystem::temp_directory_path() /
-       ("shearlab_" + name + "_" + std::to_string(st.st_size) + "_" + std::to_string(st.st_mtime)))
+       ("shearlab_" + name + "_" + std::to_string(st.st_size) + "_" + std::to_string(st.st_mtime) + "_" +
+        std::to_string(cl.st_size) + "_" + std::to_string(cl.st_mtime)))
           .string();
   std::filesystem::create_directories(dir);
   const int lock = open((dir + "/lock").c_str(), O_CREAT | O_RDWR, 0644);

@@ -257,9 +257,11 @@ std::vector<Config> speed_configs() {
   // rms error (docs/piv.md, "Speed").
   piv::PivOptions three = accurate;
   three.final_iterations = 3;
+  three.uncertainty = false;  // compared with OpenPIV, which computes none
+  three.uncertainty = false;  // compared with OpenPIV, which computes none
   return {{"OpenPIV settings: 32>16, 2 passes, bspline3", openpiv_settings()},
           {"32>16 +1 iter, smoothing 1, bspline5", accurate},
-          {"32>16 +3 iter, smoothing 1, bspline5", three},
+          {"32>16 +3 iter, bspline5, no uncertainty", three},
           {"shearlab defaults: 64>32>16 +2, bspline5", piv::PivOptions{}}};
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -72,10 +73,27 @@ float center(float* w, int count) {
   return e;
 }
 
+// Two 4-lane maxima when count is a multiple of 8 (every window size but
+// the odd ones): GCC does not vectorise a float max reduction by itself, and
+// the peak search reads the whole plane twice per correlation.
 float max_of(const float* p, int count) {
   float m = p[0];
-#pragma omp simd reduction(max : m)
-  for (int k = 0; k < count; ++k) m = std::max(m, p[k]);
+  int k = 0;
+  if (count >= 8) {
+    typedef float v4f __attribute__((vector_size(16)));
+    v4f m0, m1, x;
+    std::memcpy(&m0, p, sizeof m0);
+    std::memcpy(&m1, p + 4, sizeof m1);
+    for (k = 8; k + 8 <= count; k += 8) {
+      std::memcpy(&x, p + k, sizeof x);
+      m0 = m0 < x ? x : m0;
+      std::memcpy(&x, p + k + 4, sizeof x);
+      m1 = m1 < x ? x : m1;
+    }
+    m0 = m0 < m1 ? m1 : m0;
+    m = std::max(std::max(m0[0], m0[1]), std::max(m0[2], m0[3]));
+  }
+  for (; k < count; ++k) m = std::max(m, p[k]);
   return m;
 }
 }  // namespace

@@ -19,6 +19,10 @@ namespace shearlab::piv {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// tile_rows_px = 0: images up to this many pixels are deformed whole, larger
+/// ones in strips of about kStripPx pixels (PivOptions::tile_rows_px).
+constexpr std::size_t kWholeImageMaxPx = 16'000'000;
+constexpr double kStripPx = 4.0e6;
 
 enum Status : std::uint8_t { kValid = 0, kRejected = 1, kNoPeak = 2, kMasked = 3 };
 
@@ -73,19 +77,26 @@ struct Interpolator {
   }
 };
 
-/// Median of n <= 8 values (reorders p): insertion sort beats nth_element
-/// at this size, and the median test calls it four times per node.
+/// Median of n <= 8 values (p is scratch). A sorting network over the
+/// values padded with +inf: min/max without a branch, where an insertion
+/// sort mispredicted on every other compare (the median test calls this
+/// four times per node and pass). Same sorted values, so the same median.
 double median_of(double* p, int n) {
-  for (int i = 1; i < n; ++i) {
-    const double v = p[i];
-    int j = i - 1;
-    while (j >= 0 && p[j] > v) {
-      p[j + 1] = p[j];
-      --j;
-    }
-    p[j + 1] = v;
-  }
-  return n % 2 ? p[n / 2] : 0.5 * (p[n / 2 - 1] + p[n / 2]);
+  double s[8];
+  for (int k = 0; k < 8; ++k) s[k] = k < n ? p[k] : std::numeric_limits<double>::infinity();
+  auto cx = [&s](int a, int b) {
+    const double lo = std::min(s[a], s[b]), hi = std::max(s[a], s[b]);
+    s[a] = lo;
+    s[b] = hi;
+  };
+  // The 19-comparator network for 8 inputs (Knuth, TAOCP 3, 5.3.4).
+  cx(0, 2), cx(1, 3), cx(4, 6), cx(5, 7);
+  cx(0, 4), cx(1, 5), cx(2, 6), cx(3, 7);
+  cx(0, 1), cx(2, 3), cx(4, 5), cx(6, 7);
+  cx(2, 4), cx(3, 5);
+  cx(1, 4), cx(3, 6);
+  cx(1, 2), cx(3, 4), cx(5, 6);
+  return n % 2 ? s[n / 2] : 0.5 * (s[n / 2 - 1] + s[n / 2]);
 }
 
 /// Normalised median test (Westerweel & Scarano 2005, eq. 2), per component,
@@ -255,6 +266,46 @@ void smooth(const Grid& g, std::vector<double>& u, std::vector<double>& v, doubl
   std::vector<double> w(2 * r + 1);
   for (int k = -r; k <= r; ++k) w[k + r] = std::exp(-0.5 * k * k / (sigma * sigma));
   std::vector<double> ou(u.size(), kNaN), ov(v.size(), kNaN);
+  // A field without holes (every predictor) is smoothed separably: with
+  // nothing skipped the 2D weights and their sum factor into rows times
+  // columns, 2(2r+1) taps per node instead of (2r+1)^2.
+  bool holes = false;
+  for (std::size_t k = 0; k < u.size() && !holes; ++k) holes = std::isnan(u[k]) || std::isnan(v[k]);
+  if (!holes) {
+    std::vector<double> tu(u.size()), tv(v.size());
+#pragma omp parallel num_threads(threads)
+    {
+#pragma omp for schedule(static)
+      for (int i = 0; i < ny; ++i)
+        for (int j = 0; j < nx; ++j) {
+          double su = 0, sv = 0, sw = 0;
+          for (int jj = std::max(0, j - r); jj <= std::min(nx - 1, j + r); ++jj) {
+            const double ww = w[jj - j + r];
+            su += ww * u[std::size_t(i) * nx + jj];
+            sv += ww * v[std::size_t(i) * nx + jj];
+            sw += ww;
+          }
+          tu[std::size_t(i) * nx + j] = su / sw;
+          tv[std::size_t(i) * nx + j] = sv / sw;
+        }
+#pragma omp for schedule(static)
+      for (int i = 0; i < ny; ++i)
+        for (int j = 0; j < nx; ++j) {
+          double su = 0, sv = 0, sw = 0;
+          for (int ii = std::max(0, i - r); ii <= std::min(ny - 1, i + r); ++ii) {
+            const double ww = w[ii - i + r];
+            su += ww * tu[std::size_t(ii) * nx + j];
+            sv += ww * tv[std::size_t(ii) * nx + j];
+            sw += ww;
+          }
+          ou[std::size_t(i) * nx + j] = su / sw;
+          ov[std::size_t(i) * nx + j] = sv / sw;
+        }
+    }
+    u.swap(ou);
+    v.swap(ov);
+    return;
+  }
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int i = 0; i < ny; ++i)
     for (int j = 0; j < nx; ++j) {
@@ -656,7 +707,16 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
   const core::ImageF* srcB = &B;
   core::ImageF& defA = wsp.defA;
   core::ImageF& defB = wsp.defB;
-  if (deform) {
+  // Large images are deformed strip by strip (tile_rows_px): coefficients
+  // and deformed copies of one band of node rows at a time.
+  const int strip_rows = opt.tile_rows_px > 0 ? opt.tile_rows_px
+                         : std::size_t(width) * height <= kWholeImageMaxPx
+                             ? height
+                             : std::max(64, int(kStripPx / width));
+  const bool tiled = deform && strip_rows < height;
+  const bool spline =
+      opt.interpolation == Interpolation::BSpline3 || opt.interpolation == Interpolation::BSpline5;
+  if (deform && !tiled) {
     srcA = &detail::interpolation_source(A, opt.interpolation, wsp.coefA, nt);
     srcB = &detail::interpolation_source(B, opt.interpolation, wsp.coefB, nt);
     for (core::ImageF* d : {&defA, &defB}) {
@@ -687,20 +747,23 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
 
     const core::ImageF* wa = &A;
     const core::ImageF* wb = &B;
-    if (have_pred && deform) {
-      // Predictor at every pixel of a row, then both images deformed along
-      // it; one parallel loop (rows are independent), no image-sized field.
-      const int r0 = g.y0, r1 = g.y0 + (g.ny - 1) * g.step + ws;
-      // Bilinear weights along x are the same for every row: once per pass.
+    int row_off = 0;  // image row of wa's and wb's first row
+    // Deforms image rows [q0, q1) of both images along the predictor into
+    // defA/defB, whose first row is image row out0; sa/sb (first row s0) are
+    // what warp() samples. One parallel loop (rows are independent), no
+    // image-sized field.
+    auto deform_rows = [&](int q0, int q1, int out0, const core::ImageF& sa, const core::ImageF& sb, int s0) {
+      const Grid& pg = prev.grid;
+      // Bilinear weights along x are the same for every row: once per call.
       std::vector<int> cj(width);
       std::vector<double> ct(width);
-      for (int c = 0; c < width; ++c) pred.index(c, prev.grid.cx(0), prev.grid.nx, cj[c], ct[c]);
-      const Grid& pg = prev.grid;
+      for (int c = 0; c < width; ++c) pred.index(c, pg.cx(0), pg.nx, cj[c], ct[c]);
 #pragma omp parallel num_threads(nt)
       {
         std::vector<float> pu_row(width), pv_row(width);
+        std::vector<double> gu(pg.nx), gv(pg.nx);
 #pragma omp for schedule(static)
-        for (int r = r0; r < r1; ++r) {
+        for (int r = q0; r < q1; ++r) {
           int i0;
           double ty;
           pred.index(r, pg.cy(0), pg.ny, i0, ty);
@@ -709,24 +772,66 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
           const double* u1 = prev.u.data() + std::size_t(i1) * pg.nx;
           const double* v0 = prev.v.data() + std::size_t(i0) * pg.nx;
           const double* v1 = prev.v.data() + std::size_t(i1) * pg.nx;
+          // Bilinear is separable: blend the two grid rows once per image
+          // row, then each pixel is one blend along x.
+          for (int j = 0; j < pg.nx; ++j) {
+            gu[j] = (1 - ty) * u0[j] + ty * u1[j];
+            gv[j] = (1 - ty) * v0[j] + ty * v1[j];
+          }
           for (int c = 0; c < width; ++c) {
             const int j0 = cj[c], j1 = std::min(j0 + 1, pg.nx - 1);
             const double tx = ct[c];
-            pu_row[c] = static_cast<float>((1 - ty) * ((1 - tx) * u0[j0] + tx * u0[j1]) +
-                                           ty * ((1 - tx) * u1[j0] + tx * u1[j1]));
-            pv_row[c] = static_cast<float>((1 - ty) * ((1 - tx) * v0[j0] + tx * v0[j1]) +
-                                           ty * ((1 - tx) * v1[j0] + tx * v1[j1]));
+            pu_row[c] = static_cast<float>((1 - tx) * gu[j0] + tx * gu[j1]);
+            pv_row[c] = static_cast<float>((1 - tx) * gv[j0] + tx * gv[j1]);
           }
-          const std::size_t off = std::size_t(r) * width;
-          detail::warp_row(*srcA, pu_row.data(), pv_row.data(), -0.5f, opt.interpolation,
-                           defA.data.data() + off, r);
-          detail::warp_row(*srcB, pu_row.data(), pv_row.data(), +0.5f, opt.interpolation,
-                           defB.data.data() + off, r);
+          const std::size_t off = std::size_t(r - out0) * width;
+          detail::warp_row(sa, pu_row.data(), pv_row.data(), -0.5f, opt.interpolation, defA.data.data() + off,
+                           r - s0);
+          detail::warp_row(sb, pu_row.data(), pv_row.data(), +0.5f, opt.interpolation, defB.data.data() + off,
+                           r - s0);
         }
+      }
+    };
+    // Node rows [i0, i1) of this pass, in one strip or all at once.
+    const int nodes_per_strip = tiled ? std::max(1, (strip_rows - ws) / g.step + 1) : g.ny;
+    // Makes wa/wb hold what node rows [i0, i1) read: the images themselves
+    // without a predictor, else their deformed copies.
+    auto prepare = [&](int i0, int i1) {
+      wa = &A;
+      wb = &B;
+      row_off = 0;
+      if (!(have_pred && deform)) return;
+      const int q0 = std::max(0, g.y0 + i0 * g.step), q1 = std::min(height, g.y0 + (i1 - 1) * g.step + ws);
+      if (!tiled) {
+        deform_rows(q0, q1, 0, *srcA, *srcB, 0);
+      } else {
+        // The rows the warp samples: half the largest predicted v (which
+        // the predictor's extrapolation beyond the outer nodes can triple),
+        // the kernel's reach, and for B-splines a 32-row margin over which
+        // the strip's own boundary fades from the coefficients (pole
+        // 0.43^32 < 1e-11).
+        double vmax = 0.0;
+        for (double vv : prev.v) vmax = std::max(vmax, std::abs(vv));
+        const int reach = static_cast<int>(std::ceil(1.5 * vmax)) + 4 + (spline ? 32 : 0);
+        const int s0 = spline ? std::max(0, q0 - reach) : 0,
+                  s1 = spline ? std::min(height, q1 + reach) : height;
+        const core::ImageF* sa = &A;
+        const core::ImageF* sb = &B;
+        if (spline) {
+          sa = &detail::interpolation_rows(A, s0, s1, opt.interpolation, wsp.coefA, nt);
+          sb = &detail::interpolation_rows(B, s0, s1, opt.interpolation, wsp.coefB, nt);
+        }
+        for (core::ImageF* d : {&defA, &defB}) {
+          d->width = width;
+          d->height = q1 - q0;
+          d->data.resize(std::size_t(width) * (q1 - q0));
+        }
+        deform_rows(q0, q1, q0, *sa, *sb, s0);
+        row_off = q0;
       }
       wa = &defA;
       wb = &defB;
-    }
+    };
 
     // "predictor_passes": the last pass fits the plain correlation, unless
     // there is no deformation (then its residual is not small and the plain
@@ -754,38 +859,43 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
         pu = tx;
         pv = ty;
       }
-      copy_window(*wa, c0 + sa_x, r0 + sa_y, ws, corr.a());
-      copy_window(*wb, c0 + sb_x, r0 + sb_y, ws, corr.b());
+      copy_window(*wa, c0 + sa_x, r0 + sa_y - row_off, ws, corr.a());
+      copy_window(*wb, c0 + sb_x, r0 + sb_y - row_off, ws, corr.b());
       if (nm[k] == 1) {
         neutralise_masked(mk, c0, r0, ws, corr.a());
         neutralise_masked(mk, c0, r0, ws, corr.b());
       }
     };
+    for (int i0 = 0; i0 < g.ny; i0 += nodes_per_strip) {
+      const int i1 = std::min(g.ny, i0 + nodes_per_strip);
+      prepare(i0, i1);
+      const std::size_t k0 = std::size_t(i0) * g.nx, k1 = std::size_t(i1) * g.nx;
 #pragma omp parallel num_threads(nt) reduction(+ : res2, nres)
-    {
-      detail::Correlator corr(ws);
+      {
+        detail::Correlator corr(ws);
 #pragma omp for schedule(dynamic, 16)
-      for (std::size_t k = 0; k < n; ++k) {
-        if (nm[k] == 2) {
-          cur.status[k] = kMasked;
-          continue;
-        }
-        double pu, pv;
-        fill_windows(corr, k, pu, pv);
-        const detail::Peak pk = corr.run(opt.subpixel, static_cast<float>(vo.min_window_std), unbias);
-        if (opt.uncertainty) cur.peaks[k] = pk;
-        cur.peak_ratio[k] = pk.peak_ratio;
-        cur.correlation[k] = pk.correlation;
-        if (!pk.ok) continue;  // blank or saturated window: kNoPeak
-        cur.u[k] = pu + pk.dx;
-        cur.v[k] = pv + pk.dy;
-        bool ok = pk.peak_ratio >= vo.min_peak_ratio && pk.correlation >= vo.min_correlation;
-        if (vo.max_displacement_px > 0.0 && std::hypot(cur.u[k], cur.v[k]) > vo.max_displacement_px)
-          ok = false;
-        cur.status[k] = ok ? kValid : kRejected;
-        if (ok && have_pred) {
-          res2 += double(pk.dx) * pk.dx + double(pk.dy) * pk.dy;
-          ++nres;
+        for (std::size_t k = k0; k < k1; ++k) {
+          if (nm[k] == 2) {
+            cur.status[k] = kMasked;
+            continue;
+          }
+          double pu, pv;
+          fill_windows(corr, k, pu, pv);
+          const detail::Peak pk = corr.run(opt.subpixel, static_cast<float>(vo.min_window_std), unbias);
+          if (opt.uncertainty) cur.peaks[k] = pk;
+          cur.peak_ratio[k] = pk.peak_ratio;
+          cur.correlation[k] = pk.correlation;
+          if (!pk.ok) continue;  // blank or saturated window: kNoPeak
+          cur.u[k] = pu + pk.dx;
+          cur.v[k] = pv + pk.dy;
+          bool ok = pk.peak_ratio >= vo.min_peak_ratio && pk.correlation >= vo.min_correlation;
+          if (vo.max_displacement_px > 0.0 && std::hypot(cur.u[k], cur.v[k]) > vo.max_displacement_px)
+            ok = false;
+          cur.status[k] = ok ? kValid : kRejected;
+          if (ok && have_pred) {
+            res2 += double(pk.dx) * pk.dx + double(pk.dy) * pk.dy;
+            ++nres;
+          }
         }
       }
     }
@@ -856,17 +966,23 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
         // shares re-read, which costs far less than the correlation did.
         cur.unc_u.assign(n, std::numeric_limits<float>::quiet_NaN());
         cur.unc_v.assign(n, std::numeric_limits<float>::quiet_NaN());
+        // Strips are deformed once more for it (whole images are kept).
+        for (int i0 = 0; i0 < g.ny; i0 += nodes_per_strip) {
+          const int i1 = std::min(g.ny, i0 + nodes_per_strip);
+          if (tiled) prepare(i0, i1);
+          const std::size_t k0 = std::size_t(i0) * g.nx, k1 = std::size_t(i1) * g.nx;
 #pragma omp parallel num_threads(nt)
-        {
-          detail::Correlator corr(ws);
+          {
+            detail::Correlator corr(ws);
 #pragma omp for schedule(dynamic, 16)
-          for (std::size_t k = 0; k < n; ++k) {
-            if (cur.status[k] != kValid) continue;
-            double pu, pv;
-            fill_windows(corr, k, pu, pv);
-            const detail::Uncertainty un = corr.uncertainty(cur.peaks[k]);
-            cur.unc_u[k] = un.u;
-            cur.unc_v[k] = un.v;
+            for (std::size_t k = k0; k < k1; ++k) {
+              if (cur.status[k] != kValid) continue;
+              double pu, pv;
+              fill_windows(corr, k, pu, pv);
+              const detail::Uncertainty un = corr.uncertainty(cur.peaks[k]);
+              cur.unc_u[k] = un.u;
+              cur.unc_v[k] = un.v;
+            }
           }
         }
         // A vector its own statistics call unknown to within the limit is

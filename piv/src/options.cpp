@@ -189,6 +189,10 @@ const core::Fields<PivOptions>& piv_fields() {
           "first window; false = the configured windows only");
     f.add("uncertainty", &O::uncertainty, "",
           "Per-vector standard uncertainty (px) by correlation statistics (Wieneke 2015); false = none");
+    f.add("tile_rows_px", &O::tile_rows_px, "px",
+          "Rows of the strips in which the deformed images are made (bounded memory for large images); 0 = "
+          "automatic: whole image up to 16 MP, 4 MP strips above")
+        .range(closed(64, 1000000).or_off(0, "for automatic"));
     f.add("threads", &O::threads, "", "OpenMP threads; 0 = as many as OpenMP offers").range(closed(0, 1024));
     f.group("preprocess", &O::preprocess, preprocess_fields());
     f.group("validation", &O::validation, validation_fields());

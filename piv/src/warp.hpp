@@ -13,6 +13,13 @@ namespace shearlab::piv::detail {
 const core::ImageF& interpolation_source(const core::ImageF& image, Interpolation kind, core::ImageF& buffer,
                                          int threads);
 
+/// Rows [row0, row1) of image as what warp() samples (for B-splines their
+/// coefficients, made on those rows alone: mirror boundaries at the strip's
+/// ends, so a caller leaves a margin of rows it does not sample), in buffer,
+/// which is returned. Other kinds: the rows copied.
+const core::ImageF& interpolation_rows(const core::ImageF& image, int row0, int row1, Interpolation kind,
+                                       core::ImageF& buffer, int threads);
+
 /// One row: out[c] = source sampled at (c + scale*du[c], row + scale*dv[c]),
 /// du, dv, out pointing at that row's values.
 void warp_row(const core::ImageF& source, const float* du, const float* dv, float scale, Interpolation kind,

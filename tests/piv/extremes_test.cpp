@@ -118,8 +118,8 @@ TEST(PivExtremes, AJumpAcrossOnePixelGivesFiniteOutputAndBothSidesAwayFromIt) {
 // A pair with no motion gives zero, not a sub-pixel bias: the correlation of
 // a window with itself is symmetric about its peak, with the defaults and
 // with the beads preset (deformation, iterations, CLAHE). Zero to the float
-// FFT's round-off: up to 3e-9 px on this pair (exactly 0 on the bundled
-// bead images).
+// FFT's round-off: exactly 0 with the defaults, up to 4e-7 px with the beads
+// preset on this pair (its 48 px FFT is not exactly symmetric).
 TEST(PivExtremes, AZeroDisplacementPairGivesExactlyZero) {
   piv::testing::ErfPairOptions eo;
   eo.size_px = kSize;
@@ -276,4 +276,43 @@ TEST(PivExtremes, AnAliasingShearLeavesItsWrongVectorsEmptyByTheirUncertainty) {
   EXPECT_GT(off.first, 20);  // the failure this guards against: 31 wrong vectors pass
   EXPECT_LT(on.first, 0.35 * off.first);
   EXPECT_GT(on.second, 0.9 * off.second);  // the right vectors stay
+}
+
+// Large images are deformed in strips (tile_rows_px): the field must be the
+// whole image's, for every interpolation, also where the displacement
+// reaches across strips (v = 6 px, sheared in y so strips see different v).
+TEST(PivTiling, StripsGiveTheFieldOfTheWholeImage) {
+  const piv::testing::DisplacementField shear = [](double x, double y, double& u, double& v) {
+    u = 1.2 + 0.01 * y;
+    v = -6.0 + 0.004 * x;
+  };
+  piv::testing::ErfPairOptions eo;
+  eo.size_px = kSize;
+  core::ImageF A, B;
+  piv::testing::render_erf_pair(shear, eo, A, B);
+  for (const auto kind : {Interpolation::BSpline5, Interpolation::BSpline3, Interpolation::Bicubic}) {
+    PivOptions o;
+    o.windows_px = {64, 32, 16};
+    o.threads = 2;
+    o.interpolation = kind;
+    const PivResult whole = Analyzer(o, kSize, kSize).analyze(A, B);
+    o.tile_rows_px = 64;  // 7 node rows of 16 px windows per strip: 40 strips
+    const PivResult strips = Analyzer(o, kSize, kSize).analyze(A, B);
+    const auto &f = whole.field, &t = strips.field;
+    ASSERT_EQ(f.size(), t.size());
+    double worst = 0, us = 0, ut = 0;
+    int differ = 0;
+    for (std::size_t k = 0; k < f.size(); ++k) {
+      differ += f.valid[k] != t.valid[k];
+      if (!f.valid[k] || !t.valid[k]) continue;
+      worst = std::max({worst, std::abs(f.u[k] - t.u[k]), std::abs(f.v[k] - t.v[k])});
+      us = std::max(us, double(f.extra.at("uncertainty_px")[k]));
+      ut = std::max(ut, double(t.extra.at("uncertainty_px")[k]));
+    }
+    RecordProperty("worst_" + std::to_string(int(kind)), std::to_string(worst));
+    EXPECT_EQ(differ, 0) << int(kind);
+    EXPECT_LT(worst, 1e-6) << int(kind);  // measured 0: the strip margins leave no trace
+    EXPECT_NEAR(us, ut, 1e-3) << int(kind);
+    EXPECT_GT(f.count_valid(), f.size() * 9 / 10) << int(kind);
+  }
 }

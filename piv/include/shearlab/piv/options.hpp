@@ -247,6 +247,17 @@ struct PivOptions {
   /// vector before final_smoothing. Its cost and its coverage of the actual
   /// error are in docs/piv.md, "Uncertainty". false = not computed.
   bool uncertainty = true;
+  /// Rows of the horizontal strips in which the deformed images and their
+  /// interpolation coefficients are made, px: a deformed pass then holds
+  /// 16 bytes per pixel of a strip (plus its margins) instead of the whole
+  /// image, besides the pair itself (8 bytes per pixel). 0 = automatic: the
+  /// whole image up to 16 MP, strips of 4 MP (e.g. 500 rows of an 8000 px
+  /// wide image) above. Else [64, 1e6]; at least the image height = whole.
+  /// Strips give the whole image's field (measured: no difference above
+  /// 1e-6 px; the B-spline coefficients are made with a 32-row margin each
+  /// side). The output pass deforms its strips once more for the
+  /// uncertainty.
+  int tile_rows_px = 0;
   /// OpenMP threads, 0 = as many as OpenMP offers, else [1, 1024].
   int threads = 0;
 

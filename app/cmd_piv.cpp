@@ -145,6 +145,12 @@ void run(PivArgs a) {
   }
   // Printed also with -q: it changes what was computed, or is a problem
   // with the result, not progress.
+  if (s.static_frames > 0)
+    std::fprintf(
+        stderr,
+        "shearlab piv: note: mask.auto_static excludes %zu px (%.1f %% of the image) that do not change "
+        "over %d frames\n",
+        s.static_masked_px, 100.0 * s.static_masked_share, s.static_frames);
   if (!opt.windows_px.empty() && s.first_window_px > opt.windows_px.front())
     std::fprintf(
         stderr,

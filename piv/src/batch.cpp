@@ -160,6 +160,10 @@ BatchSummary run_pair(const std::string& path_a, const std::string& path_b, cons
     throw ConfigError("output '" + batch.output + "' must end in .csv, .h5 (HDF5) or .mat (PIVlab)");
   options.validate();
   std::string format_a, format_b;
+  if (options.mask.auto_static)
+    throw InputError(
+        "mask.auto_static needs a sequence of at least 3 frames (2 given): a pair cannot tell material at "
+        "rest from a static wall; switch it off or analyse the folder");
   const core::ImageF a = load_image(path_a, &format_a);
   const core::ImageF b = load_image(path_b, &format_b);
   check_same_format(format_a, path_a, format_b, path_b);
@@ -443,6 +447,22 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
   };
 
   try {
+    // The static regions (mask.auto_static) from the frames the pairs span,
+    // once, and added to every pair's own mask.
+    std::unique_ptr<FrameMask> still;
+    if (options.mask.auto_static && !todo.empty()) {
+      const int lo = plan.pairs.front().first, hi = plan.pairs.back().second;
+      still = std::make_unique<FrameMask>(static_mask(
+          options.mask, hi - lo + 1, [&](int i) { return load_checked(lo + i); }, first.width, first.height));
+      s.static_frames = std::min(hi - lo + 1, options.mask.auto_static_frames);
+      for (std::uint8_t e : *still) s.static_masked_px += e;
+      s.static_masked_share = double(s.static_masked_px) / double(still->size());
+    }
+    // A pair's mask: its frames' masks (if any) and the static regions.
+    auto with_static = [&](std::unique_ptr<FrameMask> pm) {
+      if (!still) return pm;
+      return pm ? unite(*pm, *still) : std::make_unique<FrameMask>(*still);
+    };
     if (across_pairs) {
       // One pair per thread; HDF5 and the pictures are written one at a time.
       // Of several failures the earliest pair's is reported (pairs start in
@@ -457,8 +477,8 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
           const int k = todo[t];
           const core::ImageF a = load_checked(plan.pairs[k].first);
           const core::ImageF b = load_checked(plan.pairs[k].second);
-          const auto pm = pair_mask(options, plan.frame_paths[plan.pairs[k].first],
-                                    plan.frame_paths[plan.pairs[k].second], a.width, a.height);
+          const auto pm = with_static(pair_mask(options, plan.frame_paths[plan.pairs[k].first],
+                                                plan.frame_paths[plan.pairs[k].second], a.width, a.height));
           const PivResult r = an.analyze(a, b, false, pm.get());
 #pragma omp critical(shearlab_piv_store)
           store(k, a, r);
@@ -488,6 +508,7 @@ BatchSummary run_sequence(const SequencePlan& plan, const PivOptions& options, c
           const FrameMask ma = masks.get(plan.pairs[k].first, load_mask);  // a copy, as A's image
           pm = unite(ma, masks.get(plan.pairs[k].second, load_mask));
         }
+        pm = with_static(std::move(pm));
         const PivResult r = an.analyze(a_copy, b, true, pm.get());
         store(k, a_copy, r);
         progress.advance();

@@ -172,6 +172,54 @@ std::size_t add_auto_mask(const MaskOptions& o, const core::ImageF& a, const cor
   return count;
 }
 
+std::vector<std::uint8_t> static_mask(const MaskOptions& o, int frames,
+                                      const std::function<core::ImageF(int)>& frame, int width, int height) {
+  if (frames < 3)
+    throw InputError("mask.auto_static needs a sequence of at least 3 frames (" + std::to_string(frames) +
+                     " given): a pair cannot tell material at rest from a static wall; switch it off or "
+                     "analyse the folder");
+  const int k = std::min(frames, o.auto_static_frames);
+  const std::size_t n = std::size_t(width) * height;
+  // Welford's running mean and sum of squared deviations per pixel, in
+  // float (8 bytes per pixel): the frames are read one at a time.
+  std::vector<float> mean(n, 0.0f), m2(n, 0.0f);
+  std::vector<double> noise;
+  float top = 0.0f;
+  for (int i = 0; i < k; ++i) {
+    const int f = static_cast<int>(std::lround(double(i) * (frames - 1) / (k - 1)));
+    const core::ImageF im = frame(f);
+    noise.push_back(noise_sigma(im));
+    const float inv = 1.0f / float(i + 1);
+    for (std::size_t q = 0; q < n; ++q) {
+      const float x = im.data[q], d = x - mean[q];
+      mean[q] += d * inv;
+      m2[q] += d * (x - mean[q]);
+      top = std::max(top, x);
+    }
+  }
+  std::nth_element(noise.begin(), noise.begin() + noise.size() / 2, noise.end());
+  double scale = 1.0;  // as add_auto_mask: thresholds on the 8-bit scale
+  if (top > 255.0f) scale = (std::exp2(std::ceil(std::log2(double(top) + 1.0))) - 1.0) / 255.0;
+  const double limit =
+      std::max(o.auto_static_factor * noise[noise.size() / 2], o.auto_static_min_std * scale);
+  const float m2_limit = static_cast<float>(limit * limit * (k - 1));
+  // A pixel that changes keeps its whole box: static = no changing pixel
+  // within auto_box_px (the box dilation of the changing ones, inverted).
+  cv::Mat changing(height, width, CV_8U);
+  for (int r = 0; r < height; ++r) {
+    std::uint8_t* row = changing.ptr<std::uint8_t>(r);
+    for (int c = 0; c < width; ++c) row[c] = m2[std::size_t(r) * width + c] > m2_limit ? 1 : 0;
+  }
+  cv::dilate(changing, changing,
+             cv::getStructuringElement(cv::MORPH_RECT, cv::Size(o.auto_box_px, o.auto_box_px)));
+  std::vector<std::uint8_t> ex(n);
+  for (int r = 0; r < height; ++r) {
+    const std::uint8_t* row = changing.ptr<std::uint8_t>(r);
+    for (int c = 0; c < width; ++c) ex[std::size_t(r) * width + c] = row[c] ? 0 : 1;
+  }
+  return ex;
+}
+
 Grid make_grid(int window, int step, const Mask& mask) {
   Grid g;
   g.window = window;

@@ -115,6 +115,19 @@ const core::Fields<MaskOptions>& mask_fields() {
           "Automatic mask: local means outside [lo, hi] are excluded; [0, 255] = off")
         .sizes({2}, "be [lo, hi] (grey levels of the 8-bit scale)")
         .range(closed(0, 1e4));
+    f.add("auto_static", &M::auto_static, "",
+          "Sequences: mask what does not change across the frames (static walls, marks, reflections; also "
+          "material at rest)");
+    f.add("auto_static_frames", &M::auto_static_frames, "",
+          "auto_static: frames sampled evenly over the "
+          "sequence")
+        .range(closed(3, 1000));
+    f.add("auto_static_factor", &M::auto_static_factor, "",
+          "auto_static: a pixel changes above this many times the frames' noise sigma (temporal std)")
+        .range(open_closed(0, 100));
+    f.add("auto_static_min_std", &M::auto_static_min_std, "grey levels (8-bit scale)",
+          "auto_static: and above this temporal std (a floor for noiseless frames)")
+        .range(closed(0, 1e4));
     f.cross_check([](const M& m, const std::string& path, core::Violations& v) {
       v.check(m.auto_box_px % 2 == 1, path + ".auto_box_px", std::to_string(m.auto_box_px), "an odd number");
       if (m.auto_mean_range.size() == 2)

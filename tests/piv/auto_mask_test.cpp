@@ -5,11 +5,16 @@
 // (docs/piv.md, "Automatic mask").
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <opencv2/imgcodecs.hpp>
 #include <random>
 
+#include "shearlab/core/error.hpp"
+#include "shearlab/core/piv_file.hpp"
 #include "shearlab/piv/piv.hpp"
 #include "shearlab/synth/synth.hpp"
+#include "test_util.hpp"
 
 using namespace shearlab;
 using namespace shearlab::piv;
@@ -155,4 +160,109 @@ TEST(PivAutoMask, TwelveBitImagesKeepTheirTextureAndLoseTheirVoid) {
     }
   EXPECT_EQ(void_masked, 30u * 128u);
   EXPECT_LT(double(sand_masked) / sand, 0.05);
+}
+
+namespace {
+// A sequence of particles moving (1.5, 0.5) px a frame with a static
+// textured band (x < 80: particles frozen in frame 0, as a marked wall
+// would be) and the image's noise redrawn in every frame.
+std::vector<core::ImageF> moving_with_static_band(int frames) {
+  synth::SynthOptions so;
+  so.width_px = 256;
+  so.height_px = 192;
+  so.noise_sigma = 2.0;
+  so.seed = 5;
+  synth::FieldSpec fs;
+  fs.u0_px = 1.5;
+  fs.v0_px = 0.5;
+  auto seq = synth::make_sequence(so, fs, frames);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> noise(0.0f, 2.0f);
+  for (int k = 1; k < frames; ++k)
+    for (int r = 0; r < so.height_px; ++r)
+      for (int c = 0; c < 80; ++c) {
+        const std::size_t q = std::size_t(r) * so.width_px + c;
+        seq.frames[k].data[q] = std::clamp(seq.frames[0].data[q] + noise(rng), 0.0f, 255.0f);
+      }
+  return seq.frames;
+}
+}  // namespace
+
+TEST(PivAutoMask, StaticTexturedRegionsOfASequenceAreMaskedAndMovingOnesKept) {
+  const auto frames = moving_with_static_band(8);
+  MaskOptions mo;
+  mo.auto_static = true;
+  const auto ex = static_mask(
+      mo, 8, [&](int i) { return frames[std::size_t(i)]; }, 256, 192);
+  long band = 0, band_ex = 0, moving = 0, moving_ex = 0;
+  for (int r = 0; r < 192; ++r)
+    for (int c = 0; c < 256; ++c) {
+      const bool e = ex[std::size_t(r) * 256 + c];
+      if (c < 80 - 8) band += 1, band_ex += e;  // the box reaches 7 px into the band
+      if (c >= 80) moving += 1, moving_ex += e;
+    }
+  EXPECT_GT(band_ex, band * 99 / 100) << band_ex << " of " << band;  // measured: all
+  EXPECT_EQ(moving_ex, 0);
+  // Three frames are the least; a pair cannot tell rest from a wall.
+  EXPECT_THROW(static_mask(
+                   mo, 2, [&](int i) { return frames[std::size_t(i)]; }, 256, 192),
+               InputError);
+}
+
+// Through the command line: the folder's static band gets no vector with
+// --set mask.auto_static=true (and a note saying how much it masked), the
+// moving particles keep theirs; without it the band gets valid zeros. A
+// single pair is refused in one line.
+TEST(PivAutoMask, AutoStaticThroughTheCliMasksTheStaticBandOfAFolder) {
+  test::TempDir d;
+  const auto frames = moving_with_static_band(6);
+  std::filesystem::create_directories(d / "frames");
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    cv::Mat m(192, 256, CV_32F, const_cast<float*>(frames[k].data.data())), m8;
+    m.convertTo(m8, CV_8U);
+    char name[32];
+    std::snprintf(name, sizeof name, "/frame_%03zu.png", k);
+    ASSERT_TRUE(cv::imwrite(d / "frames" + name, m8));
+  }
+  for (const bool on : {false, true}) {
+    const std::string out = d / (on ? "on.h5" : "off.h5");
+    const auto r = test::run_cli("piv " + d / "frames" + " -o " + out + " -q" +
+                                 (on ? " --set mask.auto_static=true" : ""));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(r.err.find("auto_static") != std::string::npos, on) << r.err;
+    const auto pairs = core::read_piv_pairs(out);
+    ASSERT_EQ(pairs.size(), 5u);
+    long band = 0, band_valid = 0, moving = 0, moving_valid = 0;
+    for (const auto& p : pairs) {
+      const auto& f = p.field;
+      for (std::size_t i = 0; i < f.ny(); ++i)
+        for (std::size_t j = 0; j < f.nx(); ++j) {
+          const std::size_t k = f.index(i, j);
+          if (f.x[j] + 8 < 80) {
+            ++band;
+            band_valid += f.valid[k];
+            // Zero away from the band's edge (the coarse passes' predictor
+            // mixes the moving neighbours in there).
+            if (!on && f.valid[k] && f.x[j] + 8 + 32 < 80) {
+              EXPECT_LT(std::hypot(f.u[k], f.v[k]), 0.05) << f.x[j] << " " << f.y[i];
+            }
+          } else if (f.x[j] - 8 > 80 + 16) {
+            ++moving;
+            moving_valid += f.valid[k];
+          }
+        }
+    }
+    if (on) {
+      EXPECT_EQ(band_valid, 0) << band;
+    } else {
+      EXPECT_GT(band_valid, band * 9 / 10) << band;
+    }
+    EXPECT_GT(moving_valid, moving * 9 / 10) << moving;
+  }
+  const auto r = test::run_cli("piv " + d / "frames/frame_000.png " + d / "frames/frame_001.png -o " +
+                               d / "pair.h5 --set mask.auto_static=true");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("at least 3 frames"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(test::exists(d / "pair.h5"));
 }

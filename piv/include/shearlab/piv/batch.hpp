@@ -47,6 +47,12 @@ struct BatchSummary {
   int first_window_px = 0;
   /// The largest displacement auto_first_window's probe found in any pair (px).
   double probe_max_displacement_px = 0.0;
+  /// mask.auto_static: pixels it excludes from every pair, their share of
+  /// the image, and the frames it sampled (0 when off or nothing was
+  /// computed).
+  std::size_t static_masked_px = 0;
+  double static_masked_share = 0.0;
+  int static_frames = 0;
   double seconds = 0.0;
   bool resumed = false;
 };

@@ -168,6 +168,28 @@ struct MaskOptions {
   /// Local means outside [lo, hi] (grey levels of the 8-bit scale, as
   /// auto_min_std) are excluded; [0, 255] = off.
   std::vector<double> auto_mean_range = {0.0, 255.0};
+  /// Static regions of a sequence (a folder of frames, not a single pair):
+  /// a pixel is excluded from every pair where no pixel of the auto_box_px
+  /// box around it changes across auto_static_frames frames spread evenly
+  /// over the sequence: its temporal std is below auto_static_factor times
+  /// the frames' noise sigma (median over those frames) and below
+  /// auto_static_min_std. For what stays put while the material moves: a
+  /// textured wall or frame, screws, marks on the glass, a reflection,
+  /// particles stuck to the window. Material at rest is static too (the
+  /// fixed half of a shear box, whose zero vectors are data): use it where
+  /// everything that matters moves over the sequence, or with a ROI. A
+  /// sequence whose motion is smaller than a particle image between its
+  /// first and last frames can look static. docs/piv.md, "Automatic mask".
+  bool auto_static = false;
+  /// Frames sampled for auto_static (all when the sequence has fewer),
+  /// [3, 1000].
+  int auto_static_frames = 16;
+  /// auto_static: changing above this many times the noise sigma, (0, 100].
+  double auto_static_factor = 3.0;
+  /// auto_static: and above this temporal std, grey levels of the 8-bit
+  /// scale (scaled by bit depth as auto_min_std), [0, 1e4]: a floor for
+  /// noiseless (rendered) frames.
+  double auto_static_min_std = 0.5;
 };
 
 struct PivOptions {

@@ -29,6 +29,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -72,6 +73,14 @@ Mask build_mask(const MaskOptions& options, int width, int height);
 /// returns the number of pixels it excluded (including those already
 /// excluded).
 std::size_t add_auto_mask(const MaskOptions& options, const core::ImageF& a, const core::ImageF& b, Mask& m);
+
+/// The static-region mask of a sequence (MaskOptions::auto_static and its
+/// thresholds): 1 where excluded, width x height. frame(i) reads frame i of
+/// frames (the batch's checked loader); auto_static_frames of them, evenly
+/// spaced from the first to the last, are read once each. InputError with
+/// fewer than 3 frames.
+std::vector<std::uint8_t> static_mask(const MaskOptions& options, int frames,
+                                      const std::function<core::ImageF(int)>& frame, int width, int height);
 
 /// The file of frame_path's own mask in dir (MaskOptions::frame_masks_dir);
 /// InputError naming the file to add if there is none.

@@ -160,10 +160,7 @@ BatchSummary run_pair(const std::string& path_a, const std::string& path_b, cons
     throw ConfigError("output '" + batch.output + "' must end in .csv, .h5 (HDF5) or .mat (PIVlab)");
   options.validate();
   std::string format_a, format_b;
-  if (options.mask.auto_static)
-    throw InputError(
-        "mask.auto_static needs a sequence of at least 3 frames (2 given): a pair cannot tell material at "
-        "rest from a static wall; switch it off or analyse the folder");
+  if (options.mask.auto_static) require_static_frames(2);
   const core::ImageF a = load_image(path_a, &format_a);
   const core::ImageF b = load_image(path_b, &format_b);
   check_same_format(format_a, path_a, format_b, path_b);

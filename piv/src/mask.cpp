@@ -172,12 +172,16 @@ std::size_t add_auto_mask(const MaskOptions& o, const core::ImageF& a, const cor
   return count;
 }
 
-std::vector<std::uint8_t> static_mask(const MaskOptions& o, int frames,
-                                      const std::function<core::ImageF(int)>& frame, int width, int height) {
+void require_static_frames(int frames) {
   if (frames < 3)
     throw InputError("mask.auto_static needs a sequence of at least 3 frames (" + std::to_string(frames) +
                      " given): a pair cannot tell material at rest from a static wall; switch it off or "
                      "analyse the folder");
+}
+
+std::vector<std::uint8_t> static_mask(const MaskOptions& o, int frames,
+                                      const std::function<core::ImageF(int)>& frame, int width, int height) {
+  require_static_frames(frames);
   const int k = std::min(frames, o.auto_static_frames);
   const std::size_t n = std::size_t(width) * height;
   // Welford's running mean and sum of squared deviations per pixel, in

@@ -74,13 +74,14 @@ Mask build_mask(const MaskOptions& options, int width, int height);
 /// excluded).
 std::size_t add_auto_mask(const MaskOptions& options, const core::ImageF& a, const core::ImageF& b, Mask& m);
 
+/// InputError unless frames >= 3, the least mask.auto_static can work with.
+void require_static_frames(int frames);
+
 /// The static-region mask of a sequence (MaskOptions::auto_static and its
 /// thresholds): 1 where excluded, width x height. frame(i) reads frame i of
 /// frames (the batch's checked loader); auto_static_frames of them, evenly
 /// spaced from the first to the last, are read once each. InputError with
 /// fewer than 3 frames.
-/// InputError unless frames >= 3, the least mask.auto_static can work with.
-void require_static_frames(int frames);
 std::vector<std::uint8_t> static_mask(const MaskOptions& options, int frames,
                                       const std::function<core::ImageF(int)>& frame, int width, int height);
 

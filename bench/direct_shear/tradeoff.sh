@@ -18,10 +18,13 @@ if [ ! -x "$build/app/shearlab" ]; then
 fi
 S="$build/app/shearlab"
 cfg="$root/data_samples/dem/direct_shear_N1_100kPa.json"
-half="--set box.length_m=0.03 --set box.width_m=0.03 --set box.depth_m=0.02"
+# A preparation that times out shears regardless (its summary.json lists the warning), so that every
+# variant gives a curve; the reference's does not time out.
+half="--set box.length_m=0.03 --set box.width_m=0.03 --set box.depth_m=0.02 --set preparation.on_timeout=continue"
 # name | settings over the reference | seeds
 variants=(
   "reference||$SEEDS"
+  "dt_safety_0.2|--set time.dt_safety=0.2|1"
   "dt_safety_0.3|--set time.dt_safety=0.3|1"
   "dt_safety_0.075|--set time.dt_safety=0.075|1"
   "kn_3e4|--set contact.kn_N_m=3e4 --set wall_contact.kn_N_m=3e4|1"

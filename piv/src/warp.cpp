@@ -172,7 +172,7 @@ inline int mirror(int i, int n) {
 struct Linear {
   static constexpr int K = 2;
   template <class T>
-  static inline void weights(T t, T* w) {
+  static inline void weights(const T& t, T* w) {
     w[0] = 1.0f - t;
     w[1] = t;
   }
@@ -180,7 +180,7 @@ struct Linear {
 struct Keys {  // Keys (1981) cubic convolution, a = -0.5
   static constexpr int K = 4;
   template <class T>
-  static inline void weights(T t, T* w) {
+  static inline void weights(const T& t, T* w) {
     const T t2 = t * t, t3 = t2 * t;
     w[0] = -0.5f * t3 + t2 - 0.5f * t;
     w[1] = 1.5f * t3 - 2.5f * t2 + 1.0f;
@@ -191,7 +191,7 @@ struct Keys {  // Keys (1981) cubic convolution, a = -0.5
 struct Cubic {  // cubic B-spline (Thevenaz et al. 2000)
   static constexpr int K = 4;
   template <class T>
-  static inline void weights(T t, T* w) {
+  static inline void weights(const T& t, T* w) {
     w[3] = (1.0f / 6.0f) * t * t * t;
     w[0] = (1.0f / 6.0f) + 0.5f * t * (t - 1.0f) - w[3];
     w[2] = t + w[0] - 2.0f * w[3];
@@ -201,7 +201,8 @@ struct Cubic {  // cubic B-spline (Thevenaz et al. 2000)
 struct Quintic {  // quintic B-spline (Thevenaz et al. 2000)
   static constexpr int K = 6;
   template <class T>
-  static inline void weights(T w, T* x) {
+  static inline void weights(const T& t_in, T* x) {
+    T w = t_in;
     T w2 = w * w;
     x[5] = (1.0f / 120.0f) * w * w2 * w2;
     w2 -= w;
@@ -255,7 +256,7 @@ struct Lanes<16> {
 // build has no vector floor): truncation, then one down for negative
 // fractions. Same results as split_shift for |d| < 2^31.
 template <class V, class VI>
-inline void split_shift_lanes(V d, VI& i, V& t) {
+inline void split_shift_lanes(const V& d, VI& i, V& t) {
   i = __builtin_convertvector(d, VI);  // towards zero
   V f = __builtin_convertvector(i, V);
   i += f > d;  // a comparison is -1 where true: one down where d < 0

@@ -272,35 +272,33 @@ void smooth(const Grid& g, std::vector<double>& u, std::vector<double>& v, doubl
   bool holes = false;
   for (std::size_t k = 0; k < u.size() && !holes; ++k) holes = std::isnan(u[k]) || std::isnan(v[k]);
   if (!holes) {
+    // One 1D pass of the weights along x (along_x) or y, from (iu, iv) into
+    // (outu, outv), renormalised where the grid edge cuts the kernel.
+    auto pass = [&](const std::vector<double>& iu, const std::vector<double>& iv, std::vector<double>& outu,
+                    std::vector<double>& outv, bool along_x) {
+      const int len = along_x ? nx : ny;
+      const std::size_t stride = along_x ? 1 : std::size_t(nx);
+#pragma omp for schedule(static)
+      for (int i = 0; i < ny; ++i)
+        for (int j = 0; j < nx; ++j) {
+          const int at = along_x ? j : i;
+          const std::size_t k = std::size_t(i) * nx + j, first = k - std::size_t(at) * stride;
+          double su = 0, sv = 0, sw = 0;
+          for (int q = std::max(0, at - r); q <= std::min(len - 1, at + r); ++q) {
+            const double ww = w[q - at + r];
+            su += ww * iu[first + std::size_t(q) * stride];
+            sv += ww * iv[first + std::size_t(q) * stride];
+            sw += ww;
+          }
+          outu[k] = su / sw;
+          outv[k] = sv / sw;
+        }
+    };
     std::vector<double> tu(u.size()), tv(v.size());
 #pragma omp parallel num_threads(threads)
     {
-#pragma omp for schedule(static)
-      for (int i = 0; i < ny; ++i)
-        for (int j = 0; j < nx; ++j) {
-          double su = 0, sv = 0, sw = 0;
-          for (int jj = std::max(0, j - r); jj <= std::min(nx - 1, j + r); ++jj) {
-            const double ww = w[jj - j + r];
-            su += ww * u[std::size_t(i) * nx + jj];
-            sv += ww * v[std::size_t(i) * nx + jj];
-            sw += ww;
-          }
-          tu[std::size_t(i) * nx + j] = su / sw;
-          tv[std::size_t(i) * nx + j] = sv / sw;
-        }
-#pragma omp for schedule(static)
-      for (int i = 0; i < ny; ++i)
-        for (int j = 0; j < nx; ++j) {
-          double su = 0, sv = 0, sw = 0;
-          for (int ii = std::max(0, i - r); ii <= std::min(ny - 1, i + r); ++ii) {
-            const double ww = w[ii - i + r];
-            su += ww * tu[std::size_t(ii) * nx + j];
-            sv += ww * tv[std::size_t(ii) * nx + j];
-            sw += ww;
-          }
-          ou[std::size_t(i) * nx + j] = su / sw;
-          ov[std::size_t(i) * nx + j] = sv / sw;
-        }
+      pass(u, v, tu, tv, true);
+      pass(tu, tv, ou, ov, false);
     }
     u.swap(ou);
     v.swap(ov);
@@ -794,6 +792,11 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
     };
     // Node rows [i0, i1) of this pass, in one strip or all at once.
     const int nodes_per_strip = tiled ? std::max(1, (strip_rows - ws) / g.step + 1) : g.ny;
+    // Strips: the largest predicted |v|, which sets how far beyond its rows
+    // a strip's warp samples (once per pass, not per strip).
+    double vmax = 0.0;
+    if (tiled && have_pred)
+      for (double vv : prev.v) vmax = std::max(vmax, std::abs(vv));
     // Makes wa/wb hold what node rows [i0, i1) read: the images themselves
     // without a predictor, else their deformed copies.
     auto prepare = [&](int i0, int i1) {
@@ -810,8 +813,6 @@ PivResult Analyzer::Impl::run(const core::ImageF& a_in, const core::ImageF& b_in
         // the kernel's reach, and for B-splines a 32-row margin over which
         // the strip's own boundary fades from the coefficients (pole
         // 0.43^32 < 1e-11).
-        double vmax = 0.0;
-        for (double vv : prev.v) vmax = std::max(vmax, std::abs(vv));
         const int reach = static_cast<int>(std::ceil(1.5 * vmax)) + 4 + (spline ? 32 : 0);
         const int s0 = spline ? std::max(0, q0 - reach) : 0,
                   s1 = spline ? std::min(height, q1 + reach) : height;

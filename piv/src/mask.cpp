@@ -114,17 +114,23 @@ double noise_sigma(const core::ImageF& image) {
   return r[r.size() / 2] / (6.0 * 0.6745);
 }
 
+namespace {
+// The automatic masks' thresholds are on the 8-bit scale. Images with values
+// above 255 are on the scale of the smallest bit depth that holds their top
+// value (a 12-bit camera in a 16-bit file: 4095 / 255), not necessarily 16
+// bits: the factor from the one to the other.
+double eight_bit_scale(float top) {
+  return top > 255.0f ? (std::exp2(std::ceil(std::log2(double(top) + 1.0))) - 1.0) / 255.0 : 1.0;
+}
+}  // namespace
+
 std::size_t add_auto_mask(const MaskOptions& o, const core::ImageF& a, const core::ImageF& b, Mask& m) {
   const int w = m.width, h = m.height;
   if (m.excluded.empty()) m.excluded.assign(std::size_t(w) * h, 0);
   float top = 0.0f;
   for (const core::ImageF* im : {&a, &b})
     for (float v : im->data) top = std::max(top, v);
-  // Thresholds are on the 8-bit scale. A pair with values above 255 is on
-  // the scale of the smallest bit depth that holds its top value (a 12-bit
-  // camera in a 16-bit file: 4095 / 255), not necessarily 16 bits.
-  double scale = 1.0;
-  if (top > 255.0f) scale = (std::exp2(std::ceil(std::log2(double(top) + 1.0))) - 1.0) / 255.0;
+  const double scale = eight_bit_scale(top);
   const cv::Size box(o.auto_box_px, o.auto_box_px);
   const bool mean_range =
       o.auto_mean_range.size() == 2 && (o.auto_mean_range[0] > 0.0 || o.auto_mean_range[1] < 255.0);
@@ -202,8 +208,7 @@ std::vector<std::uint8_t> static_mask(const MaskOptions& o, int frames,
     }
   }
   std::nth_element(noise.begin(), noise.begin() + noise.size() / 2, noise.end());
-  double scale = 1.0;  // as add_auto_mask: thresholds on the 8-bit scale
-  if (top > 255.0f) scale = (std::exp2(std::ceil(std::log2(double(top) + 1.0))) - 1.0) / 255.0;
+  const double scale = eight_bit_scale(top);
   const double limit =
       std::max(o.auto_static_factor * noise[noise.size() / 2], o.auto_static_min_std * scale);
   const float m2_limit = static_cast<float>(limit * limit * (k - 1));

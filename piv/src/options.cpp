@@ -119,8 +119,7 @@ const core::Fields<MaskOptions>& mask_fields() {
           "Sequences: mask what does not change across the frames (static walls, marks, reflections; also "
           "material at rest)");
     f.add("auto_static_frames", &M::auto_static_frames, "",
-          "auto_static: frames sampled evenly over the "
-          "sequence")
+          "auto_static: frames sampled evenly over the sequence")
         .range(closed(3, 1000));
     f.add("auto_static_factor", &M::auto_static_factor, "",
           "auto_static: a pixel changes above this many times the frames' noise sigma (temporal std)")

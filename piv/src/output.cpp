@@ -117,7 +117,7 @@ void write_piv_pngs(const std::string& dir, const std::string& stem, const core:
     fig.scale_arrow(ref, scale, fmt(ref) + " px");
     fig.legend({{kValidArrow, "valid", core::Figure::LegendKind::Line},
                 {kInvalidArrow, "not valid", core::Figure::LegendKind::Line}});
-    fig.save(base + "_quiver.png");
+    fig.save(base + "_" + kPictures[0] + ".png");
   }
   // |V| >= 0 gets a sequential map from 0, the signed components a
   // diverging one about 0.
@@ -127,13 +127,13 @@ void write_piv_pngs(const std::string& dir, const std::string& stem, const core:
     const std::vector<double>* values;
     core::Sign sign;
   };
-  std::vector<Map> maps = {{"magnitude", "|V| (px)", &mag, core::Sign::NonNegative},
-                           {"u", "u (px, +x right)", &f.u, core::Sign::Signed},
-                           {"v", "v (px, +y down)", &f.v, core::Sign::Signed}};
+  // Names from kPictures, in its order, which piv_picture_files also lists.
+  std::vector<Map> maps = {{kPictures[1], "|V| (px)", &mag, core::Sign::NonNegative},
+                           {kPictures[2], "u (px, +x right)", &f.u, core::Sign::Signed},
+                           {kPictures[3], "v (px, +y down)", &f.v, core::Sign::Signed}};
   auto unc = f.extra.find("uncertainty_px");
   if (unc != f.extra.end())
-    maps.push_back(
-        {"uncertainty", "uncertainty (px, rss of u and v)", &unc->second, core::Sign::NonNegative});
+    maps.push_back({kPictures[4], "uncertainty (px, rss of u and v)", &unc->second, core::Sign::NonNegative});
   for (const auto& m : maps) {
     const core::ColourScale cs = core::colour_scale(*m.values, m.sign);
     core::Figure fig(x0, x1, y0, y1, width_px);

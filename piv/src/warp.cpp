@@ -168,7 +168,6 @@ inline int mirror(int i, int n) {
 // Kernel weights for fraction t in [0, 1); taps start at floor(x) - (K/2 - 1).
 // Templates over the value type, so the same expressions run on one float
 // or on a vector of lanes (GCC/Clang vector extensions, any architecture).
-
 struct Linear {
   static constexpr int K = 2;
   template <class T>
@@ -228,7 +227,7 @@ struct Quintic {  // quintic B-spline (Thevenaz et al. 2000)
 // negative d has d - floor(d) == 1.0f.
 inline void split_shift(float d, int& i, float& t) {
   const float f = std::floor(d), r = d - f;
-  const bool up = r > 1.0f - 1e-6f;  // selects, not branches: the lanes' prologue vectorises
+  const bool up = r > 1.0f - 1e-6f;
   i = static_cast<int>(f) + up;
   t = (r < 1e-6f || up) ? 0.0f : r;
 }

@@ -31,4 +31,11 @@ add_library(shearlab::dem ALIAS shearlab_dem)
 target_include_directories(shearlab_dem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(shearlab_dem PUBLIC shearlab::core PRIVATE OpenMP::OpenMP_CXX)
 # sqrt without errno handling in the contact kernels (no behaviour change for valid inputs).
-target_compile_options(shearlab_dem PRIVATE -fno-math-errno -fno-tree-slp-vectorize)
+# -ffp-contract=off: no a * b + c fused into an FMA, so the baseline, the AVX2
+# pair kernel and a -march=native build give the same bits (the goldens).
+# -fno-trapping-math: the contact laws' selects may evaluate a division whose
+# lane is then discarded; without it GCC keeps them as branches and the pair
+# law (pair_batch.hpp) does not vectorise. No value changes (no FP traps are
+# enabled anywhere).
+target_compile_options(shearlab_dem PRIVATE -fno-math-errno -fno-trapping-math -fno-tree-slp-vectorize
+                                            -ffp-contract=off)

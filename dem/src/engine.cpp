@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -43,6 +44,96 @@ __attribute__((always_inline)) inline void add_contact(const CF& o, const double
   ti[1] += -r * q[1] + o.m[1];
   ti[2] += -r * q[2] + o.m[2];
 }
+
+/// The pair law on a batch (pair_batch.hpp), for the baseline x86-64 and,
+/// where the CPU has it, AVX2 (the same operations in 4 lanes: same bits).
+template <class Law, bool kRoll>
+void pair_law_base(const Law& lp, PairBatch& bt, double dth) {
+  pair_batch_law<Law, kRoll>(lp, bt, dth);
+}
+template <class Law, bool kRoll>
+__attribute__((target("avx2"))) void pair_law_avx2(const Law& lp, PairBatch& bt, double dth) {
+  pair_batch_law<Law, kRoll>(lp, bt, dth);
+}
+
+/// Adds a computed batch's forces to the beads in list order: bead by bead,
+/// each contact's reaction to its partner j as it comes, the bead's own sum
+/// at its end (to the thread's buffer, or kept in pair_sum for the wall pass
+/// where near_wall marks it); the new history back to the neighbour list.
+void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, double* const* F,
+                   const std::uint8_t* __restrict near_wall, double* __restrict pair_sum) {
+  const double* __restrict fc0 = bt.col(PairBatch::kFc0);
+  const double* __restrict fc1 = bt.col(PairBatch::kFc1);
+  const double* __restrict fc2 = bt.col(PairBatch::kFc2);
+  const double* __restrict ti0 = bt.col(PairBatch::kTi0);
+  const double* __restrict ti1 = bt.col(PairBatch::kTi1);
+  const double* __restrict ti2 = bt.col(PairBatch::kTi2);
+  const double* __restrict tj0 = bt.col(PairBatch::kTj0);
+  const double* __restrict tj1 = bt.col(PairBatch::kTj1);
+  const double* __restrict tj2 = bt.col(PairBatch::kTj2);
+  const double* __restrict h0 = bt.col(PairBatch::kH0);
+  const double* __restrict h1 = bt.col(PairBatch::kH1);
+  const double* __restrict h2 = bt.col(PairBatch::kH2);
+  const double* __restrict h3 = bt.col(PairBatch::kH3);
+  const double* __restrict h4 = bt.col(PairBatch::kH4);
+  const double* __restrict h5 = bt.col(PairBatch::kH5);
+  const std::int64_t* __restrict entry = bt.entry.data();
+  const std::int32_t* __restrict other = bt.other.data();
+  double* __restrict F0 = F[0];
+  double* __restrict F1 = F[1];
+  double* __restrict F2 = F[2];
+  double* __restrict F3 = F[3];
+  double* __restrict F4 = F[4];
+  double* __restrict F5 = F[5];
+  int c = 0;
+  for (int u = 0; u < bt.beads; ++u) {
+    const std::int64_t i = bt.bead[u];
+    const int end = bt.bead_end[u];
+    double fi[3] = {0, 0, 0}, ti[3] = {0, 0, 0};
+    for (; c < end; ++c) {
+      const std::int32_t j = other[c];
+      laws::ContactHistory& hh = hist[entry[c]];
+      hh.s[0] = h0[c];
+      hh.s[1] = h1[c];
+      hh.s[2] = h2[c];
+      hh.m[0] = h3[c];
+      hh.m[1] = h4[c];
+      hh.m[2] = h5[c];
+      fi[0] += fc0[c];
+      fi[1] += fc1[c];
+      fi[2] += fc2[c];
+      ti[0] += ti0[c];
+      ti[1] += ti1[c];
+      ti[2] += ti2[c];
+      F0[j] -= fc0[c];
+      F1[j] -= fc1[c];
+      F2[j] -= fc2[c];
+      F3[j] += tj0[c];
+      F4[j] += tj1[c];
+      F5[j] += tj2[c];
+    }
+    if (near_wall && near_wall[i]) {  // the wall pass adds this sum with the wall forces
+      double* ps = pair_sum + 6 * i;
+      ps[0] = fi[0];
+      ps[1] = fi[1];
+      ps[2] = fi[2];
+      ps[3] = ti[0];
+      ps[4] = ti[1];
+      ps[5] = ti[2];
+      continue;
+    }
+    F0[i] += fi[0];
+    F1[i] += fi[1];
+    F2[i] += fi[2];
+    F3[i] += ti[0];
+    F4[i] += ti[1];
+    F5[i] += ti[2];
+  }
+}
+
+/// Touching pairs per batch: enough to fill the SIMD lanes many times over,
+/// few enough for the batch's columns to stay in the L1/L2 cache.
+constexpr int kPairBatch = 256;
 
 /// Adds a bead's summed force and torque to a thread's buffer F[0..5].
 __attribute__((always_inline)) inline void add_bead(double* const* F, std::int64_t i, const double* fi,
@@ -305,7 +396,11 @@ void Engine::Impl::init() {
   compute_dt();
   info.beads = static_cast<std::size_t>(N);
   tbuf.assign(T, {});
-  touch_buf.assign(T, {});
+  pbatch.assign(T, {});
+  // The pair law in 4 lanes where the CPU has AVX2; SHEARLAB_DEM_SIMD=base
+  // forces the 2-lane baseline (the tests compare the two bit for bit).
+  const char* simd = std::getenv("SHEARLAB_DEM_SIMD");
+  simd_avx2 = __builtin_cpu_supports("avx2") && !(simd && std::string(simd) == "base");
   link_buf.assign(T, {});
   for (int t = 0; t < T; ++t) tbuf[t].assign(static_cast<std::size_t>(N) * 6, 0.0);
   gbuf.assign(T, std::vector<double>(ws.groups.size() * 3, 0.0));
@@ -347,95 +442,99 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
   std::uint8_t* __restrict active = nl.active.data();
   const std::uint8_t* __restrict near_wall = ws.near.data();
   double* __restrict pair_sum = ws.pair_sum.data();
-  double* __restrict F0 = F[0];
-  double* __restrict F1 = F[1];
-  double* __restrict F2 = F[2];
-  double* __restrict F3 = F[3];
-  double* __restrict F4 = F[4];
-  double* __restrict F5 = F[5];
   const bool walls = !ws.empty();
-  // this thread's list of touching entries, as long as the longest list row
-  std::vector<std::int64_t>& touching_buf = touch_buf[omp_get_thread_num()];
-  touching_buf.resize(static_cast<std::size_t>(nl.max_row) + 1);
-  std::int64_t* __restrict touching = touching_buf.data();
+  const int t = omp_get_thread_num();
+  PairBatch& bt = pbatch[t];
+  bt.reserve(std::max<int>(kPairBatch, static_cast<int>(nl.max_row) + 1));
+  bt.clear();
+  double* __restrict col[PairBatch::kCols];
+  for (int c = 0; c < PairBatch::kCols; ++c) col[c] = bt.col(c);
+  std::int64_t* __restrict entry = bt.entry.data();
+  std::int32_t* __restrict other = bt.other.data();
+  // The law on the batch, then its forces added bead by bead in list order.
+  auto flush = [&]() {
+    if (simd_avx2)
+      pair_law_avx2<Law, kRoll>(lp, bt, dth);
+    else
+      pair_law_base<Law, kRoll>(lp, bt, dth);
+    scatter_pairs(bt, hist, F, walls ? near_wall : nullptr, pair_sum);
+    bt.clear();
+  };
 #pragma omp for schedule(static) nowait
   for (std::int64_t i = 0; i < N; ++i) {
     const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i], mi = mass[i];
-    const double vxi = vx[i], vyi = vy[i], vzi = vz[i], wxi = wx[i], wyi = wy[i], wzi = wz[i];
-    const double ii = kRoll ? inert[i] + mi * ri * ri : 0.0;
-    const double sqrt_half_mi = std::sqrt(0.5 * mi);
-    double fi[3] = {0, 0, 0}, ti[3] = {0, 0, 0};
-    // First the entries that touch, gathered without a branch per entry
-    // (whether a neighbour touches is a coin flip for the branch predictor,
-    // and each miss stalls the long sqrt/div chains of the contacts around
-    // it); an entry that does not touch loses its history. Then the law on
-    // those, in the same order as one loop would take them.
-    std::int64_t nt = 0;
-    for (std::int64_t k = nb_off[i]; k < nb_off[i + 1]; ++k) {
+    const std::int64_t k0 = nb_off[i], k1 = nb_off[i + 1];
+    if (bt.n + (k1 - k0) > bt.cap) flush();
+    // First the entries that touch, gathered into the batch without a branch
+    // per entry (whether a neighbour touches is a coin flip for the branch
+    // predictor): every entry is written, the count advances on contact only.
+    // An entry that does not touch loses its history.
+    const int m0 = bt.n;
+    int m = m0;
+    for (std::int64_t k = k0; k < k1; ++k) {
       const std::int32_t j = nb_j[k];
       double dx = xi - x[j], dy = yi - y[j];
       const double dz = zi - z[j];
       if constexpr (kPer) dom.min_image(dx, dy);
       const double rs = ri + rad[j];
       const bool touch = dx * dx + dy * dy + dz * dz < rs * rs;
-      touching[nt] = k;
-      nt += touch;
+      entry[m] = k;
+      other[m] = j;
+      col[PairBatch::kDx][m] = dx;
+      col[PairBatch::kDy][m] = dy;
+      col[PairBatch::kDz][m] = dz;
+      col[PairBatch::kRs][m] = rs;
+      m += touch;
       active[k] &= static_cast<std::uint8_t>(touch);
     }
-    for (std::int64_t c = 0; c < nt; ++c) {
-      const std::int64_t k = touching[c];
-      const std::int32_t j = nb_j[k];
-      double dx = xi - x[j], dy = yi - y[j];
-      const double dz = zi - z[j];
-      if constexpr (kPer) dom.min_image(dx, dy);
-      const double rj = rad[j];
-      const double rs = ri + rj;
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      Hist& hh = hist[k];
-      if (!active[k]) {
-        hh = Hist{};
-        active[k] = 1;
-      }
-      const double r = std::sqrt(r2), rinv = 1.0 / r;
-      const double n[3] = {dx * rinv, dy * rinv, dz * rinv};
-      const double mj = mass[j];
-      // equal masses (the usual case) need no division and root per contact
-      const double sqrt_meff = mj == mi ? sqrt_half_mi : std::sqrt(mi * mj / (mi + mj));
-      const double vr[3] = {vxi - vx[j], vyi - vy[j], vzi - vz[j]};
-      const double sw[3] = {ri * wxi + rj * wx[j], ri * wyi + rj * wy[j], ri * wzi + rj * wz[j]};
-      double wr[3] = {0, 0, 0}, rstar = 0, ir = 0;
+    // Then the rest of each touching pair's columns (the law runs on the
+    // batch when it is full, pair_batch.hpp).
+    const double vxi = vx[i], vyi = vy[i], vzi = vz[i], wxi = wx[i], wyi = wy[i], wzi = wz[i];
+    const double ii = kRoll ? inert[i] + mi * ri * ri : 0.0;
+    for (int c = m0; c < m; ++c) {
+      const std::int64_t k = entry[c];
+      const std::int32_t j = other[c];
+      const double rj = rad[j], mj = mass[j];
+      const Hist hh = active[k] ? hist[k] : Hist{};
+      active[k] = 1;
+      col[PairBatch::kRi][c] = ri;
+      col[PairBatch::kRj][c] = rj;
+      col[PairBatch::kMi][c] = mi;
+      col[PairBatch::kMj][c] = mj;
+      col[PairBatch::kVr0][c] = vxi - vx[j];
+      col[PairBatch::kVr1][c] = vyi - vy[j];
+      col[PairBatch::kVr2][c] = vzi - vz[j];
+      col[PairBatch::kSw0][c] = ri * wxi + rj * wx[j];
+      col[PairBatch::kSw1][c] = ri * wyi + rj * wy[j];
+      col[PairBatch::kSw2][c] = ri * wzi + rj * wz[j];
+      double rstar = 0, ir = 0;
       if constexpr (kRoll) {
-        wr[0] = wxi - wx[j];
-        wr[1] = wyi - wy[j];
-        wr[2] = wzi - wz[j];
+        const double rs = col[PairBatch::kRs][c];
+        col[PairBatch::kWr0][c] = wxi - wx[j];
+        col[PairBatch::kWr1][c] = wyi - wy[j];
+        col[PairBatch::kWr2][c] = wzi - wz[j];
         rstar = ri * rj / rs;
         const double ij = inert[j] + mj * rj * rj;
         ir = ii * ij / (ii + ij);
       } else if constexpr (Law::kUsesRstar) {
-        rstar = ri * rj / rs;
+        rstar = ri * rj / col[PairBatch::kRs][c];
       }
-      const CF o = lp.template force<kRoll>(n, rs - r, vr, sw, wr, sqrt_meff, rstar, ir, dth, hh);
-      double Fc[3], q[3];
-      add_contact(o, n, ri, Fc, q, fi, ti);
-      F0[j] -= Fc[0];
-      F1[j] -= Fc[1];
-      F2[j] -= Fc[2];
-      F3[j] += -rj * q[0] - o.m[0];
-      F4[j] += -rj * q[1] - o.m[1];
-      F5[j] += -rj * q[2] - o.m[2];
+      col[PairBatch::kRstar][c] = rstar;
+      col[PairBatch::kIr][c] = ir;
+      col[PairBatch::kH0][c] = hh.s[0];
+      col[PairBatch::kH1][c] = hh.s[1];
+      col[PairBatch::kH2][c] = hh.s[2];
+      col[PairBatch::kH3][c] = hh.m[0];
+      col[PairBatch::kH4][c] = hh.m[1];
+      col[PairBatch::kH5][c] = hh.m[2];
     }
-    if (walls && near_wall[i]) {  // the wall pass adds this sum with the wall forces
-      double* ps = pair_sum + 6 * i;
-      ps[0] = fi[0];
-      ps[1] = fi[1];
-      ps[2] = fi[2];
-      ps[3] = ti[0];
-      ps[4] = ti[1];
-      ps[5] = ti[2];
-      continue;
-    }
-    add_bead(F, i, fi, ti);
+    bt.n = m;
+    bt.bead[bt.beads] = i;
+    bt.bead_end[bt.beads] = m;
+    ++bt.beads;
+    if (bt.beads == bt.cap) flush();
   }
+  if (bt.beads > 0) flush();
 }
 
 template <class Law>

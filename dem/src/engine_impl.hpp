@@ -13,6 +13,7 @@
 #include "domain.hpp"
 #include "laws/registry.hpp"
 #include "neighbor_list.hpp"
+#include "pair_batch.hpp"
 #include "shearlab/dem/engine.hpp"
 #include "wall_set.hpp"
 
@@ -45,8 +46,9 @@ struct Engine::Impl {
   // Per-thread force buffers, 6 * N each, and per-thread group force sums.
   std::vector<std::vector<double>> tbuf;
   std::vector<std::vector<double>> gbuf;
-  std::vector<std::vector<std::int64_t>> touch_buf;  ///< per thread: the touching entries of one bead
-  std::vector<std::vector<std::int32_t>> link_buf;   ///< per thread: the links (bends) that act
+  std::vector<std::vector<std::int32_t>> link_buf;  ///< per thread: the links (bends) that act
+  std::vector<PairBatch> pbatch;                    ///< per thread: the touching pairs the law runs on
+  bool simd_avx2 = false;                           ///< the pair law in AVX2 lanes (the CPU has them)
 
   std::int64_t step = 0;
   double time = 0;

@@ -27,24 +27,24 @@ struct ContactForce {
 };
 
 /// Rotates v into the plane normal to n keeping its length (LAMMPS
-/// gran/hooke/history does the same with the shear history).
-inline void project_keep_length(double* v, const double* n) {
+/// gran/hooke/history does the same with the shear history). Written with
+/// selects, not branches, so the pair pass runs it in SIMD lanes; the values
+/// are those of the branching form bit for bit (v untouched when v.n = 0, the
+/// length kept unless the relative change is below 5e-11 per step, i.e. a
+/// rotation below 1e-5 rad, where the division and root are not worth it).
+__attribute__((always_inline)) inline void project_keep_length(double* v, const double* n) {
   const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-  if (vn == 0.0) return;
   const double old2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-  v[0] -= vn * n[0];
-  v[1] -= vn * n[1];
-  v[2] -= vn * n[2];
-  // Restoring the length costs a division and a root; below a relative
-  // change of 5e-11 per step (rotation < 1e-5 rad) it is skipped.
-  if (vn * vn <= 1e-10 * old2) return;
-  const double new2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-  if (new2 > 0) {
-    const double s = std::sqrt(old2 / new2);
-    v[0] *= s;
-    v[1] *= s;
-    v[2] *= s;
-  }
+  const bool moved = vn != 0.0;
+  const double p0 = moved ? v[0] - vn * n[0] : v[0];
+  const double p1 = moved ? v[1] - vn * n[1] : v[1];
+  const double p2 = moved ? v[2] - vn * n[2] : v[2];
+  const double new2 = p0 * p0 + p1 * p1 + p2 * p2;
+  const bool rescale = (vn * vn > 1e-10 * old2) & (new2 > 0);
+  const double s = rescale ? std::sqrt(old2 / new2) : 1.0;
+  v[0] = rescale ? p0 * s : p0;
+  v[1] = rescale ? p1 * s : p1;
+  v[2] = rescale ? p2 * s : p2;
 }
 
 /// The tangential force ft on a: spring kt on the history h.s plus damping
@@ -64,20 +64,22 @@ __attribute__((always_inline)) inline void coulomb_tangential(const double* n, d
   ft[0] = -kt * h.s[0] - ct * vt0;
   ft[1] = -kt * h.s[1] - ct * vt1;
   ft[2] = -kt * h.s[2] - ct * vt2;
+  // Sliding: the force scaled to the limit and the spring reset to it
+  // (selects, as above; the division of a lane that does not slide is unused).
   const double ft2 = ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2];
-  if (ft2 > fmax * fmax) {
-    const double sc = fmax / std::sqrt(ft2);
-    ft[0] *= sc;
-    ft[1] *= sc;
-    ft[2] *= sc;
-    if (kt > 0) {
-      h.s[0] = -(ft[0] + ct * vt0) / kt;
-      h.s[1] = -(ft[1] + ct * vt1) / kt;
-      h.s[2] = -(ft[2] + ct * vt2) / kt;
-    } else {
-      h.s[0] = h.s[1] = h.s[2] = 0;
-    }
-  }
+  const bool slide = ft2 > fmax * fmax;
+  const double sc = fmax / std::sqrt(ft2);
+  const double g0 = ft[0] * sc, g1 = ft[1] * sc, g2 = ft[2] * sc;
+  const bool spring = kt > 0;
+  const double r0 = spring ? -(g0 + ct * vt0) / kt : 0.0;
+  const double r1 = spring ? -(g1 + ct * vt1) / kt : 0.0;
+  const double r2 = spring ? -(g2 + ct * vt2) / kt : 0.0;
+  h.s[0] = slide ? r0 : h.s[0];
+  h.s[1] = slide ? r1 : h.s[1];
+  h.s[2] = slide ? r2 : h.s[2];
+  ft[0] = slide ? g0 : ft[0];
+  ft[1] = slide ? g1 : ft[1];
+  ft[2] = slide ? g2 : ft[2];
 }
 
 /// The rolling torque m on a (the reaction acts on b): spring k_r on the
@@ -93,21 +95,18 @@ __attribute__((always_inline)) inline void rolling_type_c(const double* n, const
   h.m[0] -= k_r * w0 * dth;
   h.m[1] -= k_r * w1 * dth;
   h.m[2] -= k_r * w2 * dth;
+  // At the limit (m2 > mmax^2, so m2 > 0) the spring is scaled to it and the
+  // damping is off; selects, as above.
   const double m2 = h.m[0] * h.m[0] + h.m[1] * h.m[1] + h.m[2] * h.m[2];
-  if (m2 > mmax * mmax) {
-    const double sc = m2 > 0 ? mmax / std::sqrt(m2) : 0.0;
-    h.m[0] *= sc;
-    h.m[1] *= sc;
-    h.m[2] *= sc;
-    m[0] = h.m[0];
-    m[1] = h.m[1];
-    m[2] = h.m[2];
-  } else {
-    const double cr = eta_r * 2.0 * std::sqrt(ir * k_r);
-    m[0] = h.m[0] - cr * w0;
-    m[1] = h.m[1] - cr * w1;
-    m[2] = h.m[2] - cr * w2;
-  }
+  const bool limit = m2 > mmax * mmax;
+  const double sc = mmax / std::sqrt(m2);
+  const double cr = eta_r * 2.0 * std::sqrt(ir * k_r);
+  h.m[0] = limit ? h.m[0] * sc : h.m[0];
+  h.m[1] = limit ? h.m[1] * sc : h.m[1];
+  h.m[2] = limit ? h.m[2] * sc : h.m[2];
+  m[0] = limit ? h.m[0] : h.m[0] - cr * w0;
+  m[1] = limit ? h.m[1] : h.m[1] - cr * w1;
+  m[2] = limit ? h.m[2] : h.m[2] - cr * w2;
 }
 
 }  // namespace shearlab::dem::laws

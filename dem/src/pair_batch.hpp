@@ -1,0 +1,160 @@
+// A batch of touching bead pairs for the pair pass, in structure-of-arrays
+// form, so that the contact law runs over it in SIMD lanes.
+//
+// The pair pass fills a batch with the geometry, the relative motion and the
+// history of the touching pairs of consecutive beads (gather), runs the law
+// on all of them at once (compute: one `omp simd` loop, no branch per
+// contact, since the laws are written with selects), and then adds the forces
+// to the beads in the order one scalar loop would have taken them (scatter).
+// The law reads only positions and velocities and writes only the forces and
+// the history, so the result is the scalar loop's bit for bit.
+//
+// compute() is compiled twice: for the baseline x86-64 (SSE2, 2 lanes) and,
+// chosen once at start-up where the CPU has it, for AVX2 (4 lanes). Neither
+// contracts a * b + c into an FMA (dem/ is built with -ffp-contract=off), so
+// the two give the same bits.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "laws/friction.hpp"
+
+namespace shearlab::dem {
+
+struct PairBatch {
+  /// Per-contact input and output columns, in this order (named for the
+  /// reader; the storage is one block).
+  // clang-format off
+  enum Col : int {
+    kDx, kDy, kDz,                 ///< x_i - x_j (minimum image), m
+    kRs,                           ///< r_i + r_j, m
+    kRi, kRj,                      ///< the radii, m
+    kVr0, kVr1, kVr2,              ///< v_i - v_j, m/s
+    kSw0, kSw1, kSw2,              ///< r_i w_i + r_j w_j, m/s
+    kWr0, kWr1, kWr2,              ///< w_i - w_j, rad/s (rolling resistance only)
+    kMi, kMj,                      ///< the masses, kg
+    kRstar, kIr,                   ///< R* (m), reduced rolling inertia (kg m^2)
+    kH0, kH1, kH2, kH3, kH4, kH5,  ///< history (laws::ContactHistory s, m), in and out
+    kFc0, kFc1, kFc2,              ///< force on i, N (out)
+    kTi0, kTi1, kTi2,              ///< torque on i, N m (out)
+    kTj0, kTj1, kTj2,              ///< torque on j, N m (out)
+    kCols
+  };
+  // clang-format on
+
+  int cap = 0;                      ///< contacts the columns hold
+  int n = 0;                        ///< contacts in the batch
+  std::vector<double> data;         ///< kCols columns of cap doubles
+  std::vector<std::int64_t> entry;  ///< the neighbour-list entry of each contact
+  std::vector<std::int32_t> other;  ///< its second bead j
+  std::vector<std::int64_t> bead;   ///< the beads of the batch, in order
+  std::vector<int> bead_end;        ///< one past each bead's last contact
+  int beads = 0;
+
+  /// Room for at least `contacts` contacts (one bead's row at least).
+  void reserve(int contacts) {
+    if (contacts <= cap) return;
+    cap = contacts;
+    data.assign(static_cast<std::size_t>(kCols) * cap, 0.0);
+    entry.assign(cap, 0);
+    other.assign(cap, 0);
+    bead.assign(cap, 0);
+    bead_end.assign(cap, 0);
+  }
+  double* col(int c) { return data.data() + static_cast<std::size_t>(c) * cap; }
+  const double* col(int c) const { return data.data() + static_cast<std::size_t>(c) * cap; }
+  void clear() { n = beads = 0; }
+};
+
+/// The law on contacts [0, n) of a batch: forces, torques and the new
+/// history. kRoll: rolling resistance on. Forced inline into the two
+/// instantiations of the pair pass's compute step (engine.cpp).
+template <class Law, bool kRoll>
+__attribute__((always_inline)) inline void pair_batch_law(const Law& lp, PairBatch& bt, double dth) {
+  double* __restrict c[PairBatch::kCols];
+  for (int k = 0; k < PairBatch::kCols; ++k) c[k] = bt.col(k);
+  const double* __restrict dx = c[PairBatch::kDx];
+  const double* __restrict dy = c[PairBatch::kDy];
+  const double* __restrict dz = c[PairBatch::kDz];
+  const double* __restrict rs = c[PairBatch::kRs];
+  const double* __restrict ri = c[PairBatch::kRi];
+  const double* __restrict rj = c[PairBatch::kRj];
+  const double* __restrict vr0 = c[PairBatch::kVr0];
+  const double* __restrict vr1 = c[PairBatch::kVr1];
+  const double* __restrict vr2 = c[PairBatch::kVr2];
+  const double* __restrict sw0 = c[PairBatch::kSw0];
+  const double* __restrict sw1 = c[PairBatch::kSw1];
+  const double* __restrict sw2 = c[PairBatch::kSw2];
+  const double* __restrict wr0 = c[PairBatch::kWr0];
+  const double* __restrict wr1 = c[PairBatch::kWr1];
+  const double* __restrict wr2 = c[PairBatch::kWr2];
+  const double* __restrict mi = c[PairBatch::kMi];
+  const double* __restrict mj = c[PairBatch::kMj];
+  const double* __restrict rst = c[PairBatch::kRstar];
+  const double* __restrict irr = c[PairBatch::kIr];
+  double* __restrict h0 = c[PairBatch::kH0];
+  double* __restrict h1 = c[PairBatch::kH1];
+  double* __restrict h2 = c[PairBatch::kH2];
+  double* __restrict h3 = c[PairBatch::kH3];
+  double* __restrict h4 = c[PairBatch::kH4];
+  double* __restrict h5 = c[PairBatch::kH5];
+  double* __restrict f0 = c[PairBatch::kFc0];
+  double* __restrict f1 = c[PairBatch::kFc1];
+  double* __restrict f2 = c[PairBatch::kFc2];
+  double* __restrict ti0 = c[PairBatch::kTi0];
+  double* __restrict ti1 = c[PairBatch::kTi1];
+  double* __restrict ti2 = c[PairBatch::kTi2];
+  double* __restrict tj0 = c[PairBatch::kTj0];
+  double* __restrict tj1 = c[PairBatch::kTj1];
+  double* __restrict tj2 = c[PairBatch::kTj2];
+  const int n = bt.n;
+  const Law law = lp;  // a local copy: its constants stay in registers
+#pragma GCC ivdep
+  for (int k = 0; k < n; ++k) {
+    const double r2 = dx[k] * dx[k] + dy[k] * dy[k] + dz[k] * dz[k];
+    const double r = std::sqrt(r2), rinv = 1.0 / r;
+    const double nn[3] = {dx[k] * rinv, dy[k] * rinv, dz[k] * rinv};
+    const double vr[3] = {vr0[k], vr1[k], vr2[k]};
+    const double sw[3] = {sw0[k], sw1[k], sw2[k]};
+    double wr[3] = {0, 0, 0};
+    if constexpr (kRoll) {
+      wr[0] = wr0[k];
+      wr[1] = wr1[k];
+      wr[2] = wr2[k];
+    }
+    // equal masses (the usual case): m/2, not m^2 / 2m (the same bits as the
+    // scalar law always had)
+    const double meff = mj[k] == mi[k] ? 0.5 * mi[k] : mi[k] * mj[k] / (mi[k] + mj[k]);
+    laws::ContactHistory h;
+    h.s[0] = h0[k];
+    h.s[1] = h1[k];
+    h.s[2] = h2[k];
+    h.m[0] = h3[k];
+    h.m[1] = h4[k];
+    h.m[2] = h5[k];
+    const laws::ContactForce o =
+        law.template force<kRoll>(nn, rs[k] - r, vr, sw, wr, std::sqrt(meff), rst[k], irr[k], dth, h);
+    h0[k] = h.s[0];
+    h1[k] = h.s[1];
+    h2[k] = h.s[2];
+    h3[k] = h.m[0];
+    h4[k] = h.m[1];
+    h5[k] = h.m[2];
+    f0[k] = o.fn * nn[0] + o.ft[0];
+    f1[k] = o.fn * nn[1] + o.ft[1];
+    f2[k] = o.fn * nn[2] + o.ft[2];
+    const double q0 = nn[1] * o.ft[2] - nn[2] * o.ft[1];
+    const double q1 = nn[2] * o.ft[0] - nn[0] * o.ft[2];
+    const double q2 = nn[0] * o.ft[1] - nn[1] * o.ft[0];
+    ti0[k] = -ri[k] * q0 + o.m[0];
+    ti1[k] = -ri[k] * q1 + o.m[1];
+    ti2[k] = -ri[k] * q2 + o.m[2];
+    tj0[k] = -rj[k] * q0 - o.m[0];
+    tj1[k] = -rj[k] * q1 - o.m[1];
+    tj2[k] = -rj[k] * q2 - o.m[2];
+  }
+}
+
+}  // namespace shearlab::dem

@@ -46,13 +46,18 @@ __attribute__((always_inline)) inline void add_contact(const CF& o, const double
 }
 
 /// The pair law on a batch (pair_batch.hpp), for the baseline x86-64 and,
-/// where the CPU has it, AVX2 (the same operations in 4 lanes: same bits).
+/// where the CPU has them, AVX2 and AVX-512 (the same operations in 4 or 8
+/// lanes, no FMA: the same bits).
 template <class Law, bool kRoll>
 void pair_law_base(const Law& lp, PairBatch& bt, double dth) {
   pair_batch_law<Law, kRoll>(lp, bt, dth);
 }
 template <class Law, bool kRoll>
 __attribute__((target("avx2"))) void pair_law_avx2(const Law& lp, PairBatch& bt, double dth) {
+  pair_batch_law<Law, kRoll>(lp, bt, dth);
+}
+template <class Law, bool kRoll>
+__attribute__((target("avx512f"))) void pair_law_avx512(const Law& lp, PairBatch& bt, double dth) {
   pair_batch_law<Law, kRoll>(lp, bt, dth);
 }
 
@@ -397,10 +402,16 @@ void Engine::Impl::init() {
   info.beads = static_cast<std::size_t>(N);
   tbuf.assign(T, {});
   pbatch.assign(T, {});
-  // The pair law in 4 lanes where the CPU has AVX2; SHEARLAB_DEM_SIMD=base
-  // forces the 2-lane baseline (the tests compare the two bit for bit).
-  const char* simd = std::getenv("SHEARLAB_DEM_SIMD");
-  simd_avx2 = __builtin_cpu_supports("avx2") && !(simd && std::string(simd) == "base");
+  // The pair law in the widest lanes the CPU has (8 with AVX-512, 4 with
+  // AVX2, 2 otherwise); SHEARLAB_DEM_SIMD=base|avx2 caps it (the tests check
+  // that every width gives the same bits).
+  const char* cap = std::getenv("SHEARLAB_DEM_SIMD");
+  const std::string simd_cap = cap ? cap : "";
+  if (!simd_cap.empty() && simd_cap != "base" && simd_cap != "avx2" && simd_cap != "avx512")
+    throw InputError("SHEARLAB_DEM_SIMD=" + simd_cap +
+                     " is not one of base, avx2, avx512: unset it or pick one");
+  simd_avx512 = __builtin_cpu_supports("avx512f") && (simd_cap.empty() || simd_cap == "avx512");
+  simd_avx2 = __builtin_cpu_supports("avx2") && simd_cap != "base";
   link_buf.assign(T, {});
   for (int t = 0; t < T; ++t) tbuf[t].assign(static_cast<std::size_t>(N) * 6, 0.0);
   gbuf.assign(T, std::vector<double>(ws.groups.size() * 3, 0.0));
@@ -453,7 +464,9 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
   std::int32_t* __restrict other = bt.other.data();
   // The law on the batch, then its forces added bead by bead in list order.
   auto flush = [&]() {
-    if (simd_avx2)
+    if (simd_avx512)
+      pair_law_avx512<Law, kRoll>(lp, bt, dth);
+    else if (simd_avx2)
       pair_law_avx2<Law, kRoll>(lp, bt, dth);
     else
       pair_law_base<Law, kRoll>(lp, bt, dth);

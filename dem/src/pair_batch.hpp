@@ -9,10 +9,10 @@
 // The law reads only positions and velocities and writes only the forces and
 // the history, so the result is the scalar loop's bit for bit.
 //
-// compute() is compiled twice: for the baseline x86-64 (SSE2, 2 lanes) and,
-// chosen once at start-up where the CPU has it, for AVX2 (4 lanes). Neither
-// contracts a * b + c into an FMA (dem/ is built with -ffp-contract=off), so
-// the two give the same bits.
+// The law step is compiled three times (engine.cpp): for the baseline x86-64
+// (SSE2, 2 lanes) and, chosen once at start-up where the CPU has them, AVX2
+// (4 lanes) and AVX-512 (8). None contracts a * b + c into an FMA (dem/ is
+// built with -ffp-contract=off), so all give the same bits.
 #pragma once
 
 #include <cmath>
@@ -23,7 +23,9 @@
 
 namespace shearlab::dem {
 
-struct PairBatch {
+// One per thread, each on its own cache lines (the counters change at every
+// bead: sharing a line with another thread's batch would bounce it).
+struct alignas(64) PairBatch {
   /// Per-contact input and output columns, in this order (named for the
   /// reader; the storage is one block).
   // clang-format off

@@ -5,6 +5,7 @@
 #include "golden.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 
 #include "shearlab/dem/engine.hpp"
 
@@ -57,12 +58,9 @@ std::vector<std::pair<std::string, std::vector<double>>> record(const Engine& e,
   return r;
 }
 
-class EngineGolden : public ::testing::TestWithParam<std::string> {};
-
-// At the file's thread count ("threads", default 1): the force sums are
-// gathered in a fixed thread order, so a run is bit for bit at a given count.
-TEST_P(EngineGolden, ReproducesTheRecordedStatesBitForBitAtItsThreadCount) {
-  const std::string file = golden::path(GetParam());
+/// Replays one golden file, or rewrites it with SHEARLAB_GOLDEN_UPDATE=1.
+void replay(const std::string& name) {
+  const std::string file = golden::path(name);
   core::Json g = core::load_json_file(file);
   Scene scene = scene_from_json(g["scene"]);
   scene.threads = g.contains("threads") ? g["threads"].get<int>() : 1;
@@ -77,7 +75,7 @@ TEST_P(EngineGolden, ReproducesTheRecordedStatesBitForBitAtItsThreadCount) {
     core::Json rec = {{"step", at[k]}};
     const auto got = record(e, per_bead);
     if (golden::updating()) {
-      for (const auto& [name, values] : got) rec[name] = golden::numbers(values);
+      for (const auto& [field, values] : got) rec[field] = golden::numbers(values);
       records.push_back(rec);
       continue;
     }
@@ -85,13 +83,31 @@ TEST_P(EngineGolden, ReproducesTheRecordedStatesBitForBitAtItsThreadCount) {
         << file << " has no record for step " << at[k] << ": regenerate with SHEARLAB_GOLDEN_UPDATE=1";
     const core::Json& want = g["records"][k];
     ASSERT_EQ(want["step"].get<std::int64_t>(), at[k]);
-    for (const auto& [name, values] : got)
-      golden::expect_identical(want[name], values,
-                               GetParam() + " step " + std::to_string(at[k]) + " " + name);
+    for (const auto& [field, values] : got)
+      golden::expect_identical(want[field], values, name + " step " + std::to_string(at[k]) + " " + field);
   }
   if (golden::updating()) {
     g["records"] = records;
     core::write_text_atomic(file, g.dump(1) + "\n");
+  }
+}
+
+class EngineGolden : public ::testing::TestWithParam<std::string> {};
+
+// At the file's thread count ("threads", default 1): the force sums are
+// gathered in a fixed thread order, so a run is bit for bit at a given count.
+TEST_P(EngineGolden, ReproducesTheRecordedStatesBitForBitAtItsThreadCount) { replay(GetParam()); }
+
+// The pair law runs in SIMD lanes as wide as the CPU has (pair_batch.hpp);
+// capped at 2 lanes (SSE2) and 4 (AVX2) it must give the same bits.
+TEST(EngineGoldenSimd, EveryPairKernelWidthReproducesTheGoldens) {
+  if (golden::updating()) GTEST_SKIP() << "goldens are written by the full-width replay";
+  for (const char* cap : {"base", "avx2"}) {
+    SCOPED_TRACE(std::string("SHEARLAB_DEM_SIMD=") + cap);
+    ::setenv("SHEARLAB_DEM_SIMD", cap, 1);
+    for (const char* name : {"two_beads_oblique_friction", "bead_tripod_rolling", "settle_1000"})
+      replay(name);
+    ::unsetenv("SHEARLAB_DEM_SIMD");
   }
 }
 

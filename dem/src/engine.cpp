@@ -52,6 +52,7 @@ template <class Law, bool kRoll>
 void pair_law_base(const Law& lp, PairBatch& bt, double dth) {
   pair_batch_law<Law, kRoll>(lp, bt, dth);
 }
+#if defined(__x86_64__)
 template <class Law, bool kRoll>
 __attribute__((target("avx2"))) void pair_law_avx2(const Law& lp, PairBatch& bt, double dth) {
   pair_batch_law<Law, kRoll>(lp, bt, dth);
@@ -60,6 +61,20 @@ template <class Law, bool kRoll>
 __attribute__((target("avx512f"))) void pair_law_avx512(const Law& lp, PairBatch& bt, double dth) {
   pair_batch_law<Law, kRoll>(lp, bt, dth);
 }
+bool cpu_has(const char* isa) {
+  return std::string(isa) == "avx2" ? __builtin_cpu_supports("avx2") : __builtin_cpu_supports("avx512f");
+}
+#else  // elsewhere the baseline width only (the compiler's own vectorisation)
+template <class Law, bool kRoll>
+void pair_law_avx2(const Law& lp, PairBatch& bt, double dth) {
+  pair_batch_law<Law, kRoll>(lp, bt, dth);
+}
+template <class Law, bool kRoll>
+void pair_law_avx512(const Law& lp, PairBatch& bt, double dth) {
+  pair_batch_law<Law, kRoll>(lp, bt, dth);
+}
+bool cpu_has(const char*) { return false; }
+#endif
 
 /// Adds a computed batch's forces to the beads in list order: bead by bead,
 /// each contact's reaction to its partner j as it comes, the bead's own sum
@@ -410,8 +425,9 @@ void Engine::Impl::init() {
   if (!simd_cap.empty() && simd_cap != "base" && simd_cap != "avx2" && simd_cap != "avx512")
     throw InputError("SHEARLAB_DEM_SIMD=" + simd_cap +
                      " is not one of base, avx2, avx512: unset it or pick one");
-  simd_avx512 = __builtin_cpu_supports("avx512f") && (simd_cap.empty() || simd_cap == "avx512");
-  simd_avx2 = __builtin_cpu_supports("avx2") && simd_cap != "base";
+  simd_avx512 = cpu_has("avx512f") && (simd_cap.empty() || simd_cap == "avx512");
+  simd_avx2 = cpu_has("avx2") && simd_cap != "base";
+  info.pair_simd_lanes = simd_avx512 ? 8 : simd_avx2 ? 4 : 2;
   link_buf.assign(T, {});
   for (int t = 0; t < T; ++t) tbuf[t].assign(static_cast<std::size_t>(N) * 6, 0.0);
   gbuf.assign(T, std::vector<double>(ws.groups.size() * 3, 0.0));

@@ -433,6 +433,7 @@ void write_info(core::H5File& h, const EngineInfo& i) {
   h.set_attr("/info", "dt_limit_reason", i.dt_limit_reason);
   h.set_attr("/info", "density_scale", i.density_scale);
   h.set_attr("/info", "threads", i.threads);
+  h.set_attr("/info", "pair_simd_lanes", i.pair_simd_lanes);
   h.set_attr("/info", "link_force_sign", "> 0 compressive, < 0 tensile");
 }
 

@@ -115,6 +115,7 @@ struct EngineInfo {
   double min_mass_kg = 0;
   double density_scale = 1;
   int threads = 1;
+  int pair_simd_lanes = 1;  ///< doubles per SIMD lane group of the pair law (2 SSE2, 4 AVX2, 8 AVX-512)
 };
 
 class Engine {

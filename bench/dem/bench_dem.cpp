@@ -233,9 +233,10 @@ int main(int argc, char** argv) {
     dense.gather = st.gather - st0.gather;
     dense.integrate = st.integrate - st0.integrate;
     dense.neighbor = st.neighbor - st0.neighbor;
-    std::printf("SHEARLAB %s threads=%d dense stages: %s; rebuilds %lld; dt %g s (limit %g s); pair law %d lanes\n",
-                label.c_str(), threads, describe(dense).c_str(), static_cast<long long>(e.rebuild_count()),
-                e.info().dt_s, e.info().dt_limit_s, e.info().pair_simd_lanes);
+    std::printf(
+        "SHEARLAB %s threads=%d dense stages: %s; rebuilds %lld; dt %g s (limit %g s); pair law %d lanes\n",
+        label.c_str(), threads, describe(dense).c_str(), static_cast<long long>(e.rebuild_count()),
+        e.info().dt_s, e.info().dt_limit_s, e.info().pair_simd_lanes);
   } catch (const Error& err) {
     std::fprintf(stderr, "bench_dem: %s\n", err.what());
     return 2;

@@ -16,6 +16,8 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 build="${BUILD_DIR:-$root/build-bench}"
+# The script changes directory below: a relative BUILD_DIR is taken from where it was called.
+case "$build" in /*) ;; *) build="$PWD/$build" ;; esac
 anchors="$root/../shared/anchors/dem"
 # The anchor scene's generators and scripts live beside the repository, not in it.
 if [ ! -d "$anchors" ]; then

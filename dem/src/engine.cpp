@@ -31,18 +31,24 @@ double now_s() {
 /// added to that bead's sums: fi += Fc, ti += -r q + M (its torque).
 __attribute__((always_inline)) inline void add_contact(const CF& o, const double* n, double r, double* Fc,
                                                        double* q, double* fi, double* ti) {
-  Fc[0] = o.fn * n[0] + o.ft[0];
-  Fc[1] = o.fn * n[1] + o.ft[1];
-  Fc[2] = o.fn * n[2] + o.ft[2];
-  q[0] = n[1] * o.ft[2] - n[2] * o.ft[1];
-  q[1] = n[2] * o.ft[0] - n[0] * o.ft[2];
-  q[2] = n[0] * o.ft[1] - n[1] * o.ft[0];
+  laws::contact_force_and_lever(o, n, Fc, q);
   fi[0] += Fc[0];
   fi[1] += Fc[1];
   fi[2] += Fc[2];
   ti[0] += -r * q[0] + o.m[0];
   ti[1] += -r * q[1] + o.m[1];
   ti[2] += -r * q[2] + o.m[2];
+}
+
+/// Adds a bead's summed force and torque to a thread's buffer F[0..5].
+__attribute__((always_inline)) inline void add_bead(double* const* F, std::int64_t i, const double* fi,
+                                                    const double* ti) {
+  F[0][i] += fi[0];
+  F[1][i] += fi[1];
+  F[2][i] += fi[2];
+  F[3][i] += ti[0];
+  F[4][i] += ti[1];
+  F[5][i] += ti[2];
 }
 
 /// The pair law on a batch (pair_batch.hpp), for the baseline x86-64 and,
@@ -61,8 +67,9 @@ template <class Law, bool kRoll>
 __attribute__((target("avx512f"))) void pair_law_avx512(const Law& lp, PairBatch& bt, double dth) {
   pair_batch_law<Law, kRoll>(lp, bt, dth);
 }
-bool cpu_has(const char* isa) {
-  return std::string(isa) == "avx2" ? __builtin_cpu_supports("avx2") : __builtin_cpu_supports("avx512f");
+/// The widest pair law this CPU runs: doubles per lane group.
+int cpu_pair_lanes() {
+  return __builtin_cpu_supports("avx512f") ? 8 : __builtin_cpu_supports("avx2") ? 4 : 2;
 }
 #else  // elsewhere the baseline width only (the compiler's own vectorisation)
 template <class Law, bool kRoll>
@@ -73,7 +80,7 @@ template <class Law, bool kRoll>
 void pair_law_avx512(const Law& lp, PairBatch& bt, double dth) {
   pair_batch_law<Law, kRoll>(lp, bt, dth);
 }
-bool cpu_has(const char*) { return false; }
+int cpu_pair_lanes() { return 2; }
 #endif
 
 /// Adds a computed batch's forces to the beads in list order: bead by bead,
@@ -91,12 +98,8 @@ void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, d
   const double* __restrict tj0 = bt.col(PairBatch::kTj0);
   const double* __restrict tj1 = bt.col(PairBatch::kTj1);
   const double* __restrict tj2 = bt.col(PairBatch::kTj2);
-  const double* __restrict h0 = bt.col(PairBatch::kH0);
-  const double* __restrict h1 = bt.col(PairBatch::kH1);
-  const double* __restrict h2 = bt.col(PairBatch::kH2);
-  const double* __restrict h3 = bt.col(PairBatch::kH3);
-  const double* __restrict h4 = bt.col(PairBatch::kH4);
-  const double* __restrict h5 = bt.col(PairBatch::kH5);
+  const double* hc[6];
+  for (int q = 0; q < 6; ++q) hc[q] = bt.col(PairBatch::kH0 + q);
   const std::int64_t* __restrict entry = bt.entry.data();
   const std::int32_t* __restrict other = bt.other.data();
   double* __restrict F0 = F[0];
@@ -112,13 +115,7 @@ void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, d
     double fi[3] = {0, 0, 0}, ti[3] = {0, 0, 0};
     for (; c < end; ++c) {
       const std::int32_t j = other[c];
-      laws::ContactHistory& hh = hist[entry[c]];
-      hh.s[0] = h0[c];
-      hh.s[1] = h1[c];
-      hh.s[2] = h2[c];
-      hh.m[0] = h3[c];
-      hh.m[1] = h4[c];
-      hh.m[2] = h5[c];
+      load_history(hc, c, hist[entry[c]]);
       fi[0] += fc0[c];
       fi[1] += fc1[c];
       fi[2] += fc2[c];
@@ -142,29 +139,13 @@ void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, d
       ps[5] = ti[2];
       continue;
     }
-    F0[i] += fi[0];
-    F1[i] += fi[1];
-    F2[i] += fi[2];
-    F3[i] += ti[0];
-    F4[i] += ti[1];
-    F5[i] += ti[2];
+    add_bead(F, i, fi, ti);
   }
 }
 
 /// Touching pairs per batch: enough to fill the SIMD lanes many times over,
 /// few enough for the batch's columns to stay in the L1/L2 cache.
 constexpr int kPairBatch = 256;
-
-/// Adds a bead's summed force and torque to a thread's buffer F[0..5].
-__attribute__((always_inline)) inline void add_bead(double* const* F, std::int64_t i, const double* fi,
-                                                    const double* ti) {
-  F[0][i] += fi[0];
-  F[1][i] += fi[1];
-  F[2][i] += fi[2];
-  F[3][i] += ti[0];
-  F[4][i] += ti[1];
-  F[5][i] += ti[2];
-}
 
 }  // namespace
 
@@ -425,9 +406,8 @@ void Engine::Impl::init() {
   if (!simd_cap.empty() && simd_cap != "base" && simd_cap != "avx2" && simd_cap != "avx512")
     throw InputError("SHEARLAB_DEM_SIMD=" + simd_cap +
                      " is not one of base, avx2, avx512: unset it or pick one");
-  simd_avx512 = cpu_has("avx512f") && (simd_cap.empty() || simd_cap == "avx512");
-  simd_avx2 = cpu_has("avx2") && simd_cap != "base";
-  info.pair_simd_lanes = simd_avx512 ? 8 : simd_avx2 ? 4 : 2;
+  const int cap_lanes = simd_cap == "base" ? 2 : simd_cap == "avx2" ? 4 : 8;
+  info.pair_simd_lanes = std::min(cpu_pair_lanes(), cap_lanes);
   link_buf.assign(T, {});
   for (int t = 0; t < T; ++t) tbuf[t].assign(static_cast<std::size_t>(N) * 6, 0.0);
   gbuf.assign(T, std::vector<double>(ws.groups.size() * 3, 0.0));
@@ -480,9 +460,9 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
   std::int32_t* __restrict other = bt.other.data();
   // The law on the batch, then its forces added bead by bead in list order.
   auto flush = [&]() {
-    if (simd_avx512)
+    if (info.pair_simd_lanes == 8)
       pair_law_avx512<Law, kRoll>(lp, bt, dth);
-    else if (simd_avx2)
+    else if (info.pair_simd_lanes == 4)
       pair_law_avx2<Law, kRoll>(lp, bt, dth);
     else
       pair_law_base<Law, kRoll>(lp, bt, dth);
@@ -550,12 +530,7 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
       }
       col[PairBatch::kRstar][c] = rstar;
       col[PairBatch::kIr][c] = ir;
-      col[PairBatch::kH0][c] = hh.s[0];
-      col[PairBatch::kH1][c] = hh.s[1];
-      col[PairBatch::kH2][c] = hh.s[2];
-      col[PairBatch::kH3][c] = hh.m[0];
-      col[PairBatch::kH4][c] = hh.m[1];
-      col[PairBatch::kH5][c] = hh.m[2];
+      store_history(col + PairBatch::kH0, c, hh);
     }
     bt.n = m;
     bt.bead[bt.beads] = i;

@@ -48,8 +48,6 @@ struct Engine::Impl {
   std::vector<std::vector<double>> gbuf;
   std::vector<std::vector<std::int32_t>> link_buf;  ///< per thread: the links (bends) that act
   std::vector<PairBatch> pbatch;                    ///< per thread: the touching pairs the law runs on
-  bool simd_avx512 = false;                         ///< the pair law in AVX-512 lanes
-  bool simd_avx2 = false;                           ///< the pair law in AVX2 lanes (the CPU has them)
 
   std::int64_t step = 0;
   double time = 0;

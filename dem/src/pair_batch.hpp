@@ -70,6 +70,24 @@ struct alignas(64) PairBatch {
   void clear() { n = beads = 0; }
 };
 
+/// Contact k's history to and from the six history columns hc[0..5]
+/// (PairBatch::kH0..kH5): the gather, the law and the scatter move it the
+/// same way.
+template <class Cols>
+__attribute__((always_inline)) inline void store_history(Cols hc, int k, const laws::ContactHistory& h) {
+  for (int q = 0; q < 3; ++q) {
+    hc[q][k] = h.s[q];
+    hc[3 + q][k] = h.m[q];
+  }
+}
+template <class Cols>
+__attribute__((always_inline)) inline void load_history(Cols hc, int k, laws::ContactHistory& h) {
+  for (int q = 0; q < 3; ++q) {
+    h.s[q] = hc[q][k];
+    h.m[q] = hc[3 + q][k];
+  }
+}
+
 /// The law on contacts [0, n) of a batch: forces, torques and the new
 /// history. kRoll: rolling resistance on. Forced inline into the two
 /// instantiations of the pair pass's compute step (engine.cpp).
@@ -96,12 +114,7 @@ __attribute__((always_inline)) inline void pair_batch_law(const Law& lp, PairBat
   const double* __restrict mj = c[PairBatch::kMj];
   const double* __restrict rst = c[PairBatch::kRstar];
   const double* __restrict irr = c[PairBatch::kIr];
-  double* __restrict h0 = c[PairBatch::kH0];
-  double* __restrict h1 = c[PairBatch::kH1];
-  double* __restrict h2 = c[PairBatch::kH2];
-  double* __restrict h3 = c[PairBatch::kH3];
-  double* __restrict h4 = c[PairBatch::kH4];
-  double* __restrict h5 = c[PairBatch::kH5];
+  double* __restrict const* hc = c + PairBatch::kH0;
   double* __restrict f0 = c[PairBatch::kFc0];
   double* __restrict f1 = c[PairBatch::kFc1];
   double* __restrict f2 = c[PairBatch::kFc2];
@@ -130,32 +143,21 @@ __attribute__((always_inline)) inline void pair_batch_law(const Law& lp, PairBat
     // scalar law always had)
     const double meff = mj[k] == mi[k] ? 0.5 * mi[k] : mi[k] * mj[k] / (mi[k] + mj[k]);
     laws::ContactHistory h;
-    h.s[0] = h0[k];
-    h.s[1] = h1[k];
-    h.s[2] = h2[k];
-    h.m[0] = h3[k];
-    h.m[1] = h4[k];
-    h.m[2] = h5[k];
+    load_history(hc, k, h);
     const laws::ContactForce o =
         law.template force<kRoll>(nn, rs[k] - r, vr, sw, wr, std::sqrt(meff), rst[k], irr[k], dth, h);
-    h0[k] = h.s[0];
-    h1[k] = h.s[1];
-    h2[k] = h.s[2];
-    h3[k] = h.m[0];
-    h4[k] = h.m[1];
-    h5[k] = h.m[2];
-    f0[k] = o.fn * nn[0] + o.ft[0];
-    f1[k] = o.fn * nn[1] + o.ft[1];
-    f2[k] = o.fn * nn[2] + o.ft[2];
-    const double q0 = nn[1] * o.ft[2] - nn[2] * o.ft[1];
-    const double q1 = nn[2] * o.ft[0] - nn[0] * o.ft[2];
-    const double q2 = nn[0] * o.ft[1] - nn[1] * o.ft[0];
-    ti0[k] = -ri[k] * q0 + o.m[0];
-    ti1[k] = -ri[k] * q1 + o.m[1];
-    ti2[k] = -ri[k] * q2 + o.m[2];
-    tj0[k] = -rj[k] * q0 - o.m[0];
-    tj1[k] = -rj[k] * q1 - o.m[1];
-    tj2[k] = -rj[k] * q2 - o.m[2];
+    store_history(hc, k, h);
+    double Fc[3], q[3];
+    laws::contact_force_and_lever(o, nn, Fc, q);
+    f0[k] = Fc[0];
+    f1[k] = Fc[1];
+    f2[k] = Fc[2];
+    ti0[k] = -ri[k] * q[0] + o.m[0];
+    ti1[k] = -ri[k] * q[1] + o.m[1];
+    ti2[k] = -ri[k] * q[2] + o.m[2];
+    tj0[k] = -rj[k] * q[0] - o.m[0];
+    tj1[k] = -rj[k] * q[1] - o.m[1];
+    tj2[k] = -rj[k] * q[2] - o.m[2];
   }
 }
 

@@ -26,6 +26,20 @@ struct ContactForce {
   double m[3];   ///< rolling torque on a (the reaction acts on b)
 };
 
+/// The force Fc = F_n n + F_t a contact exerts on its first body and q = n x F_t
+/// (the contact's torque on a body of radius r is -r q + M, on the second
+/// one -r_b q - M): the pair pass, the wall pass and the records all take
+/// them from here.
+__attribute__((always_inline)) inline void contact_force_and_lever(const ContactForce& o, const double* n,
+                                                                   double* Fc, double* q) {
+  Fc[0] = o.fn * n[0] + o.ft[0];
+  Fc[1] = o.fn * n[1] + o.ft[1];
+  Fc[2] = o.fn * n[2] + o.ft[2];
+  q[0] = n[1] * o.ft[2] - n[2] * o.ft[1];
+  q[1] = n[2] * o.ft[0] - n[0] * o.ft[2];
+  q[2] = n[0] * o.ft[1] - n[1] * o.ft[0];
+}
+
 /// Rotates v into the plane normal to n keeping its length (LAMMPS
 /// gran/hooke/history does the same with the shear history). Written with
 /// selects, not branches, so the pair pass runs it in SIMD lanes; the values

@@ -19,7 +19,7 @@ using CF = laws::ContactForce;
 // 1: positional /d0../d25, /i0../i11, 26-double group records; 2: by name;
 // 3: + the walls within each bead's reach (walls/reach_offsets, walls/reach);
 // 4: the positions at the last build under neighbors/ (the list owns them).
-constexpr std::int64_t kCheckpointLayout = 4;
+constexpr std::int64_t kCheckpointLayout = 5;
 
 }  // namespace
 
@@ -96,6 +96,17 @@ void Engine::set_group_servo(int g, const Vec3& axis, double target_force_N, dou
   r.cfg.servo_max_speed_m_s = max_speed_m_s;
   r.cfg.servo_integral_time_s = integral_time_s;
   r.integral = 0;
+}
+void Engine::set_group_load(int g, const Vec3& axis, double load_force_N, double mass_kg) {
+  auto& r = impl_->ws.groups.at(g);
+  const double n = std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+  if (!(n > 0)) throw ConfigError("load axis must be a non-zero vector");
+  if (!(mass_kg > 0)) throw ConfigError("a loaded group needs a positive mass");
+  // The group keeps its velocity along the axis (a servo handing over).
+  r.cfg.mode = GroupMode::Load;
+  for (int a = 0; a < 3; ++a) r.cfg.servo_axis[a] = axis[a] / n;
+  r.cfg.load_force_N = load_force_N;
+  r.cfg.mass_kg = mass_kg;
 }
 void Engine::shift_group(int g, const Vec3& delta) {
   auto& r = impl_->ws.groups.at(g);

@@ -17,8 +17,10 @@ const std::vector<std::pair<WallType, const char*>>& wall_type_names() {
   return n;
 }
 const std::vector<std::pair<GroupMode, const char*>>& group_mode_names() {
-  static const std::vector<std::pair<GroupMode, const char*>> n{
-      {GroupMode::Fixed, "fixed"}, {GroupMode::Velocity, "velocity"}, {GroupMode::Servo, "servo"}};
+  static const std::vector<std::pair<GroupMode, const char*>> n{{GroupMode::Fixed, "fixed"},
+                                                                {GroupMode::Velocity, "velocity"},
+                                                                {GroupMode::Servo, "servo"},
+                                                                {GroupMode::Load, "load"}};
   return n;
 }
 
@@ -152,14 +154,15 @@ const core::Fields<WallGroup>& group_fields() {
     using G = WallGroup;
     core::Fields<G> f;
     f.add("name", &G::name, "", "Name the walls refer to (\"fixed\" is reserved)");
-    f.add_enum("mode", &G::mode, group_mode_names(), "fixed, velocity (prescribed) or servo (force target)");
+    f.add_enum("mode", &G::mode, group_mode_names(),
+               "fixed, velocity (prescribed), servo (force target) or load (a mass under a constant force)");
     f.add("velocity_m_s", &G::velocity_m_s, "m/s", "velocity: constant velocity").range(kVelocity);
     f.add("oscillation_amplitude_m", &G::oscillation_amplitude_m, "m",
           "velocity: amplitude vector of an added A sin(2 pi f t)")
         .range(kCoordinate);
     f.add("oscillation_frequency_hz", &G::oscillation_frequency_hz, "Hz", "velocity: oscillation frequency")
         .range(closed(0, 1e9));
-    f.add("servo_axis", &G::servo_axis, "", "servo: direction that pushes harder (normalised on read)")
+    f.add("servo_axis", &G::servo_axis, "", "servo, load: direction that pushes harder (normalised on read)")
         .range(core::any_finite());
     f.add("servo_target_force_N", &G::servo_target_force_N, "N", "servo: target force on the particles")
         .range(closed(0, 1e12));
@@ -170,8 +173,15 @@ const core::Fields<WallGroup>& group_fields() {
     f.add("servo_integral_time_s", &G::servo_integral_time_s, "s",
           "servo: integral time; 0 = proportional only")
         .range(closed(0, 1e6));
+    f.add("load_force_N", &G::load_force_N, "N",
+          "load: constant force pushing the group along servo_axis (its weight included)")
+        .range(closed(0, 1e12));
+    f.add("mass_kg", &G::mass_kg, "kg", "load: the group's mass (> 0 in load mode)").range(closed(0, 1e12));
     f.cross_check([](const G& g, const std::string& p, Violations& v) {
       check_non_zero(g.servo_axis, p + ".servo_axis", v);
+      if (g.mode == GroupMode::Load)
+        v.check(g.mass_kg > 0, p + ".mass_kg", core::to_message(Json(g.mass_kg)),
+                "> 0 for a group in load mode (its inertia along servo_axis)");
     });
     return f;
   }();

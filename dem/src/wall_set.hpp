@@ -68,8 +68,9 @@ struct GroupRt {
 
 /// Moves a group to the time of the coming force evaluation: velocity mode
 /// at the mid-step velocity (the walls move by one step), servo mode by the
-/// PI law on the force of the last step, clamped. advance = false only sets
-/// the velocities (the initial force evaluation).
+/// PI law on the force of the last step, clamped, load mode by leapfrog on
+/// M dv/dt = F_load - F (vel is the mid-step velocity, as the beads'). advance
+/// = false only sets the velocities (the initial force evaluation).
 inline void advance_group(GroupRt& g, double time, double dt, bool advance) {
   constexpr double kPi = 3.14159265358979323846;
   const auto& c = g.cfg;
@@ -95,6 +96,19 @@ inline void advance_group(GroupRt& g, double time, double dt, bool advance) {
       v = c.servo_gain_m_s_N * (err + g.integral / c.servo_integral_time_s);
     }
     v = std::clamp(v, -c.servo_max_speed_m_s, c.servo_max_speed_m_s);
+    for (int a = 0; a < 3; ++a) {
+      g.vel[a] = v * c.servo_axis[a];
+      if (advance) g.disp[a] += g.vel[a] * dt;
+    }
+  } else if (c.mode == GroupMode::Load) {
+    // The beads' force on the group along the axis is -F_app; the load
+    // pushes along +axis. Motion off the axis is not free (a guided platen).
+    double v = 0, fb = 0;
+    for (int a = 0; a < 3; ++a) {
+      v += g.vel[a] * c.servo_axis[a];
+      fb += g.force[a] * c.servo_axis[a];
+    }
+    if (advance) v += dt * (c.load_force_N + fb) / c.mass_kg;
     for (int a = 0; a < 3; ++a) {
       g.vel[a] = v * c.servo_axis[a];
       if (advance) g.disp[a] += g.vel[a] * dt;
@@ -157,6 +171,10 @@ inline const std::vector<GroupField>& group_fields() {
        [](GroupRt& g, const double* i) { g.cfg.servo_integral_time_s = i[0]; }},
       {"servo_error_integral_N_s", 1, [](const GroupRt& g, double* o) { o[0] = g.integral; },
        [](GroupRt& g, const double* i) { g.integral = i[0]; }},
+      {"load_force_N", 1, [](const GroupRt& g, double* o) { o[0] = g.cfg.load_force_N; },
+       [](GroupRt& g, const double* i) { g.cfg.load_force_N = i[0]; }},
+      {"mass_kg", 1, [](const GroupRt& g, double* o) { o[0] = g.cfg.mass_kg; },
+       [](GroupRt& g, const double* i) { g.cfg.mass_kg = i[0]; }},
   };
   return f;
 }

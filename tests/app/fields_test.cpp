@@ -260,7 +260,7 @@ TEST(FieldTable, SetKnowsEveryKeyOfAWallAndAGroup) {
     dem::scene_fields().read(j, r, "dem");
     EXPECT_EQ(dem::to_json(r)[pointer(key)], value) << key;
   }
-  EXPECT_EQ(entry_keys, 6 + 10);  // every key of a wall and of a group
+  EXPECT_EQ(entry_keys, 6 + 12);  // every key of a wall and of a group
 }
 
 TEST(CliConfig, KeysListsEveryKeyOfEveryModuleWithDefaultUnitAllowedValuesAndDoc) {

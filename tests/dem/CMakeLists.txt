@@ -10,6 +10,7 @@ shearlab_add_test(dem_tests
        DemSweepCli.SweepsATinyMatrixResumesACheckpointAndSkipsFinishedRuns
        ChainGrowth.DirectShearSamplesThatCannotBeGrownAreOneLineErrors
        DirectShear.PourThatDoesNotSettleIsAnErrorUnlessTheConfigSaysContinue
+       DirectShear.DeadLoadPlatenHoldsTheNormalStressAndMovesWithTheSample
        Quick/DirectShearExtremes.*
        Repose.FrictionlessSpheresKeepNoSlopeBeyondTheirPackingsFrictionAngleAndFrictionAndRollingResistanceRaiseIt
        Repose.AResumedRunGivesTheAngleOfTheUninterruptedOne)

@@ -497,6 +497,8 @@ TEST(DirectShear, BadConfigurationsAreOneLineErrorsNamingTheKey) {
       {"shear.speed_m_s=0", "direct_shear.shear.speed_m_s"},
       {"contact.kn_N_m=-1", "direct_shear.contact.kn_N_m"},
       {"shear.target_strain=1.5", "direct_shear.shear.target_strain"},
+      {"shear.platen=weights", "direct_shear.shear.platen"},
+      {"shear.platen_mass_kg=-1", "direct_shear.shear.platen_mass_kg"},
   };
   for (const auto& c : cases) {
     core::Json j = dem::to_json(dem::DirectShearOptions{});
@@ -524,6 +526,57 @@ TEST(DirectShear, BadConfigurationsAreOneLineErrorsNamingTheKey) {
   EXPECT_NE(r.err.find("direct_shear.shear.speed_m_s"), std::string::npos) << r.err;
   EXPECT_FALSE(test::exists(tmp / "x.h5"));
   EXPECT_FALSE(test::exists(tmp / "x.h5.partial"));
+}
+
+// shear.platen = "dead_load": the servo consolidates, then a light platen
+// (the lightest the step resolves) under the constant force sigma_n L W
+// holds the stress while shearing. The interval means of the platen force
+// stay at the load (the platen's mean acceleration over an interval is
+// small), the platen moves with the sample, and a platen too light for the
+// step is refused in one line before anything is written.
+TEST(DirectShear, DeadLoadPlatenHoldsTheNormalStressAndMovesWithTheSample) {
+  test::TempDir tmp;
+  core::Json config;
+  quick_options(config);
+  config["shear"]["platen"] = "dead_load";
+  const auto o = dem::direct_shear_from_json(config);
+  dem::RunOptions r;
+  r.output_path = tmp / "dead.h5";
+  r.progress = false;
+  const auto sum = dem::run_direct_shear(o, config, r, tmp / "dead.csv");
+  EXPECT_EQ(sum.escaped, 0u);
+  auto f = core::H5File::open(tmp / "dead.h5");
+  EXPECT_EQ(f.attr_string("/direct_shear", "platen"), "dead_load");
+  // n_c k dt^2 / 0.1^2, n_c the beads of one close-packed layer
+  const double nc = 0.016 * 0.016 / (2 * std::sqrt(3.0) * 1e-6), dt = f.attr_double("/info", "dt_s");
+  const double M = nc * 1e5 * dt * dt / 0.01;
+  EXPECT_NEAR(f.attr_double("/direct_shear", "platen_mass_kg"), M, 1e-9 * M);
+  const auto sigma = f.read_table_column("/direct_shear/series", "nominal_normal_stress_Pa");
+  const auto gamma = f.read_table_column("/direct_shear/series", "shear_strain");
+  const auto h = f.read_table_column("/direct_shear/series", "platen_height_m");
+  ASSERT_GT(sigma.size(), 20u);
+  double h_lo = h[0], h_hi = h[0];
+  for (std::size_t i = 1; i < sigma.size(); ++i) {
+    EXPECT_NEAR(sigma[i] / 30000.0, 1.0, 0.01) << "at shear strain " << gamma[i];
+    h_lo = std::min(h_lo, h[i]);
+    h_hi = std::max(h_hi, h[i]);
+  }
+  EXPECT_GT(h_hi - h_lo, 1e-5);  // the platen follows the sample's volume change
+
+  config["shear"]["platen_mass_kg"] = 1e-9;
+  const auto light = dem::direct_shear_from_json(config);
+  r.output_path = tmp / "light.h5";
+  try {
+    dem::run_direct_shear(light, config, r, "");
+    ADD_FAILURE() << "a 1e-9 kg platen was accepted";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("direct_shear.shear.platen_mass_kg"), std::string::npos) << m;
+    EXPECT_NE(m.find("use at least"), std::string::npos) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  }
+  EXPECT_FALSE(test::exists(tmp / "light.h5"));
+  EXPECT_FALSE(test::exists(tmp / "light.h5.partial"));
 }
 
 TEST(DirectShear, SceneIsAClosedSplitBoxWithTheSampleInside) {

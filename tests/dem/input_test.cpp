@@ -39,6 +39,28 @@ TEST(DemInput, NonPositiveStiffnessIsAConfigError) {
   expect_error<ConfigError>([](Scene& s) { s.links.k_link_N_m = 0; }, "dem.links.k_link_N_m");
 }
 
+TEST(DemInput, ALoadedGroupWithoutAMassIsAConfigError) {
+  const auto loaded = [](double mass_kg) {
+    return [mass_kg](Scene& s) {
+      Wall lid;
+      lid.point_m = {0, 0, 2e-3};
+      lid.normal = {0, 0, -1};
+      lid.group = "lid";
+      s.walls.push_back(lid);
+      WallGroup g;
+      g.name = "lid";
+      g.mode = GroupMode::Load;
+      g.load_force_N = 1;
+      g.mass_kg = mass_kg;
+      s.groups.push_back(g);
+    };
+  };
+  expect_error<ConfigError>(loaded(0.0), "dem.groups[0].mass_kg = 0");
+  Scene s = two_beads();
+  loaded(0.01)(s);
+  EXPECT_NO_THROW(Engine{s});
+}
+
 TEST(DemInput, NonPositiveMassOrRadiusIsAnError) {
   expect_error<ConfigError>([](Scene& s) { s.particles.density_kg_m3 = 0; }, "dem.particles.density_kg_m3");
   expect_error<ConfigError>([](Scene& s) { s.particles.radius_m = {-1e-3}; }, "dem.particles.radius_m[0]");

@@ -170,6 +170,67 @@ TEST(DemEngine, ServoGroupHoldsItsTargetForce) {
   EXPECT_NEAR(st.force_N[2], 2.0, 0.02 * 2.0);  // beads push the lid up with the target force
 }
 
+// A loaded lid (a dead load: mass M, constant force F along -z) set down
+// touching a fixed bead: on the linear spring k without damping it swings
+// between overlap 0 and 2F/k with the period 2 pi sqrt(M / k); with damping
+// it comes to rest at F/k, carrying F.
+Engine loaded_lid(double restitution, double mass_kg, double force_N) {
+  Scene s;
+  s.threads = 1;
+  s.gravity_m_s2 = {0, 0, 0};
+  s.particles.positions_m = {{0, 0, 0}};
+  s.particles.radius_m = {kR};
+  s.particles.fixed = {0};
+  s.wall_contact.restitution = restitution;
+  Wall lid;
+  lid.point_m = {0, 0, kR};
+  lid.normal = {0, 0, -1};
+  lid.group = "lid";
+  s.walls = {lid};
+  WallGroup g;
+  g.name = "lid";
+  g.mode = GroupMode::Load;
+  g.servo_axis = {0, 0, -1};
+  g.load_force_N = force_N;
+  g.mass_kg = mass_kg;
+  s.groups = {g};
+  s.domain.min_m = {-0.01, -0.01, -0.01};
+  s.domain.max_m = {0.01, 0.01, 0.01};
+  return Engine(s);
+}
+
+TEST(DemEngine, LoadedLidSwingsOnItsContactWithTheClosedFormPeriodAndRestsAtItsLoad) {
+  const double M = 0.01, F = 1.0, k = Scene{}.wall_contact.kn_N_m;
+  const double period = 2 * 3.14159265358979 * std::sqrt(M / k);
+  Engine e = loaded_lid(1.0, M, F);
+  const int lid = e.group_index("lid");
+  const double dt = e.info().dt_s;
+  ASSERT_LT(dt, period / 200);
+  // Deepest overlap and when it is reached over one period: half a period.
+  double deepest = 0, t_deepest = 0;
+  while (e.time_s() < period) {
+    e.step(1);
+    const double overlap = -e.group_state(lid).displacement_m[2];
+    if (overlap > deepest) {
+      deepest = overlap;
+      t_deepest = e.time_s();
+    }
+  }
+  EXPECT_NEAR(deepest, 2 * F / k, 0.002 * 2 * F / k);
+  EXPECT_NEAR(t_deepest, 0.5 * period, 2 * dt);
+  // Back at the top after a period, not lower (no energy gained).
+  EXPECT_LT(-e.group_state(lid).displacement_m[2], 0.01 * F / k);
+
+  Engine d = loaded_lid(0.3, M, F);
+  // The dashpot damps the lid only weakly, zeta sqrt(m / M) with the bead's
+  // mass m: let it ring down.
+  d.step(static_cast<std::int64_t>(300 * period / dt));
+  const auto st = d.group_state(d.group_index("lid"));
+  EXPECT_NEAR(-st.displacement_m[2], F / k, 1e-4 * F / k);
+  EXPECT_NEAR(st.force_N[2], F, 1e-4 * F);  // the bead pushes the lid up with its load
+  EXPECT_NEAR(st.velocity_m_s[2], 0, 1e-6);
+}
+
 // One bead between a floor rising at u (a dilating sample, seen from the
 // platen) and a servo lid. A proportional servo must move at u, so it lags
 // by exactly e = u / G; integral action removes that lag.

@@ -124,6 +124,12 @@ const Fields<DirectShearShear>& shear_fields() {
     f.add("servo_integral_time_s", &H::servo_integral_time_s, "s",
           "Servo integral time T_i; 0 = proportional")
         .range(closed(0, 1e4));
+    f.add("platen", &H::platen, "",
+          "What holds sigma_n while shearing: \"servo\" or \"dead_load\" (a platen mass under a "
+          "constant force)");
+    f.add("platen_mass_kg", &H::platen_mass_kg, "kg",
+          "dead_load: platen mass, scaled by density_scale (0 = the lightest the time step resolves)")
+        .range(closed(0, 1e9));
     f.add("region_thickness_diameters", &H::region_thickness_diameters, "bead diameters",
           "Thickness of the deformation region centred on the shear plane")
         .range(open_closed(0, 1000));
@@ -195,6 +201,8 @@ void cross_checks(const DirectShearOptions& o, const std::string& p, Violations&
           "below 1 (the halves must still overlap at the end)");
   v.check(o.shear.ramp_strain * o.box.length_m < o.target_displacement(), p + ".shear.ramp_strain",
           o.shear.ramp_strain, "below the target strain (the ramp must end before shearing does)");
+  v.check(o.shear.platen == "servo" || o.shear.platen == "dead_load", p + ".shear.platen",
+          "\"" + o.shear.platen + "\"", "\"servo\" or \"dead_load\"");
   detail::check_engine_keys(o, p, v);
 }
 

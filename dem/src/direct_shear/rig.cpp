@@ -4,10 +4,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "../laws/registry.hpp"
 #include "../run_io.hpp"
 #include "series.hpp"
+#include "shearlab/core/error.hpp"
 
 namespace shearlab::dem::ds {
 
@@ -99,19 +101,51 @@ double ShearRig::inertial_number(double sigma) const {
   return (o_.shear.speed_m_s / hr) * d_ * std::sqrt(rho / sigma);
 }
 
-double ShearRig::servo_gain() const {
+ShearRig::PlatenContacts ShearRig::platen_contacts() const {
+  // The beads of one close-packed layer under the platen, each carrying its
+  // share of the target force: the response is the wall law's there, for
+  // the bead's (scaled) mass.
   const double nc = std::max(1.0, area_ / (2 * std::sqrt(3.0) * G_.r * G_.r));
-  // A platen speed change du changes the contacts' force by n_c k dt du
-  // through their springs within the step and by n_c c du through their
-  // dashpots at once; bounding only the first let the platen chatter with
-  // period 2 once fraction c / (k dt) exceeded 2 (docs/dem.md, "Speed
-  // against accuracy"). The response is the wall law's at the bead's share
-  // of the target force, for the bead's (scaled) mass.
   const double m = o_.particles.density_kg_m3 * o_.particles.density_scale * G_.bead_volume;
   const double f = o_.shear.normal_stress_Pa * area_ / nc;
   const auto r = std::visit([&](const auto& lw) { return lw.second.normal_response(f, G_.r, m); },
                             laws::make_laws(o_.contact, o_.wall_contact));
-  return o_.shear.servo_gain_fraction / (nc * (r.stiffness_N_m * dt_ + r.damping_N_s_m));
+  return {nc, r.stiffness_N_m, r.damping_N_s_m};
+}
+
+double ShearRig::servo_gain() const {
+  // A platen speed change du changes the contacts' force by n_c k dt du
+  // through their springs within the step and by n_c c du through their
+  // dashpots at once; bounding only the first let the platen chatter with
+  // period 2 once fraction c / (k dt) exceeded 2 (docs/dem.md, "Speed
+  // against accuracy").
+  const auto c = platen_contacts();
+  return o_.shear.servo_gain_fraction / (c.nc * (c.stiffness_N_m * dt_ + c.damping_N_s_m));
+}
+
+double ShearRig::platen_mass() const {
+  if (o_.shear.platen_mass_kg > 0) return o_.shear.platen_mass_kg * o_.particles.density_scale;
+  // The lab shears ~2500x slower than the simulation, so on the simulation's
+  // clock its platen is all but massless: take the lightest platen whose
+  // swing on its contacts the step still resolves well (docs/dem.md).
+  const auto c = platen_contacts();
+  return c.nc * c.stiffness_N_m * dt_ * dt_ / (kAutoPlatenOmegaDt * kAutoPlatenOmegaDt);
+}
+
+void ShearRig::check_platen() const {
+  if (o_.shear.platen != "dead_load") return;
+  // Leapfrog on the platen's own oscillation on its contacts is stable for
+  // omega dt < 2; resolving it by >= 30 steps per period keeps it accurate.
+  const auto c = platen_contacts();
+  const double M = platen_mass(), w_dt = std::sqrt(c.nc * c.stiffness_N_m / M) * dt_;
+  if (w_dt <= kMaxPlatenOmegaDt) return;
+  const double m_min = c.nc * c.stiffness_N_m * dt_ * dt_ / (kMaxPlatenOmegaDt * kMaxPlatenOmegaDt) /
+                       o_.particles.density_scale;
+  throw ConfigError("direct_shear.shear.platen_mass_kg: a platen of " + std::to_string(M) + " kg on its ~" +
+                    std::to_string(static_cast<long long>(c.nc)) + " wall contacts rings at omega dt = " +
+                    std::to_string(w_dt) + " > " + std::to_string(kMaxPlatenOmegaDt) + " for the time step " +
+                    std::to_string(dt_) + " s; use at least " + std::to_string(m_min) +
+                    " kg, or 0 for the lightest the step resolves");
 }
 
 void ShearRig::start_tap_phase(Protocol& p) {
@@ -150,6 +184,10 @@ void ShearRig::start_shear(Protocol& p) {
   p.shear_start_step = e_.step_count();
   p.shear_end_step = p.shear_start_step + std::max<std::int64_t>(1, steps_to(o_.target_displacement()));
   e_.set_local_damping(o_.shear.local_damping);
+  // The dead load takes over from the servo where it stands (the platen at
+  // rest under sigma_n after the consolidation).
+  if (o_.shear.platen == "dead_load")
+    e_.set_group_load(platen_, {0, 0, -1}, o_.shear.normal_stress_Pa * area_, platen_mass());
   p.stage = kShear;
   p.stage_start_step = e_.step_count();
   drive(p);

@@ -68,6 +68,22 @@ class ShearRig {
   /// wall contact's stiffness and damping at a bead's share of the target
   /// force, n_c the beads of one close-packed layer under the platen.
   double servo_gain() const;
+  /// The wall contact's stiffness and damping at a bead's share of the
+  /// target force, and n_c (servo_gain's).
+  struct PlatenContacts {
+    double nc, stiffness_N_m, damping_N_s_m;
+  };
+  PlatenContacts platen_contacts() const;
+
+  /// The dead load's platen mass, kg: shear.platen_mass_kg times the
+  /// density scale, or for 0 the lightest platen the step resolves, omega dt
+  /// = kAutoPlatenOmegaDt on its n_c wall contacts.
+  double platen_mass() const;
+  /// With shear.platen = "dead_load": a ConfigError unless the platen on
+  /// its n_c wall contacts rings slowly enough for the step (omega dt <=
+  /// kMaxPlatenOmegaDt, omega = sqrt(n_c k / M)).
+  void check_platen() const;
+  static constexpr double kMaxPlatenOmegaDt = 0.2, kAutoPlatenOmegaDt = 0.1;
 
   void start_tap_phase(Protocol& p);
 

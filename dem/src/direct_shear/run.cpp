@@ -40,6 +40,7 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
   const Scene scene = direct_shear_scene(o);
   Engine e(scene);
   ShearRig P(o, e);
+  P.check_platen();
   Protocol p;
   DirectShearSummary sum;
   sum.run.info = e.info();
@@ -48,7 +49,7 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
       [&](core::H5File& h) {
         detail::write_info(h, e.info());
         h.create_group("/direct_shear");
-        write_static_attrs(h, o, P.geo(), e);
+        write_static_attrs(h, o, P.geo(), e, o.shear.platen == "dead_load" ? P.platen_mass() : 0.0);
         h.write("/direct_shear/preparation_columns", prep_columns());
         h.write("/direct_shear/columns", direct_shear_columns());
       },

@@ -131,7 +131,8 @@ void write_prep_row(core::H5File& f, const ShearRig& P, const Engine& e, int sta
   f.append_rows("/direct_shear/preparation", row, row.size());
 }
 
-void write_static_attrs(core::H5File& f, const DirectShearOptions& o, const Geometry& G, const Engine& e) {
+void write_static_attrs(core::H5File& f, const DirectShearOptions& o, const Geometry& G, const Engine& e,
+                        double platen_mass_kg) {
   const std::string g = "/direct_shear";
   f.set_attr(g, "beads", static_cast<std::int64_t>(e.size()));
   f.set_attr(g, "chains", static_cast<std::int64_t>(G.n_chains));
@@ -144,6 +145,14 @@ void write_static_attrs(core::H5File& f, const DirectShearOptions& o, const Geom
   f.set_attr(g, "transparent_wall", o.box.transparent_wall);
   f.set_attr(g, "normal_stress_target_Pa", o.shear.normal_stress_Pa);
   f.set_attr(g, "shear_speed_m_s", o.shear.speed_m_s);
+  f.set_attr(g, "platen", o.shear.platen);
+  f.set_attr(g, "platen_mass_kg", platen_mass_kg);
+  f.set_attr(g, "platen_definition",
+             o.shear.platen == "dead_load"
+                 ? "while shearing: a platen of platen_mass_kg (as used: density-scaled, or the lightest "
+                   "the step resolves) under the constant force normal_stress_target_Pa L W, free to move "
+                   "vertically; the servo in the consolidation"
+                 : "a servo sets the platen's speed from the force error (shear.servo_* keys)");
   f.set_attr(g, "target_displacement_m", o.target_displacement());
   f.set_attr(g, "shear_strain_definition", "shear displacement of the lower half / box_length_m");
   f.set_attr(g, "shear_stress_definition",

@@ -50,7 +50,9 @@ void write_prep_row(core::H5File& f, const ShearRig& P, const Engine& e, int sta
 
 /// The attributes of /direct_shear that do not change during a run
 /// (geometry, targets, definitions, wall names).
-void write_static_attrs(core::H5File& f, const DirectShearOptions& o, const Geometry& G, const Engine& e);
+/// platen_mass_kg: the dead load's platen mass as used (0 with the servo).
+void write_static_attrs(core::H5File& f, const DirectShearOptions& o, const Geometry& G, const Engine& e,
+                        double platen_mass_kg);
 
 /// The end of a run: the raw rows become /direct_shear/series (with the
 /// windowed dilatancy) and /direct_shear/preparation, tables by column

@@ -140,6 +140,18 @@ struct DirectShearShear {
   /// Integral time of the platen servo, s (> 0 removes the proportional
   /// servo's lag while the sample dilates; 0 = proportional only).
   double servo_integral_time_s = 0.001;
+  /// What holds sigma_n while shearing: "servo" (the platen's speed follows
+  /// the force error, servo_* keys) or "dead_load" (a platen of mass
+  /// platen_mass_kg under the constant force sigma_n L W, free to move
+  /// vertically: the lab's dead load). The consolidation uses the servo in
+  /// both cases; the dead load takes over where shearing starts.
+  std::string platen = "servo";
+  /// Dead load: the platen's mass, kg (>= 0), scaled by
+  /// particles.density_scale as the beads' inertia is. 0 = the lightest
+  /// platen the time step resolves (its swing on one layer of wall contacts
+  /// in 60 steps): the lab shears ~2500x slower, so on the simulation's
+  /// clock its platen is nearly massless (docs/dem.md, "The platen").
+  double platen_mass_kg = 0.0;
   /// Thickness of the deformation region centred on the shear plane, in bead
   /// diameters (the paper: 6).
   double region_thickness_diameters = 6.0;

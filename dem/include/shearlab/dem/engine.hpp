@@ -160,6 +160,9 @@ class Engine {
   /// Switches a group to servo control with these settings (see WallGroup).
   void set_group_servo(int group, const Vec3& axis, double target_force_N, double gain_m_s_N,
                        double max_speed_m_s, double integral_time_s = 0.0);
+  /// Switches a group to load mode: a mass free to move along the axis under
+  /// a constant force (a dead load), keeping its velocity along the axis.
+  void set_group_load(int group, const Vec3& axis, double load_force_N, double mass_kg);
   /// Moves a group by delta at once (parking a platen right above the beads
   /// instead of driving it down from far away). Only for walls out of
   /// contact: a jump into beads creates large overlaps.

@@ -107,7 +107,7 @@ struct LinkLaw {
 };
 
 enum class WallType { Plane, Rect };
-enum class GroupMode { Fixed, Velocity, Servo };
+enum class GroupMode { Fixed, Velocity, Servo, Load };
 
 const std::vector<std::pair<WallType, const char*>>& wall_type_names();
 const std::vector<std::pair<GroupMode, const char*>>& group_mode_names();
@@ -129,8 +129,10 @@ struct Wall {
 };
 
 /// A rigid body of walls: fixed, moving with a prescribed velocity (plus an
-/// optional sinusoidal oscillation, for tapping), or servo-controlled along an
-/// axis so that the force it applies to the particles approaches a target.
+/// optional sinusoidal oscillation, for tapping), servo-controlled along an
+/// axis so that the force it applies to the particles approaches a target,
+/// or a loaded mass free to move along an axis under a constant force (a
+/// dead load: M dv/dt = F_load - F, F the force it applies to the beads).
 struct WallGroup {
   std::string name;
   GroupMode mode = GroupMode::Fixed;
@@ -141,7 +143,8 @@ struct WallGroup {
   Vec3 oscillation_amplitude_m{0, 0, 0};
   /// Velocity mode: oscillation frequency f, Hz, >= 0.
   double oscillation_frequency_hz = 0.0;
-  /// Servo mode: direction the group moves to push harder (normalised).
+  /// Servo and load modes: direction the group moves to push harder
+  /// (normalised); a loaded group moves along it only.
   Vec3 servo_axis{0, 0, -1};
   /// Servo mode: target force the walls apply to the particles along the
   /// axis, N, >= 0.
@@ -154,6 +157,11 @@ struct WallGroup {
   /// v = gain (e + (1/T_i) int e dt), which removes the steady lag of a
   /// proportional servo while the sample dilates; 0 = proportional only.
   double servo_integral_time_s = 0.0;
+  /// Load mode: the constant force that pushes the group along the axis, N,
+  /// >= 0 (its own weight included: gravity does not act on walls).
+  double load_force_N = 0.0;
+  /// Load mode: the group's mass, kg, > 0 (its inertia along the axis).
+  double mass_kg = 0.0;
 };
 
 /// Where the beads start.

@@ -75,11 +75,15 @@ Series read_series(const SweepCase& c) {
 }
 
 // Linear interpolation of y at x = x0 along a series increasing in x,
-// skipping non-finite points; NaN if the series does not reach x0.
+// skipping non-finite points; NaN if the series does not reach x0. A point
+// within 1e-4 x0 of x0 is x0: the last row of a run lies where its step
+// count ends, a step's strain (~1e-6) short of the target.
 double interpolate_at(const std::vector<double>& x, const std::vector<double>& y, double x0) {
+  const double tol = 1e-4 * std::abs(x0);
   double xa = kNaN, ya = kNaN;
   for (std::size_t k = 0; k < x.size(); ++k) {
     if (!std::isfinite(x[k]) || !std::isfinite(y[k])) continue;
+    if (std::abs(x[k] - x0) <= tol) return y[k];
     if (x[k] >= x0) {
       if (x[k] == x0 || !std::isfinite(xa)) return x[k] == x0 ? y[k] : kNaN;
       return ya + (y[k] - ya) * (x0 - xa) / (x[k] - xa);

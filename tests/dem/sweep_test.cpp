@@ -26,14 +26,15 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // not, to check columns are found by name): gamma = 0, 0.002, ..., gamma_end,
 // eta(gamma) given; dilatancy 0.1 * eta with the last two rows NaN (the
 // centred window); packing 0.6 + gamma; inertial number 1e-4 * (1 + gamma).
-void write_series(const std::string& path, const std::function<double(double)>& eta, double gamma_end = 0.2) {
+void write_series(const std::string& path, const std::function<double(double)>& eta, double gamma_end = 0.2,
+                  double last_row_offset = 0) {
   core::CsvTable t;
   t.header = {"shear_displacement_m", "shear_strain",     "dilatancy",
               "stress_ratio",         "packing_fraction", "inertial_number"};
   t.columns.assign(t.header.size(), {});
   const int n = static_cast<int>(std::lround(gamma_end / 0.002));
   for (int k = 0; k <= n; ++k) {
-    const double g = 0.002 * k;
+    const double g = 0.002 * k + (k == n ? last_row_offset : 0.0);
     t.columns[0].push_back(0.06 * g);
     t.columns[1].push_back(g);
     t.columns[2].push_back(k >= n - 1 ? kNaN : 0.1 * eta(g));
@@ -268,6 +269,19 @@ TEST(DemSweep, SeedsRunEachCaseWithConsecutiveSampleSeeds) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("--seeds"), std::string::npos) << e.what();
   }
+}
+
+TEST(DemSweep, StressRatioAtTwoTenthsTakesALastRowThatMissesItByAStepsRounding) {
+  // A run's last row lies where the step count ends: gamma = 0.2 - 4e-7 in
+  // some full-size runs. That is gamma = 0.2, not a series that stops short.
+  test::TempDir tmp;
+  write_series(sweep_case(tmp.path(), 4, 30).csv_path, hardening, 0.2, -4e-7);
+  write_series(sweep_case(tmp.path(), 4, 60).csv_path, hardening, 0.198);  // stops short: NaN
+  const core::CsvTable s = core::read_csv(plot_sweep(tmp.path()).summary_csv);
+  const auto& at = s.column("stress_ratio_at_0.2", "summary");
+  ASSERT_EQ(at.size(), 2u);
+  EXPECT_NEAR(at[0], hardening(0.2 - 4e-7), 1e-12);
+  EXPECT_TRUE(std::isnan(at[1]));
 }
 
 TEST(DemSweep, EnsembleCsvHasTheMeanAndStdOfEveryFigureOverTheSeeds) {

@@ -49,14 +49,16 @@ void NeighborList::bin(const BeadState& b) {
   const std::int64_t N = b.n;
   const std::int64_t ncell = static_cast<std::int64_t>(nc_[0]) * nc_[1] * nc_[2];
   cell_start_.assign(ncell + 1, 0);
-  std::vector<std::int64_t> ci(N);
+  auto& ci = bin_cell_;
+  ci.resize(N);
   for (std::int64_t i = 0; i < N; ++i) {
     ci[i] = cell_index(b, i);
     ++cell_start_[ci[i] + 1];
   }
   for (std::int64_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
-  cell_items_.assign(N, 0);
-  std::vector<std::int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+  cell_items_.resize(N);
+  auto& fill = bin_fill_;
+  fill.assign(cell_start_.begin(), cell_start_.end() - 1);
   for (std::int64_t i = 0; i < N; ++i) cell_items_[fill[ci[i]]++] = static_cast<std::int32_t>(i);
 }
 
@@ -67,10 +69,10 @@ void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bo
   // source list in CSR form, sorted by (i, j): without a re-sort that is the
   // old list itself (no copy); after a re-sort, its touching entries renamed
   // to the new order and sorted.
-  std::vector<std::int64_t> src_off;
-  std::vector<std::int32_t> src_j;
-  std::vector<Hist> src_h;
-  std::vector<std::uint8_t> src_active;  // empty: every source entry touches
+  auto& src_off = src_off_;
+  auto& src_j = src_j_;
+  auto& src_h = src_h_;
+  auto& src_active = src_active_;
   if (sort) {
     struct Entry {
       std::int32_t a, b;
@@ -122,13 +124,19 @@ void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bo
       src_j[k] = old[k].b;
       src_h[k] = old[k].h;
     }
+    src_active.clear();
   } else if (static_cast<std::int64_t>(off.size()) == N + 1 && !j.empty()) {
+    // The last list becomes the source; the new list is written into the
+    // buffers of the one before it.
     src_off.swap(off);
     src_j.swap(j);
     src_h.swap(hist);
     src_active.swap(active);
   } else {
     src_off.assign(N + 1, 0);  // the first build: nothing to carry
+    src_j.clear();
+    src_h.clear();
+    src_active.clear();
   }
   bin(b);
 
@@ -136,9 +144,17 @@ void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bo
   const double* y = b.y.data();
   const double* z = b.z.data();
   const double* rad = b.rad.data();
-  std::vector<std::vector<std::int32_t>> tj(T);
-  std::vector<std::vector<Hist>> th(T);
-  std::vector<std::vector<std::uint8_t>> ta(T);
+  auto& tj = tj_;
+  auto& th = th_;
+  auto& ta = ta_;
+  tj.resize(T);
+  th.resize(T);
+  ta.resize(T);
+  for (int t = 0; t < T; ++t) {
+    tj[t].clear();
+    th[t].clear();
+    ta[t].clear();
+  }
   std::vector<std::int64_t> first_i(T + 1, N);  // the first bead of each thread's block
   off.assign(N + 1, 0);
   bx.resize(N);

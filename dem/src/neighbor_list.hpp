@@ -57,6 +57,20 @@ class NeighborList {
   int nc_[3] = {1, 1, 1};
   bool per_[3] = {false, false, false};
   std::vector<std::int32_t> cell_start_, cell_items_;
+  // Kept across rebuilds so a rebuild reuses their memory instead of
+  // allocating, page-faulting and zero-filling ~50 bytes per entry serially:
+  // the list a rebuild reads the history from (the last list, or after a
+  // re-sort its touching entries renamed), each thread's block of the new
+  // list, and the binning's scratch.
+  std::vector<std::int64_t> src_off_;
+  std::vector<std::int32_t> src_j_;
+  std::vector<Hist> src_h_;
+  std::vector<std::uint8_t> src_active_;  ///< empty: every source entry touches
+  std::vector<std::vector<std::int32_t>> tj_;
+  std::vector<std::vector<Hist>> th_;
+  std::vector<std::vector<std::uint8_t>> ta_;
+  std::vector<std::int64_t> bin_cell_;
+  std::vector<std::int32_t> bin_fill_;
 };
 
 }  // namespace shearlab::dem

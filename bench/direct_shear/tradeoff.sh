@@ -21,6 +21,8 @@ cfg="$root/data_samples/dem/direct_shear_N1_100kPa.json"
 # A preparation that times out shears regardless (its summary.json lists the warning), so that every
 # variant gives a curve; the reference's does not time out.
 half="--set box.length_m=0.03 --set box.width_m=0.03 --set box.depth_m=0.02 --set preparation.on_timeout=continue"
+# The platen as a dead load: the lightest the step resolves, and a real dead weight's mass sigma_n L W / g.
+dead_weight_kg=$(awk -v s="$SIGMA" 'BEGIN { printf "%.6g", s * 1000 * 0.03 * 0.03 / 9.81 }')
 # name | settings over the reference | seeds
 variants=(
   "reference||$SEEDS"
@@ -33,6 +35,8 @@ variants=(
   "speed_0.005|--set shear.speed_m_s=0.005|1"
   "density_scale_10|--set particles.density_scale=10|1"
   "density_scale_100|--set particles.density_scale=100|1"
+  "platen_dead_load|--set shear.platen=dead_load|1"
+  "platen_dead_weight|--set shear.platen=dead_load --set shear.platen_mass_kg=$dead_weight_kg|1"
 )
 mkdir -p "$out"
 for v in "${variants[@]}"; do

@@ -19,7 +19,7 @@ using CF = laws::ContactForce;
 // 1: positional /d0../d25, /i0../i11, 26-double group records; 2: by name;
 // 3: + the walls within each bead's reach (walls/reach_offsets, walls/reach);
 // 4: the positions at the last build under neighbors/ (the list owns them).
-constexpr std::int64_t kCheckpointLayout = 5;
+constexpr std::int64_t kCheckpointLayout = 6;
 
 }  // namespace
 
@@ -117,6 +117,17 @@ void Engine::shift_group(int g, const Vec3& delta) {
 void Engine::set_local_damping(double alpha) {
   if (!(alpha >= 0 && alpha < 1)) throw ConfigError("local damping must lie in [0, 1)");
   impl_->sc.local_damping = alpha;
+}
+void Engine::set_contact_friction(double mu_s, double mu_r) {
+  if (!(mu_s >= 0 && mu_r >= 0 && std::isfinite(mu_s) && std::isfinite(mu_r)))
+    throw ConfigError("contact friction coefficients must be finite and >= 0 (mu_s " + std::to_string(mu_s) +
+                      ", mu_r " + std::to_string(mu_r) + ")");
+  auto& m = *impl_;
+  m.sc.contact.mu_s = mu_s;
+  m.sc.contact.mu_r = mu_r;
+  // The law's constants are derived from its parameters once; the time
+  // step was set with the scene's own, and a lower mu_r only softens k_r.
+  m.laws = laws::make_laws(m.sc.contact, m.sc.wall_contact);
 }
 
 std::size_t Engine::frictional_contact_count() const { return impl_->nl.touching(); }
@@ -374,6 +385,8 @@ void Engine::save_state(core::H5File& f, const std::string& g) const {
   f.write(g + "/state/time_s", std::vector<double>{m.time});
   f.write(g + "/state/dt_s", std::vector<double>{m.dt});
   f.write(g + "/state/local_damping", std::vector<double>{m.sc.local_damping});
+  f.write(g + "/state/contact_mu_s", std::vector<double>{m.sc.contact.mu_s});
+  f.write(g + "/state/contact_mu_r", std::vector<double>{m.sc.contact.mu_r});
 }
 
 void Engine::load_state(const core::H5File& f, const std::string& g) {
@@ -402,6 +415,9 @@ void Engine::load_state(const core::H5File& f, const std::string& g) {
   m.time = r.read<double>("state/time_s", 1)[0];
   m.dt = r.read<double>("state/dt_s", 1)[0];
   m.sc.local_damping = r.read<double>("state/local_damping", 1)[0];
+  m.sc.contact.mu_s = r.read<double>("state/contact_mu_s", 1)[0];
+  m.sc.contact.mu_r = r.read<double>("state/contact_mu_r", 1)[0];
+  m.laws = laws::make_laws(m.sc.contact, m.sc.wall_contact);
   m.info.dt_s = m.dt;
 }
 

@@ -11,6 +11,7 @@ shearlab_add_test(dem_tests
        ChainGrowth.DirectShearSamplesThatCannotBeGrownAreOneLineErrors
        DirectShear.PourThatDoesNotSettleIsAnErrorUnlessTheConfigSaysContinue
        DirectShear.DeadLoadPlatenHoldsTheNormalStressAndMovesWithTheSample
+       DirectShear.ReducedPreparationFrictionPacksDenserAndTheCheckpointKeepsIt
        Quick/DirectShearExtremes.*
        Repose.FrictionlessSpheresKeepNoSlopeBeyondTheirPackingsFrictionAngleAndFrictionAndRollingResistanceRaiseIt
        Repose.AResumedRunGivesTheAngleOfTheUninterruptedOne)

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <tuple>
 
 #include "../test_util.hpp"
 #include "golden.hpp"
@@ -41,6 +42,15 @@ dem::DirectShearOptions quick_options(core::Json& config) {
   config = dem::to_json(dem::DirectShearOptions{});
   config.merge_patch(quick_json());
   config["threads"] = 1;  // ctest runs binaries side by side: no OpenMP spinning
+  return dem::direct_shear_from_json(config);
+}
+
+/// The quick scene with two taps, sheared to target_strain: the protocol
+/// whole, in a few seconds.
+dem::DirectShearOptions short_quick_options(core::Json& config, double target_strain) {
+  quick_options(config);
+  config["shear"]["target_strain"] = target_strain;
+  config["preparation"]["taps"] = 2;
   return dem::direct_shear_from_json(config);
 }
 
@@ -421,10 +431,7 @@ TEST(DemAnalyzeInput, APlainEngineRunIsRefusedInOneLine) {
 TEST(DirectShear, RestartMidShearReproducesTheUninterruptedCurve) {
   test::TempDir tmp;
   core::Json config;
-  auto o = quick_options(config);
-  config["shear"]["target_strain"] = 0.03;
-  config["preparation"]["taps"] = 2;
-  o = dem::direct_shear_from_json(config);
+  const auto o = short_quick_options(config, 0.03);
   dem::RunOptions r;
   r.progress = false;
   r.output_path = tmp / "a.h5";
@@ -577,6 +584,64 @@ TEST(DirectShear, DeadLoadPlatenHoldsTheNormalStressAndMovesWithTheSample) {
   }
   EXPECT_FALSE(test::exists(tmp / "light.h5"));
   EXPECT_FALSE(test::exists(tmp / "light.h5.partial"));
+}
+
+// preparation.friction_scale: the pour and the taps at reduced bead-bead
+// friction pack the sample denser; consolidation and shearing get the
+// contact's own mu_s and mu_r back; the reduced friction is part of the
+// checkpoint, so a run stopped in the pour resumes to the same curve.
+TEST(DirectShear, ReducedPreparationFrictionPacksDenserAndTheCheckpointKeepsIt) {
+  test::TempDir tmp;
+  core::Json config;
+  const auto o = short_quick_options(config, 0.01);
+  dem::RunOptions r;
+  r.progress = false;
+  r.output_path = tmp / "full.h5";
+  const auto full = dem::run_direct_shear(o, config, r, "");
+
+  config["preparation"]["friction_scale"] = 0.0;
+  const auto o0 = dem::direct_shear_from_json(config);
+  r.output_path = tmp / "a.h5";
+  const auto a = dem::run_direct_shear(o0, config, r, tmp / "a.csv");
+  EXPECT_GT(a.packing_fraction, full.packing_fraction + 0.01)
+      << "frictionless preparation " << a.packing_fraction << ", full friction " << full.packing_fraction;
+  EXPECT_EQ(a.escaped, 0u);
+
+  // Stopped in the pour, the checkpoint holds the reduced friction; stopped
+  // while shearing, the contact's own.
+  auto fa = core::H5File::open(tmp / "a.h5");
+  const auto stage = fa.read_table_column("/direct_shear/preparation", "stage");
+  const auto step = fa.read_table_column("/direct_shear/preparation", "step");
+  ASSERT_GT(stage.size(), 3u);
+  ASSERT_EQ(stage[1], stage[0]);  // the first rows are the pour's
+  const auto in_pour = static_cast<std::int64_t>(step[1]) + 11;
+  for (const auto& [stop, mu_s, mu_r] :
+       {std::tuple<std::int64_t, double, double>{in_pour, 0.0, 0.0},
+        {static_cast<std::int64_t>(fa.read_table_column("/direct_shear/series", "step")[1]) + 5,
+         o.contact.mu_s, o.contact.mu_r}}) {
+    r.output_path = tmp / "b.h5";
+    r.stop_after_step = stop;
+    r.resume = false;
+    r.force = true;
+    EXPECT_TRUE(dem::run_direct_shear(o0, config, r, tmp / "b.csv").run.stopped_early);
+    {
+      auto ck = core::H5File::open(tmp / "b.h5.ckpt");
+      EXPECT_EQ(ck.read_double("/checkpoint/state/contact_mu_s"), std::vector<double>{mu_s})
+          << "stop " << stop;
+      EXPECT_EQ(ck.read_double("/checkpoint/state/contact_mu_r"), std::vector<double>{mu_r})
+          << "stop " << stop;
+    }
+    if (stop != in_pour) continue;
+    r.stop_after_step = -1;
+    r.resume = true;
+    r.force = false;
+    const auto b = dem::run_direct_shear(o0, config, r, tmp / "b.csv");
+    EXPECT_TRUE(b.run.resumed);
+    EXPECT_EQ(b.packing_fraction, a.packing_fraction);
+    EXPECT_EQ(b.final_stress_ratio, a.final_stress_ratio);
+    EXPECT_EQ(test::slurp(tmp / "a.csv"), test::slurp(tmp / "b.csv"));
+    std::filesystem::remove(tmp / "b.h5");
+  }
 }
 
 TEST(DirectShear, SceneIsAClosedSplitBoxWithTheSampleInside) {

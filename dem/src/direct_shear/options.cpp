@@ -77,6 +77,10 @@ const Fields<DirectShearPreparation>& preparation_fields() {
     f.add("tap_frequency_hz", &P::tap_frequency_hz, "Hz", "Tap frequency f (> 0 when taps > 0)")
         .range(closed(0, 1e5));
     f.add("tap_rest_s", &P::tap_rest_s, "s", "Rest after each tap").range(closed(0, 1e4));
+    f.add("friction_scale", &P::friction_scale, "",
+          "Bead-bead mu_s and mu_r times this while pouring and tapping (< 1 packs denser); "
+          "consolidation and shearing use contact.mu_s, mu_r")
+        .range(closed(0, 1));
     f.add("consolidation_min_s", &P::consolidation_min_s, "s", "Consolidate at least this long")
         .range(closed(0, 1e4));
     f.add("consolidation_max_s", &P::consolidation_max_s, "s",

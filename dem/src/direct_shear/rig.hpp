@@ -85,6 +85,10 @@ class ShearRig {
   void check_platen() const;
   static constexpr double kMaxPlatenOmegaDt = 0.2, kAutoPlatenOmegaDt = 0.1;
 
+  /// The pour, from the grown sample: bead-bead friction at
+  /// preparation.friction_scale of the contact's.
+  void start_pour();
+
   void start_tap_phase(Protocol& p);
 
   void start_consolidation(Protocol& p);

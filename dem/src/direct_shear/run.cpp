@@ -57,7 +57,10 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
         e.load_state(h, "/checkpoint");
         load_protocol(h, p);
       });
-  if (sum.run.resumed) sum.run.resumed_from_step = e.step_count();
+  if (sum.run.resumed)
+    sum.run.resumed_from_step = e.step_count();
+  else
+    P.start_pour();
 
   const auto& pr = o.preparation;
   const double dt = P.dt();

@@ -91,6 +91,11 @@ struct DirectShearPreparation {
   double tap_frequency_hz = 50.0;
   /// Rest after each tap, s (>= 0).
   double tap_rest_s = 0.02;
+  /// Bead-bead mu_s and mu_r are multiplied by this while pouring and
+  /// tapping, in [0, 1]; consolidation and shearing use contact.mu_s and
+  /// mu_r. Below 1 the sample packs denser (YADE's compaction friction; the
+  /// paper deposits its chains "at its maximum packing fraction").
+  double friction_scale = 1.0;
   /// Consolidation under the servo platen: at least this long, s ...
   double consolidation_min_s = 0.02;
   /// ... at most this long, s (the run goes on with a warning).

@@ -170,6 +170,10 @@ class Engine {
   /// Local damping alpha in [0, 1) from the next step on (preparation vs
   /// shearing); saved with the state.
   void set_local_damping(double alpha);
+  /// Bead-bead sliding and rolling friction coefficients from the next step
+  /// on (a preparation at reduced friction packs denser); the wall contact
+  /// keeps its own; saved with the state. Each must be finite and >= 0.
+  void set_contact_friction(double mu_s, double mu_r);
 
   Energies energies() const;
   std::vector<ContactRecord> contacts() const;

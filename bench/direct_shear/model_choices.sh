@@ -9,17 +9,10 @@
 # env: BUILD_DIR (default build), SIGMA_KPA (100), SEEDS (3), JOBS (2)
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-root="$(cd "$here/../.." && pwd)"
-build="${BUILD_DIR:-$root/build}"
 out="${1:-model_choices}"
 SIGMA="${SIGMA_KPA:-100}" SEEDS="${SEEDS:-3}" JOBS="${JOBS:-2}"
-if [ ! -x "$build/app/shearlab" ]; then
-  cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-  cmake --build "$build" --target shearlab >/dev/null
-fi
-S="$build/app/shearlab"
-cfg="$root/data_samples/dem/direct_shear_N1_100kPa.json"
-half="--set box.length_m=0.03 --set box.width_m=0.03 --set box.depth_m=0.02 --set preparation.on_timeout=continue"
+# shellcheck source=half_box.sh
+source "$here/half_box.sh"
 # folder | chain lengths | settings over the reference
 variants=(
   "ref|1,12|"

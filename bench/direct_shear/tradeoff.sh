@@ -8,19 +8,10 @@
 # env: BUILD_DIR (default build), N (12), SIGMA_KPA (100), SEEDS (3), JOBS (2)
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-root="$(cd "$here/../.." && pwd)"
-build="${BUILD_DIR:-$root/build}"
 out="${1:-tradeoff}"
 N="${N:-12}" SIGMA="${SIGMA_KPA:-100}" SEEDS="${SEEDS:-3}" JOBS="${JOBS:-2}"
-if [ ! -x "$build/app/shearlab" ]; then
-  cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-  cmake --build "$build" --target shearlab >/dev/null
-fi
-S="$build/app/shearlab"
-cfg="$root/data_samples/dem/direct_shear_N1_100kPa.json"
-# A preparation that times out shears regardless (its summary.json lists the warning), so that every
-# variant gives a curve; the reference's does not time out.
-half="--set box.length_m=0.03 --set box.width_m=0.03 --set box.depth_m=0.02 --set preparation.on_timeout=continue"
+# shellcheck source=half_box.sh
+source "$here/half_box.sh"
 # The platen as a dead load: the lightest the step resolves, and a real dead weight's mass sigma_n L W / g.
 dead_weight_kg=$(awk -v s="$SIGMA" 'BEGIN { printf "%.6g", s * 1000 * 0.03 * 0.03 / 9.81 }')
 # name | settings over the reference | seeds

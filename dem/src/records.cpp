@@ -18,7 +18,9 @@ using CF = laws::ContactForce;
 
 // 1: positional /d0../d25, /i0../i11, 26-double group records; 2: by name;
 // 3: + the walls within each bead's reach (walls/reach_offsets, walls/reach);
-// 4: the positions at the last build under neighbors/ (the list owns them).
+// 4: the positions at the last build under neighbors/ (the list owns them);
+// 5: + groups/load_force_N, groups/mass_kg (the dead-load platen);
+// 6: + state/contact_mu_s, state/contact_mu_r (the friction in force).
 constexpr std::int64_t kCheckpointLayout = 6;
 
 }  // namespace

@@ -13,7 +13,6 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
-#include <tuple>
 
 #include "../test_util.hpp"
 #include "golden.hpp"
@@ -614,34 +613,30 @@ TEST(DirectShear, ReducedPreparationFrictionPacksDenserAndTheCheckpointKeepsIt) 
   const auto step = fa.read_table_column("/direct_shear/preparation", "step");
   ASSERT_GT(stage.size(), 3u);
   ASSERT_EQ(stage[1], stage[0]);  // the first rows are the pour's
-  const auto in_pour = static_cast<std::int64_t>(step[1]) + 11;
-  for (const auto& [stop, mu_s, mu_r] :
-       {std::tuple<std::int64_t, double, double>{in_pour, 0.0, 0.0},
-        {static_cast<std::int64_t>(fa.read_table_column("/direct_shear/series", "step")[1]) + 5,
-         o.contact.mu_s, o.contact.mu_r}}) {
+  // A run of b.h5 stopped at `stop`: the friction its checkpoint holds.
+  auto stop_at = [&](std::int64_t stop) {
     r.output_path = tmp / "b.h5";
     r.stop_after_step = stop;
     r.resume = false;
     r.force = true;
-    EXPECT_TRUE(dem::run_direct_shear(o0, config, r, tmp / "b.csv").run.stopped_early);
-    {
-      auto ck = core::H5File::open(tmp / "b.h5.ckpt");
-      EXPECT_EQ(ck.read_double("/checkpoint/state/contact_mu_s"), std::vector<double>{mu_s})
-          << "stop " << stop;
-      EXPECT_EQ(ck.read_double("/checkpoint/state/contact_mu_r"), std::vector<double>{mu_r})
-          << "stop " << stop;
-    }
-    if (stop != in_pour) continue;
-    r.stop_after_step = -1;
-    r.resume = true;
-    r.force = false;
-    const auto b = dem::run_direct_shear(o0, config, r, tmp / "b.csv");
-    EXPECT_TRUE(b.run.resumed);
-    EXPECT_EQ(b.packing_fraction, a.packing_fraction);
-    EXPECT_EQ(b.final_stress_ratio, a.final_stress_ratio);
-    EXPECT_EQ(test::slurp(tmp / "a.csv"), test::slurp(tmp / "b.csv"));
-    std::filesystem::remove(tmp / "b.h5");
-  }
+    EXPECT_TRUE(dem::run_direct_shear(o0, config, r, tmp / "b.csv").run.stopped_early) << "stop " << stop;
+    auto ck = core::H5File::open(tmp / "b.h5.ckpt");
+    auto mu = ck.read_double("/checkpoint/state/contact_mu_s");  // one value each: {mu_s, mu_r}
+    for (double v : ck.read_double("/checkpoint/state/contact_mu_r")) mu.push_back(v);
+    return mu;
+  };
+  const auto in_shear =
+      static_cast<std::int64_t>(fa.read_table_column("/direct_shear/series", "step")[1]) + 5;
+  EXPECT_EQ(stop_at(in_shear), (std::vector<double>{o.contact.mu_s, o.contact.mu_r}));
+  EXPECT_EQ(stop_at(static_cast<std::int64_t>(step[1]) + 11), (std::vector<double>{0.0, 0.0}));
+  r.stop_after_step = -1;
+  r.resume = true;
+  r.force = false;
+  const auto b = dem::run_direct_shear(o0, config, r, tmp / "b.csv");
+  EXPECT_TRUE(b.run.resumed);
+  EXPECT_EQ(b.packing_fraction, a.packing_fraction);
+  EXPECT_EQ(b.final_stress_ratio, a.final_stress_ratio);
+  EXPECT_EQ(test::slurp(tmp / "a.csv"), test::slurp(tmp / "b.csv"));
 }
 
 TEST(DirectShear, SceneIsAClosedSplitBoxWithTheSampleInside) {

@@ -165,11 +165,11 @@ void ShearRig::start_tap_phase(Protocol& p) {
 
 void ShearRig::start_pour() {
   const double s = o_.preparation.friction_scale;
-  if (s != 1.0) e_.set_contact_friction(s * o_.contact.mu_s, s * o_.contact.mu_r);
+  e_.set_contact_friction(s * o_.contact.mu_s, s * o_.contact.mu_r);
 }
 
 void ShearRig::start_consolidation(Protocol& p) {
-  if (o_.preparation.friction_scale != 1.0) e_.set_contact_friction(o_.contact.mu_s, o_.contact.mu_r);
+  e_.set_contact_friction(o_.contact.mu_s, o_.contact.mu_r);
   e_.set_group_motion(lower_, {0, 0, 0});
   e_.set_group_motion(upper_, {0, 0, 0});
   // Park the platen half a radius above the highest bead instead of

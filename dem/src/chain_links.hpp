@@ -122,13 +122,16 @@ struct ChainLinkLaw {
     if (cs >= cos_theta_max) return false;  // free bend: no acos needed
     const double th = std::acos(cs);
     if (th <= theta_max) return false;
-    const double is = 1.0 / std::max(std::sin(th), 1e-6);
-    const double il = 1.0 / (l1 * l2);
+    // sin theta from the cosine, not sin(acos): theta is in [0, pi], so the
+    // root is exact, and (1 - c)(1 + c) keeps its digits near c = +-1. Half
+    // the full box's bends act, and sin was a quarter of their cost.
+    const double is = 1.0 / std::max(std::sqrt((1.0 - cs) * (1.0 + cs)), 1e-6);
+    const double il = 1.0 / (l1 * l2), c1 = cs / (l1 * l1), c2 = cs / (l2 * l2);
     double ga[3], gc[3];  // dtheta/dx_a, dtheta/dx_c
     double rate = 0;
     for (int k = 0; k < 3; ++k) {
-      ga[k] = is * (u2[k] * il - cs * u1[k] / (l1 * l1));
-      gc[k] = -is * (u1[k] * il - cs * u2[k] / (l2 * l2));
+      ga[k] = is * (u2[k] * il - c1 * u1[k]);
+      gc[k] = -is * (u1[k] * il - c2 * u2[k]);
       rate += gc[k] * dv2[k] - ga[k] * dv1[k];
     }
     const double M = std::max(0.0, k_theta * (th - theta_max) + c * rate);
@@ -228,15 +231,22 @@ struct ChainLinks {
     scratch.resize(static_cast<std::size_t>(std::max(nl, nbd)));
     std::int32_t* __restrict act = scratch.data();
     std::int64_t na = 0;
+    // A link acts when its beads touch or it is taut (ChainLinkLaw::loaded):
+    // gathered by squared lengths, without a root or a branch, a little
+    // wider than the exact test, which the second loop then makes (the same
+    // links act as with the exact test alone; the root's latency and the
+    // short-circuit's mispredictions were most of this loop's time).
+    const double wide = 1e-9;
 #pragma omp for schedule(static) nowait
     for (std::int64_t l = 0; l < nl; ++l) {
       const std::int32_t p = a[l], q = b[l];
       double dx = s.x[p] - s.x[q], dy = s.y[p] - s.y[q];
       const double dz = s.z[p] - s.z[q];
       if constexpr (kPer) d.min_image(dx, dy);
-      const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      const double rs = s.rad[p] + s.rad[q], rg = rs + law.gap;
       act[na] = static_cast<std::int32_t>(l);
-      na += law.loaded(len, s.rad[p] + s.rad[q]);
+      na += (d2 < rs * rs * (1 + wide)) | (d2 > rg * rg * (1 - wide));
     }
     for (std::int64_t c = 0; c < na; ++c) {
       const std::int32_t l = act[c], p = a[l], q = b[l];
@@ -245,6 +255,7 @@ struct ChainLinks {
       if constexpr (kPer) d.min_image(dx, dy);
       const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
       const double rs = s.rad[p] + s.rad[q];
+      if (!law.loaded(len, rs)) continue;
       const double dd[3] = {dx, dy, dz}, dv[3] = {s.vx[p] - s.vx[q], s.vy[p] - s.vy[q], s.vz[p] - s.vz[q]};
       double n[3];
       const double fn = law.force(dd, len, rs, dv, sqrt_meff[l], n);

@@ -53,6 +53,15 @@ struct ChainLinkLaw {
   /// the beads touch, or the link is taut beyond rs + gap.
   bool loaded(double s, double rs) const { return s < rs || s > rs + gap; }
 
+  /// loaded() from the squared centre distance d2, without a root or a
+  /// branch, and a little wider (1e-9): never false where loaded() is true,
+  /// so a pass may select links by it and make the exact test on those.
+  bool may_be_loaded(double d2, double rs) const {
+    constexpr double wide = 1e-9;
+    const double rg = rs + gap;
+    return (d2 < rs * rs * (1 + wide)) | (d2 > rg * rg * (1 - wide));
+  }
+
   /// Scalar force (> 0 compressive, < 0 tensile) of a loaded link with
   /// centre separation d = x_a - x_b (length s, radii sum rs), relative
   /// velocity dv = v_a - v_b and sqrt_meff, the root of the reduced mass
@@ -231,22 +240,17 @@ struct ChainLinks {
     scratch.resize(static_cast<std::size_t>(std::max(nl, nbd)));
     std::int32_t* __restrict act = scratch.data();
     std::int64_t na = 0;
-    // A link acts when its beads touch or it is taut (ChainLinkLaw::loaded):
-    // gathered by squared lengths, without a root or a branch, a little
-    // wider than the exact test, which the second loop then makes (the same
-    // links act as with the exact test alone; the root's latency and the
-    // short-circuit's mispredictions were most of this loop's time).
-    const double wide = 1e-9;
+    // Links gathered by may_be_loaded(), the second loop makes the exact
+    // test: the same links act as with loaded() alone (the root's latency
+    // and the short-circuit's mispredictions were most of this loop's time).
 #pragma omp for schedule(static) nowait
     for (std::int64_t l = 0; l < nl; ++l) {
       const std::int32_t p = a[l], q = b[l];
       double dx = s.x[p] - s.x[q], dy = s.y[p] - s.y[q];
       const double dz = s.z[p] - s.z[q];
       if constexpr (kPer) d.min_image(dx, dy);
-      const double d2 = dx * dx + dy * dy + dz * dz;
-      const double rs = s.rad[p] + s.rad[q], rg = rs + law.gap;
       act[na] = static_cast<std::int32_t>(l);
-      na += (d2 < rs * rs * (1 + wide)) | (d2 > rg * rg * (1 - wide));
+      na += law.may_be_loaded(dx * dx + dy * dy + dz * dz, s.rad[p] + s.rad[q]);
     }
     for (std::int64_t c = 0; c < na; ++c) {
       const std::int32_t l = act[c], p = a[l], q = b[l];

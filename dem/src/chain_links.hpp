@@ -226,25 +226,24 @@ struct ChainLinks {
   }
 
   /// The link and bend pass: forces on positions only, added to F[0..2]
-  /// (this thread's buffer). Called inside the step's parallel region: each
-  /// loop is shared among the threads (orphaned `omp for`, no barrier).
+  /// (this thread's buffer), for links [l0, l1) and bends [k0, k1) (this
+  /// thread's share, WorkSplit). Called inside the step's parallel region.
   /// Each loop first gathers the links (bends) that act, without a branch
   /// per entry (slack or taut, free or beyond theta_max is a coin flip for
   /// the branch predictor), into scratch (this thread's), then adds their
   /// forces in the same order as one loop would.
   template <bool kPer>
-  void add_forces(const BeadState& s, const Domain& d, double* const* F,
-                  std::vector<std::int32_t>& scratch) const {
-    const std::int64_t nl = static_cast<std::int64_t>(a.size());
-    const std::int64_t nbd = law.k_theta > 0 ? static_cast<std::int64_t>(ba.size()) : 0;
+  void add_forces(const BeadState& s, const Domain& d, double* const* F, std::vector<std::int32_t>& scratch,
+                  std::int64_t l0, std::int64_t l1, std::int64_t k0, std::int64_t k1) const {
+    const std::int64_t nl = l1 - l0;
+    const std::int64_t nbd = law.k_theta > 0 ? k1 - k0 : 0;
     scratch.resize(static_cast<std::size_t>(std::max(nl, nbd)));
     std::int32_t* __restrict act = scratch.data();
     std::int64_t na = 0;
     // Links gathered by may_be_loaded(), the second loop makes the exact
     // test: the same links act as with loaded() alone (the root's latency
     // and the short-circuit's mispredictions were most of this loop's time).
-#pragma omp for schedule(static) nowait
-    for (std::int64_t l = 0; l < nl; ++l) {
+    for (std::int64_t l = l0; l < l1; ++l) {
       const std::int32_t p = a[l], q = b[l];
       double dx = s.x[p] - s.x[q], dy = s.y[p] - s.y[q];
       const double dz = s.z[p] - s.z[q];
@@ -276,8 +275,7 @@ struct ChainLinks {
     const double c2 = law.cos_theta_max * law.cos_theta_max * (1 + 1e-9);
     const bool test = law.cos_theta_max > 0;
     std::int64_t nb = 0;
-#pragma omp for schedule(static) nowait
-    for (std::int64_t k = 0; k < nbd; ++k) {
+    for (std::int64_t k = k0; k < k0 + nbd; ++k) {
       double u1[3], u2[3];
       bonds<kPer>(s, d, static_cast<std::size_t>(k), u1, u2);
       const double dot = u1[0] * u2[0] + u1[1] * u2[1] + u1[2] * u2[2];

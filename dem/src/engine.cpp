@@ -424,6 +424,7 @@ void Engine::Impl::rebuild(bool sort) {
                cl.remap(inv);
              });
   ws.refresh_reach(b, sc.neighbor.skin_m, T);
+  balance();
   ++rebuilds;
 }
 
@@ -469,8 +470,7 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
     scatter_pairs(bt, hist, F, walls ? near_wall : nullptr, pair_sum);
     bt.clear();
   };
-#pragma omp for schedule(static) nowait
-  for (std::int64_t i = 0; i < N; ++i) {
+  for (std::int64_t i = split.bead[t], i_end = split.bead[t + 1]; i < i_end; ++i) {
     const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i], mi = mass[i];
     const std::int64_t k0 = nb_off[i], k1 = nb_off[i + 1];
     if (bt.n + (k1 - k0) > bt.cap) flush();
@@ -543,15 +543,14 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
 
 template <class Law>
 void Engine::Impl::wall_pass(const Law& lw, double dth, double* const* F, double* gb) {
-  // The beads near a wall, the walls within reach only. The same static
-  // schedule as the pair pass gives each bead to the same thread, so F[i]
-  // gets the same sum in the same order as if the walls were part of the
-  // pair loop.
+  // The beads near a wall, the walls within reach only. The same split as
+  // the pair pass gives each bead to the same thread, so F[i] gets the same
+  // sum in the same order as if the walls were part of the pair loop.
   const WallRt* __restrict wl = ws.walls.data();
   const double* __restrict wp = ws.points.data();
   constexpr int S = WallSet::kSlots;
-#pragma omp for schedule(static) nowait
-  for (std::int64_t i = 0; i < N; ++i) {
+  const int t = omp_get_thread_num();
+  for (std::int64_t i = split.bead[t], i_end = split.bead[t + 1]; i < i_end; ++i) {
     if (!ws.near[i]) continue;  // no wall within reach until the next rebuild
     const double xi = b.x[i], yi = b.y[i], zi = b.z[i], ri = b.rad[i], mi = b.mass[i];
     const double vxi = b.vx[i], vyi = b.vy[i], vzi = b.vz[i], wxi = b.wx[i], wyi = b.wy[i], wzi = b.wz[i];
@@ -612,10 +611,17 @@ void Engine::Impl::gather_kick(bool kick) {
   const double gx = sc.gravity_m_s2[0] * ws, gy = sc.gravity_m_s2[1] * ws, gz = sc.gravity_m_s2[2] * ws;
   const double alpha = sc.local_damping;
   const double h = 0.5 * dt;
-#pragma omp for schedule(static) nowait  // the region's end is the barrier
-  for (std::int64_t i = 0; i < N; ++i) {
+  const std::int64_t* __restrict wlo = split.write_lo.data();
+  const std::int64_t* __restrict whi = split.write_hi.data();
+  // The thread's own beads (split): the lines it has just written in the
+  // pair pass stay in its core's cache. The region's end is the barrier.
+  const int t = omp_get_thread_num();
+  for (std::int64_t i = split.bead[t], i_end = split.bead[t + 1]; i < i_end; ++i) {
     double f[6] = {0, 0, 0, 0, 0, 0};
     for (int u = 0; u < T; ++u) {
+      // Outside its window a thread's buffer holds zeros: skipping them
+      // leaves f's bits unchanged (f starts at +0 and is never -0).
+      if (i < wlo[u] || i >= whi[u]) continue;
       double* q = tbuf[u].data();
       for (int c = 0; c < 6; ++c) {
         f[c] += q[static_cast<std::size_t>(c) * N + i];
@@ -672,7 +678,8 @@ void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
     const double t1 = t == 0 ? now_s() : 0;
     if (!ws.empty()) wall_pass(lw, dth, F, gb);
     const double t2 = t == 0 ? now_s() : 0;
-    cl.add_forces<kPer>(b, dom, F, link_buf[t]);  // chain links (the paper's I-links) and bending
+    cl.add_forces<kPer>(b, dom, F, link_buf[t], split.link[t], split.link[t + 1], split.bend[t],
+                        split.bend[t + 1]);  // chain links (the paper's I-links) and bending
     const double t3 = t == 0 ? now_s() : 0;
 #pragma omp barrier
     gather_kick<kLocal>(kick);
@@ -751,34 +758,41 @@ double Engine::Impl::kick_drift() {
   const double* __restrict qy = nl.by.data();
   const double* __restrict qz = nl.bz.data();
   const Domain& d = dom;
-  // simd: every bead is independent (and a maximum does not depend on order).
-#pragma omp parallel for simd num_threads(T) schedule(static) reduction(max : maxd2)
-  for (std::int64_t i = 0; i < N; ++i) {
-    pvx[i] += h * pfx[i] * im[i];
-    pvy[i] += h * pfy[i] * im[i];
-    pvz[i] += h * pfz[i] * im[i];
-    pwx[i] += h * ptx[i] * ii[i];
-    pwy[i] += h * pty[i] * ii[i];
-    pwz[i] += h * ptz[i] * ii[i];
-    px[i] += dt * pvx[i];
-    py[i] += dt * pvy[i];
-    pz[i] += dt * pvz[i];
-    rx[i] += dt * pwx[i];
-    ry[i] += dt * pwy[i];
-    rz[i] += dt * pwz[i];
-    double dx, dy;
-    if constexpr (kPer) {
-      if (d.Lp[0] > 0) px[i] -= d.Lp[0] * std::floor((px[i] - d.lo[0]) * d.iLp[0]);
-      if (d.Lp[1] > 0) py[i] -= d.Lp[1] * std::floor((py[i] - d.lo[1]) * d.iLp[1]);
-      dx = px[i] - qx[i];
-      dy = py[i] - qy[i];
-      d.min_image(dx, dy);
-    } else {
-      dx = px[i] - qx[i];
-      dy = py[i] - qy[i];
+  // Each thread moves the beads of its share (split), whose forces it
+  // gathered. simd: every bead is independent (and a maximum does not
+  // depend on order).
+#pragma omp parallel num_threads(T) reduction(max : maxd2)
+  {
+    const int t = omp_get_thread_num();
+    const std::int64_t i0 = split.bead[t], i1 = split.bead[t + 1];
+#pragma omp simd reduction(max : maxd2)
+    for (std::int64_t i = i0; i < i1; ++i) {
+      pvx[i] += h * pfx[i] * im[i];
+      pvy[i] += h * pfy[i] * im[i];
+      pvz[i] += h * pfz[i] * im[i];
+      pwx[i] += h * ptx[i] * ii[i];
+      pwy[i] += h * pty[i] * ii[i];
+      pwz[i] += h * ptz[i] * ii[i];
+      px[i] += dt * pvx[i];
+      py[i] += dt * pvy[i];
+      pz[i] += dt * pvz[i];
+      rx[i] += dt * pwx[i];
+      ry[i] += dt * pwy[i];
+      rz[i] += dt * pwz[i];
+      double dx, dy;
+      if constexpr (kPer) {
+        if (d.Lp[0] > 0) px[i] -= d.Lp[0] * std::floor((px[i] - d.lo[0]) * d.iLp[0]);
+        if (d.Lp[1] > 0) py[i] -= d.Lp[1] * std::floor((py[i] - d.lo[1]) * d.iLp[1]);
+        dx = px[i] - qx[i];
+        dy = py[i] - qy[i];
+        d.min_image(dx, dy);
+      } else {
+        dx = px[i] - qx[i];
+        dy = py[i] - qy[i];
+      }
+      const double dz = pz[i] - qz[i];
+      maxd2 = std::max(maxd2, dx * dx + dy * dy + dz * dz);
     }
-    const double dz = pz[i] - qz[i];
-    maxd2 = std::max(maxd2, dx * dx + dy * dy + dz * dz);
   }
   return maxd2;
 }

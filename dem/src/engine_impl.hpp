@@ -16,6 +16,7 @@
 #include "pair_batch.hpp"
 #include "shearlab/dem/engine.hpp"
 #include "wall_set.hpp"
+#include "work_split.hpp"
 
 namespace shearlab::dem {
 
@@ -33,6 +34,7 @@ struct Engine::Impl {
   NeighborList nl;
   WallSet ws;
   ChainLinks cl;
+  WorkSplit split;          ///< each thread's beads, links and bends (balanced at each rebuild)
   laws::LawPair laws;       ///< the scene's contact model: bead-bead and bead-wall law
   laws::LinearSpring push;  ///< the touching links' push (the bead-bead normal spring)
 
@@ -60,13 +62,14 @@ struct Engine::Impl {
   void compute_dt();
   void check_initial_overlaps();
   void rebuild(bool sort);
+  void balance() { split.balance(T, N, nl, ws, cl); }
   void forces(double dth);
   template <class Law>
   void forces_with(const Law& lp, const Law& lw, double dth);
   template <class Law, bool kRoll, bool kPer, bool kLocal>
   void forces_t(const Law& lp, const Law& lw, double dth);
   // The passes of one force evaluation, each called by every thread inside
-  // the step's parallel region (orphaned `omp for`); F: this thread's buffer.
+  // the step's parallel region on its share (split); F: this thread's buffer.
   template <class Law, bool kRoll, bool kPer>
   void pair_pass(const Law& lp, double dth, double* const* F);
   template <class Law>

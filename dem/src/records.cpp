@@ -412,6 +412,7 @@ void Engine::load_state(const core::H5File& f, const std::string& g) {
   m.ws.load(r, m.N);
   m.nl.load(r, m.N);
   m.cl.load(r, m.b);
+  m.balance();  // from the loaded list, reach and links: the split of the uninterrupted run
   m.step = r.read<std::int64_t>("state/step", 1)[0];
   m.rebuilds = r.read<std::int64_t>("state/rebuilds", 1)[0];
   m.time = r.read<double>("state/time_s", 1)[0];

@@ -67,6 +67,67 @@ TEST(DemEngine, SameSceneAndThreadsGiveBitIdenticalResults) {
   for (std::size_t i = 0; i < c.size(); ++i) EXPECT_NEAR(c.position(i)[2], d.position(i)[2], 1e-9);
 }
 
+// The threads' shares are balanced by work (WorkSplit), and each thread's
+// force buffer is gathered only where it can hold forces: a force lost at a
+// share's edge (a pair partner, a link or bend end in the other share) would
+// show here as a difference far above rounding.
+TEST(DemEngine, TwoThreadsWithChainsAndWallsFollowOneThreadToRounding) {
+  Scene s1 = box_scene(192, 1);
+  s1.chains.chain_length = 8;  // each lattice row a chain: links and bends cross the shares
+  s1.links.theta_max_deg = 20.0;
+  s1.neighbor.sort_every_rebuilds = 1;
+  for (std::size_t k = 0; k < s1.particles.positions_m.size(); ++k)  // the chains collide at once
+    s1.particles.velocities_m_s.push_back({0.4 * std::sin(1.7 * k), 0.4 * std::cos(2.3 * k), -0.3});
+  Scene s2 = s1;
+  s2.threads = 2;
+  Engine one(s1), two(s2);
+  std::size_t touching = 0;  // the most pairs touching at once: the test must see contacts
+  for (int k = 0; k < 30; ++k) {
+    one.step(100);
+    two.step(100);
+    touching = std::max(touching, one.frictional_contact_count());
+  }
+  ASSERT_GT(one.rebuild_count(), 3);
+  ASSERT_GT(touching, 10u);
+  double fmax = 0;
+  for (std::size_t i = 0; i < one.size(); ++i)
+    for (int c = 0; c < 3; ++c) fmax = std::max(fmax, std::abs(one.force(i)[c]));
+  ASSERT_GT(fmax, 0.0);
+  for (std::size_t i = 0; i < one.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(one.position(i)[c], two.position(i)[c], 1e-10) << i;
+      EXPECT_NEAR(one.force(i)[c], two.force(i)[c], 1e-8 * fmax) << i;
+    }
+  const auto la = one.links(), lb = two.links();
+  ASSERT_EQ(la.size(), 168u);
+  EXPECT_EQ(la.size(), lb.size());
+}
+
+TEST(DemEngine, TwoThreadChainedRunResumesFromAStateBitForBit) {
+  // Saved long after the start, when the rows and the threads' shares differ
+  // from those of a fresh engine: the load must restore the split too.
+  Scene s = box_scene(192, 2);
+  s.chains.chain_length = 8;
+  s.neighbor.sort_every_rebuilds = 2;
+  for (std::size_t k = 0; k < s.particles.positions_m.size(); ++k)
+    s.particles.velocities_m_s.push_back({0.4 * std::sin(1.7 * k), 0.4 * std::cos(2.3 * k), -0.3});
+  test::TempDir tmp;
+  Engine straight(s);
+  straight.step(2500);
+  {
+    auto f = core::H5File::create(tmp / "state.h5");
+    straight.save_state(f, "/state");
+  }
+  Engine resumed(s);
+  resumed.load_state(core::H5File::open(tmp / "state.h5"), "/state");
+  straight.step(300);
+  resumed.step(300);
+  for (std::size_t i = 0; i < straight.size(); ++i) {
+    EXPECT_EQ(straight.position(i), resumed.position(i)) << i;
+    EXPECT_EQ(straight.velocity(i), resumed.velocity(i)) << i;
+  }
+}
+
 TEST(DemEngine, StaticFrictionHoldsAcrossNeighbourRebuildsAndReordering) {
   // Bead 1 pressed sideways against the fixed bead 0 by gravity's x part;
   // its z part is held by static friction (rolling blocked by mu_r). Bead 2

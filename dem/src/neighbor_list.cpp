@@ -45,21 +45,53 @@ std::int64_t NeighborList::cell_index(const BeadState& b, std::int64_t i) const 
          cell_of(b, i, 0);
 }
 
-void NeighborList::bin(const BeadState& b) {
+void NeighborList::bin(const BeadState& b, int T) {
+  // A stable counting sort by cell, on T threads: each thread counts the
+  // cells of a contiguous block of beads, and within a cell the blocks are
+  // placed in thread order, so the order is that of one thread.
   const std::int64_t N = b.n;
   const std::int64_t ncell = static_cast<std::int64_t>(nc_[0]) * nc_[1] * nc_[2];
-  cell_start_.assign(ncell + 1, 0);
+  cell_start_.resize(ncell + 1);
+  cell_items_.resize(N);
   auto& ci = bin_cell_;
   ci.resize(N);
-  for (std::int64_t i = 0; i < N; ++i) {
-    ci[i] = cell_index(b, i);
-    ++cell_start_[ci[i] + 1];
+  auto& fill = bin_fill_;  // T x ncell: each thread's count, then its next slot, per cell
+  fill.assign(static_cast<std::size_t>(T) * ncell, 0);
+#pragma omp parallel num_threads(T)
+  {
+    const int t = omp_get_thread_num();
+    const std::int64_t i0 = N * t / T, i1 = N * (t + 1) / T;
+    std::int32_t* mine = fill.data() + static_cast<std::size_t>(t) * ncell;
+    for (std::int64_t i = i0; i < i1; ++i) {
+      ci[i] = cell_index(b, i);
+      ++mine[ci[i]];
+    }
+#pragma omp barrier
+    // The cells' totals, then their starts (one pass over the cells), then
+    // each thread's first slot in each cell.
+#pragma omp for schedule(static)
+    for (std::int64_t c = 0; c < ncell; ++c) {
+      std::int32_t n = 0;
+      for (int u = 0; u < T; ++u) n += fill[static_cast<std::size_t>(u) * ncell + c];
+      cell_start_[c + 1] = n;
+    }
+#pragma omp single
+    {
+      cell_start_[0] = 0;
+      for (std::int64_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
+    }
+#pragma omp for schedule(static)
+    for (std::int64_t c = 0; c < ncell; ++c) {
+      std::int32_t at = cell_start_[c];
+      for (int u = 0; u < T; ++u) {
+        std::int32_t& f = fill[static_cast<std::size_t>(u) * ncell + c];
+        const std::int32_t n = f;
+        f = at;
+        at += n;
+      }
+    }
+    for (std::int64_t i = i0; i < i1; ++i) cell_items_[mine[ci[i]]++] = static_cast<std::int32_t>(i);
   }
-  for (std::int64_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
-  cell_items_.resize(N);
-  auto& fill = bin_fill_;
-  fill.assign(cell_start_.begin(), cell_start_.end() - 1);
-  for (std::int64_t i = 0; i < N; ++i) cell_items_[fill[ci[i]]++] = static_cast<std::int32_t>(i);
 }
 
 void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bool sort,
@@ -96,7 +128,7 @@ void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bo
       old.reserve(total);
       for (const auto& p : part) old.insert(old.end(), p.begin(), p.end());
     }
-    bin(b);  // cell_items_ is a stable counting sort by cell: the new order
+    bin(b, T);  // cell_items_ is a stable counting sort by cell: the new order
     const std::vector<std::int32_t> perm = cell_items_;
     std::vector<std::int32_t> inv(N, 0);
     for (std::int64_t k = 0; k < N; ++k) inv[perm[k]] = static_cast<std::int32_t>(k);
@@ -138,7 +170,7 @@ void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bo
     src_h.clear();
     src_active.clear();
   }
-  bin(b);
+  bin(b, T);
 
   const double* x = b.x.data();
   const double* y = b.y.data();
@@ -156,6 +188,7 @@ void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bo
     ta[t].clear();
   }
   std::vector<std::int64_t> first_i(T + 1, N);  // the first bead of each thread's block
+  std::vector<std::int64_t> row_maxes(T, 0);
   off.assign(N + 1, 0);
   bx.resize(N);
   by.resize(N);
@@ -217,20 +250,30 @@ void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bo
       }
     }
     // The list in bead order: each thread holds a contiguous, ordered block
-    // of beads (static schedule) and copies it to its place.
+    // of beads (static schedule), turns its rows' counts into offsets from
+    // the blocks before it, and copies its block to its place (the loop's
+    // end was a barrier: every block is complete).
+    std::int64_t at = 0, row_max = 0;
+    for (int u = 0; u < t; ++u) at += static_cast<std::int64_t>(tj[u].size());
+    if (first_i[t] < N) {
+      std::int64_t run = at;
+      const std::int64_t i_end = t + 1 < T ? std::min(first_i[t + 1], N) : N;
+      for (std::int64_t i = first_i[t]; i < i_end; ++i) {
+        row_max = std::max(row_max, off[i + 1]);
+        run += off[i + 1];
+        off[i + 1] = run;
+      }
+    }
+    row_maxes[t] = row_max;
+#pragma omp barrier
 #pragma omp single
     {
-      max_row = 0;
-      for (std::int64_t i = 0; i < N; ++i) {
-        max_row = std::max(max_row, off[i + 1]);
-        off[i + 1] += off[i];
-      }
+      max_row = *std::max_element(row_maxes.begin(), row_maxes.end());
       j.resize(static_cast<std::size_t>(off[N]));
       hist.resize(static_cast<std::size_t>(off[N]));
       active.resize(static_cast<std::size_t>(off[N]));
     }
     if (!tj[t].empty()) {
-      const std::int64_t at = off[first_i[t]];
       std::copy(tj[t].begin(), tj[t].end(), j.begin() + at);
       std::copy(th[t].begin(), th[t].end(), hist.begin() + at);
       std::copy(ta[t].begin(), ta[t].end(), active.begin() + at);

@@ -51,7 +51,7 @@ class NeighborList {
  private:
   int cell_of(const BeadState& b, std::int64_t i, int axis) const;
   std::int64_t cell_index(const BeadState& b, std::int64_t i) const;
-  void bin(const BeadState& b);
+  void bin(const BeadState& b, int T);
 
   double lo_[3] = {0, 0, 0}, csz_[3] = {1, 1, 1};
   int nc_[3] = {1, 1, 1};
@@ -70,7 +70,7 @@ class NeighborList {
   std::vector<std::vector<Hist>> th_;
   std::vector<std::vector<std::uint8_t>> ta_;
   std::vector<std::int64_t> bin_cell_;
-  std::vector<std::int32_t> bin_fill_;
+  std::vector<std::int32_t> bin_fill_;  ///< T x cells: counts, then next slots
 };
 
 }  // namespace shearlab::dem

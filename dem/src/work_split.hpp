@@ -25,13 +25,18 @@
 namespace shearlab::dem {
 
 struct WorkSplit {
-  /// Relative cost of each item of a bead's work in one step, from `perf`
-  /// of the anchor scene's dense phase (one neighbour entry = 1).
-  static constexpr double kBead = 2.0;   ///< per bead: its row's set-up, the gather's loop overhead
-  static constexpr double kEntry = 1.0;  ///< per neighbour entry (tested for contact; a share touches)
-  static constexpr double kWall = 4.0;   ///< per wall within reach
-  static constexpr double kLink = 3.0;   ///< per link the bead leads (links sorted by first bead)
-  static constexpr double kBend = 6.0;   ///< per bend it is the middle of (bends sorted by middle bead)
+  /// Relative cost of each item of a bead's work before the step's barrier
+  /// (one neighbour entry = 1), from `perf` shares of the passes divided by
+  /// their item counts: the anchor scene's dense phase (pair pass 72 %,
+  /// walls 8 %) and the full-size N = 10 sample's shear stage (pair 61 %,
+  /// links and bends 12 %, walls 5 %). Most links are slack and half the
+  /// bends free: both cost less than a neighbour entry, of which a share
+  /// touches and runs the law.
+  static constexpr double kBead = 0.3;   ///< per bead: its row's set-up
+  static constexpr double kEntry = 1.0;  ///< per neighbour entry
+  static constexpr double kWall = 1.5;   ///< per wall within reach
+  static constexpr double kLink = 0.3;   ///< per link the bead leads (links sorted by first bead)
+  static constexpr double kBend = 0.6;   ///< per bend it is the middle of (bends sorted by middle bead)
 
   std::vector<std::int64_t> bead;  ///< T + 1: thread t integrates beads [bead[t], bead[t + 1])
   std::vector<std::int64_t> link;  ///< T + 1: thread t's links

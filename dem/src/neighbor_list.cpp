@@ -255,14 +255,12 @@ void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bo
     // end was a barrier: every block is complete).
     std::int64_t at = 0, row_max = 0;
     for (int u = 0; u < t; ++u) at += static_cast<std::int64_t>(tj[u].size());
-    if (first_i[t] < N) {
-      std::int64_t run = at;
-      const std::int64_t i_end = t + 1 < T ? std::min(first_i[t + 1], N) : N;
-      for (std::int64_t i = first_i[t]; i < i_end; ++i) {
-        row_max = std::max(row_max, off[i + 1]);
-        run += off[i + 1];
-        off[i + 1] = run;
-      }
+    // A thread's block ends where the next one's begins (first_i[T] = N; a
+    // thread without beads has first_i = N).
+    for (std::int64_t i = first_i[t], run = at; i < first_i[t + 1]; ++i) {
+      row_max = std::max(row_max, off[i + 1]);
+      run += off[i + 1];
+      off[i + 1] = run;
     }
     row_maxes[t] = row_max;
 #pragma omp barrier

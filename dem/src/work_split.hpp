@@ -4,7 +4,7 @@
 //
 // Beads are sorted by cell, so a static split by count gave one thread the
 // dense, walled bottom of the anchor scene's packing and the other its
-// looser top: one thread waited 12 % of the step at the barrier (docs/dem.md,
+// looser top: one thread waited 11 % of the step at the barrier (docs/dem.md,
 // "The threads' shares of a step").
 //
 // The work of a bead is counted from what is fixed between two rebuilds
@@ -75,6 +75,11 @@ struct WorkSplit {
     bend = bends ? ranges_of(cl.bb, T) : std::vector<std::int64_t>(static_cast<std::size_t>(T) + 1, 0);
     write_lo.assign(static_cast<std::size_t>(T), N);
     write_hi.assign(static_cast<std::size_t>(T), 0);
+    if (T == 1) {  // one buffer: the whole range, without scanning the list
+      write_lo[0] = 0;
+      write_hi[0] = N;
+      return;
+    }
     for (int t = 0; t < T; ++t) {
       std::int64_t lo = N, hi = 0;
       const auto cover = [&](std::int64_t q) {

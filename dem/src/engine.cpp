@@ -12,6 +12,8 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
+#include <string>
 
 #include "engine_impl.hpp"
 #include "shearlab/core/error.hpp"
@@ -414,7 +416,7 @@ void Engine::Impl::init() {
   rebuild(true);
   check_initial_overlaps();
   ws.advance(time, dt, false);
-  forces(0.0);  // initial forces; history does not advance
+  forces(0.0, false);  // initial forces; history does not advance
 }
 
 void Engine::Impl::rebuild(bool sort) {
@@ -659,12 +661,13 @@ void Engine::Impl::gather_kick(bool kick) {
 }
 
 template <class Law, bool kRoll, bool kPer, bool kLocal>
-void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
+double Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth, bool drift_next) {
   const std::size_t G = ws.groups.size();
   const bool kick = dth > 0;
-  double t_pair = 0, t_wall = 0, t_link = 0, t_gather = 0;
+  double t_pair = 0, t_wall = 0, t_link = 0, t_gather = 0, t_drift = 0;
+  double maxd2 = 0;
   ws.update_points();
-#pragma omp parallel num_threads(T)
+#pragma omp parallel num_threads(T) reduction(max : maxd2)
   {
     const int t = omp_get_thread_num();
     // Each thread accumulates into its own buffer (zeroed by the previous
@@ -683,11 +686,16 @@ void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
     const double t3 = t == 0 ? now_s() : 0;
 #pragma omp barrier
     gather_kick<kLocal>(kick);
+    const double t4 = t == 0 ? now_s() : 0;
+    // The next step's drift needs only this thread's beads, whose forces it
+    // has just gathered: no barrier.
+    if (drift_next) maxd2 = drift_range<kPer>(split.bead[t], split.bead[t + 1]);
     if (t == 0) {
       t_pair = t1 - t0;
       t_wall = t2 - t1;
       t_link = t3 - t2;
-      t_gather = now_s() - t3;
+      t_gather = t4 - t3;
+      if (drift_next) t_drift = now_s() - t4;
     }
   }
   for (std::size_t g = 0; g < G; ++g)
@@ -700,38 +708,50 @@ void Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth) {
   times.wall += t_wall;
   times.link += t_link;
   times.gather += t_gather;
+  times.integrate += t_drift;
+  return maxd2;
 }
 
-void Engine::Impl::forces(double dth) {
+double Engine::Impl::forces(double dth, bool drift_next) {
   // The contact model is chosen once per step: the kernel is compiled for
   // each law, with no call through a pointer per contact.
-  with_laws([&](const auto& lp, const auto& lw) {
-    forces_with(lp, lw, dth);
-    return 0;
-  });
+  return with_laws([&](const auto& lp, const auto& lw) { return forces_with(lp, lw, dth, drift_next); });
 }
 
 template <class Law>
-void Engine::Impl::forces_with(const Law& lp, const Law& lw, double dth) {
+double Engine::Impl::forces_with(const Law& lp, const Law& lw, double dth, bool d) {
   const bool local = sc.local_damping > 0;
   // Features a scene leaves off cost nothing: the kernel is chosen here,
   // outside the loops.
   if (lp.roll) {
     if (dom.periodic)
-      local ? forces_t<Law, true, true, true>(lp, lw, dth) : forces_t<Law, true, true, false>(lp, lw, dth);
-    else
-      local ? forces_t<Law, true, false, true>(lp, lw, dth) : forces_t<Law, true, false, false>(lp, lw, dth);
-  } else {
-    if (dom.periodic)
-      local ? forces_t<Law, false, true, true>(lp, lw, dth) : forces_t<Law, false, true, false>(lp, lw, dth);
-    else
-      local ? forces_t<Law, false, false, true>(lp, lw, dth)
-            : forces_t<Law, false, false, false>(lp, lw, dth);
+      return local ? forces_t<Law, true, true, true>(lp, lw, dth, d)
+                   : forces_t<Law, true, true, false>(lp, lw, dth, d);
+    return local ? forces_t<Law, true, false, true>(lp, lw, dth, d)
+                 : forces_t<Law, true, false, false>(lp, lw, dth, d);
   }
+  if (dom.periodic)
+    return local ? forces_t<Law, false, true, true>(lp, lw, dth, d)
+                 : forces_t<Law, false, true, false>(lp, lw, dth, d);
+  return local ? forces_t<Law, false, false, true>(lp, lw, dth, d)
+               : forces_t<Law, false, false, false>(lp, lw, dth, d);
 }
 
 template <bool kPer>
 double Engine::Impl::kick_drift() {
+  double maxd2 = 0;
+  // Each thread moves the beads of its share (split), whose forces it
+  // gathered.
+#pragma omp parallel num_threads(T) reduction(max : maxd2)
+  {
+    const int t = omp_get_thread_num();
+    maxd2 = drift_range<kPer>(split.bead[t], split.bead[t + 1]);
+  }
+  return maxd2;
+}
+
+template <bool kPer>
+double Engine::Impl::drift_range(std::int64_t i0, std::int64_t i1) {
   const double h = 0.5 * dt;
   double maxd2 = 0;
   double* __restrict px = b.x.data();
@@ -758,50 +778,40 @@ double Engine::Impl::kick_drift() {
   const double* __restrict qy = nl.by.data();
   const double* __restrict qz = nl.bz.data();
   const Domain& d = dom;
-  // Each thread moves the beads of its share (split), whose forces it
-  // gathered. simd: every bead is independent (and a maximum does not
-  // depend on order).
-#pragma omp parallel num_threads(T) reduction(max : maxd2)
-  {
-    const int t = omp_get_thread_num();
-    const std::int64_t i0 = split.bead[t], i1 = split.bead[t + 1];
+  // simd: every bead is independent (and a maximum does not depend on
+  // order).
 #pragma omp simd reduction(max : maxd2)
-    for (std::int64_t i = i0; i < i1; ++i) {
-      pvx[i] += h * pfx[i] * im[i];
-      pvy[i] += h * pfy[i] * im[i];
-      pvz[i] += h * pfz[i] * im[i];
-      pwx[i] += h * ptx[i] * ii[i];
-      pwy[i] += h * pty[i] * ii[i];
-      pwz[i] += h * ptz[i] * ii[i];
-      px[i] += dt * pvx[i];
-      py[i] += dt * pvy[i];
-      pz[i] += dt * pvz[i];
-      rx[i] += dt * pwx[i];
-      ry[i] += dt * pwy[i];
-      rz[i] += dt * pwz[i];
-      double dx, dy;
-      if constexpr (kPer) {
-        if (d.Lp[0] > 0) px[i] -= d.Lp[0] * std::floor((px[i] - d.lo[0]) * d.iLp[0]);
-        if (d.Lp[1] > 0) py[i] -= d.Lp[1] * std::floor((py[i] - d.lo[1]) * d.iLp[1]);
-        dx = px[i] - qx[i];
-        dy = py[i] - qy[i];
-        d.min_image(dx, dy);
-      } else {
-        dx = px[i] - qx[i];
-        dy = py[i] - qy[i];
-      }
-      const double dz = pz[i] - qz[i];
-      maxd2 = std::max(maxd2, dx * dx + dy * dy + dz * dz);
+  for (std::int64_t i = i0; i < i1; ++i) {
+    pvx[i] += h * pfx[i] * im[i];
+    pvy[i] += h * pfy[i] * im[i];
+    pvz[i] += h * pfz[i] * im[i];
+    pwx[i] += h * ptx[i] * ii[i];
+    pwy[i] += h * pty[i] * ii[i];
+    pwz[i] += h * ptz[i] * ii[i];
+    px[i] += dt * pvx[i];
+    py[i] += dt * pvy[i];
+    pz[i] += dt * pvz[i];
+    rx[i] += dt * pwx[i];
+    ry[i] += dt * pwy[i];
+    rz[i] += dt * pwz[i];
+    double dx, dy;
+    if constexpr (kPer) {
+      if (d.Lp[0] > 0) px[i] -= d.Lp[0] * std::floor((px[i] - d.lo[0]) * d.iLp[0]);
+      if (d.Lp[1] > 0) py[i] -= d.Lp[1] * std::floor((py[i] - d.lo[1]) * d.iLp[1]);
+      dx = px[i] - qx[i];
+      dy = py[i] - qy[i];
+      d.min_image(dx, dy);
+    } else {
+      dx = px[i] - qx[i];
+      dy = py[i] - qy[i];
     }
+    const double dz = pz[i] - qz[i];
+    maxd2 = std::max(maxd2, dx * dx + dy * dy + dz * dz);
   }
   return maxd2;
 }
 
-void Engine::Impl::do_step() {
-  double t0 = now_s();
-  // One parallel region for kick + drift + the displacement check (each
-  // region costs a fork/join; the periodic wrap is chosen outside the loop).
-  const double maxd2 = dom.periodic ? kick_drift<true>() : kick_drift<false>();
+void Engine::Impl::after_drift(double maxd2, double t0) {
   ++step;
   time = static_cast<double>(step) * dt;
   ws.advance(time, dt, true);
@@ -814,7 +824,42 @@ void Engine::Impl::do_step() {
     rebuild(se > 0 && rebuilds % se == 0);
     times.neighbor += now_s() - t1;
   }
-  forces(dt);
+}
+
+void Engine::Impl::run_steps(std::int64_t n, const std::function<void()>& between) {
+  if (n <= 0) return;
+  // The first drift has its own parallel region (the periodic wrap chosen
+  // outside the loop); each later one rides in the previous step's force
+  // region. The arithmetic per bead is the same either way, so the bits
+  // are too.
+  double t0 = now_s();
+  double maxd2 = dom.periodic ? kick_drift<true>() : kick_drift<false>();
+  for (std::int64_t k = 0; k < n; ++k) {
+    after_drift(maxd2, t0);
+    const bool more = k + 1 < n;
+    maxd2 = forces(dt, more);
+    if (more && between) {
+      in_between = true;
+      try {
+        between();
+      } catch (...) {
+        // Finish the step whose drift is done, so the state is whole.
+        in_between = false;
+        after_drift(maxd2, now_s());
+        forces(dt, false);
+        throw;
+      }
+      in_between = false;
+    }
+    t0 = now_s();
+  }
+}
+
+void Engine::Impl::require_step_boundary(const char* what) const {
+  if (in_between)
+    throw std::logic_error(std::string("Engine::") + what +
+                           " called from step()'s between-steps callback, where the beads are half a step"
+                           " ahead: read them after step() returns");
 }
 
 }  // namespace shearlab::dem

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "bead_state.hpp"
@@ -63,11 +64,16 @@ struct Engine::Impl {
   void check_initial_overlaps();
   void rebuild(bool sort);
   void balance() { split.balance(T, N, nl, ws, cl); }
-  void forces(double dth);
+  /// One force evaluation (dth > 0: with the second half kick). With
+  /// drift_next, each thread then also gives its beads the next step's first
+  /// half kick and drift in the same parallel region (no second fork/join,
+  /// the lines still in cache); returns the largest squared displacement
+  /// since the last rebuild, as kick_drift() does (0 without drift_next).
+  double forces(double dth, bool drift_next);
   template <class Law>
-  void forces_with(const Law& lp, const Law& lw, double dth);
+  double forces_with(const Law& lp, const Law& lw, double dth, bool drift_next);
   template <class Law, bool kRoll, bool kPer, bool kLocal>
-  void forces_t(const Law& lp, const Law& lw, double dth);
+  double forces_t(const Law& lp, const Law& lw, double dth, bool drift_next);
   // The passes of one force evaluation, each called by every thread inside
   // the step's parallel region on its share (split); F: this thread's buffer.
   template <class Law, bool kRoll, bool kPer>
@@ -76,9 +82,22 @@ struct Engine::Impl {
   void wall_pass(const Law& lw, double dth, double* const* F, double* group_force);
   template <bool kLocal>
   void gather_kick(bool kick);
-  void do_step();
+  /// n steps; between (may be empty) runs after each step but the last,
+  /// with the beads already drifted for the next step (see Engine::step).
+  void run_steps(std::int64_t n, const std::function<void()>& between);
+  /// A step's part after the drift: clock, walls, the rebuild if a bead
+  /// (maxd2: largest squared displacement) or a wall moved half a skin.
+  void after_drift(double maxd2, double t0);
   template <bool kPer>
   double kick_drift();
+  /// The first half kick and drift of beads [i0, i1); their largest squared
+  /// displacement since the last rebuild.
+  template <bool kPer>
+  double drift_range(std::int64_t i0, std::int64_t i1);
+  /// Set while Engine::step's between-steps callback runs: the bead
+  /// accessors refuse then (the beads are half a step ahead).
+  bool in_between = false;
+  void require_step_boundary(const char* what) const;
   double wall_distance_of(std::int64_t i, std::int32_t w, double* n) const {
     return ws.distance(ws.walls[w], b, i, n);
   }

@@ -25,8 +25,10 @@ constexpr std::int64_t kCheckpointLayout = 6;
 
 }  // namespace
 
-void Engine::step(std::int64_t n) {
-  for (std::int64_t k = 0; k < n; ++k) impl_->do_step();
+void Engine::step(std::int64_t n) { step(n, {}); }
+void Engine::step(std::int64_t n, const std::function<void()>& between) {
+  impl_->require_step_boundary("step");
+  impl_->run_steps(n, between);
 }
 
 std::int64_t Engine::step_count() const { return impl_->step; }
@@ -38,22 +40,27 @@ StageTimes Engine::stage_times() const { return impl_->times; }
 std::int64_t Engine::rebuild_count() const { return impl_->rebuilds; }
 
 Vec3 Engine::position(std::size_t i) const {
+  impl_->require_step_boundary("position");
   const auto k = impl_->b.where.at(i);
   return {impl_->b.x[k], impl_->b.y[k], impl_->b.z[k]};
 }
 Vec3 Engine::velocity(std::size_t i) const {
+  impl_->require_step_boundary("velocity");
   const auto k = impl_->b.where.at(i);
   return {impl_->b.vx[k], impl_->b.vy[k], impl_->b.vz[k]};
 }
 Vec3 Engine::angular_velocity(std::size_t i) const {
+  impl_->require_step_boundary("angular_velocity");
   const auto k = impl_->b.where.at(i);
   return {impl_->b.wx[k], impl_->b.wy[k], impl_->b.wz[k]};
 }
 Vec3 Engine::force(std::size_t i) const {
+  impl_->require_step_boundary("force");
   const auto k = impl_->b.where.at(i);
   return {impl_->b.fx[k], impl_->b.fy[k], impl_->b.fz[k]};
 }
 Vec3 Engine::torque(std::size_t i) const {
+  impl_->require_step_boundary("torque");
   const auto k = impl_->b.where.at(i);
   return {impl_->b.tx[k], impl_->b.ty[k], impl_->b.tz[k]};
 }
@@ -134,9 +141,13 @@ void Engine::set_contact_friction(double mu_s, double mu_r) {
 
 std::size_t Engine::frictional_contact_count() const { return impl_->nl.touching(); }
 
-BendStatistics Engine::bend_statistics() const { return impl_->cl.bend_statistics(impl_->b, impl_->dom); }
+BendStatistics Engine::bend_statistics() const {
+  impl_->require_step_boundary("bend_statistics");
+  return impl_->cl.bend_statistics(impl_->b, impl_->dom);
+}
 
 Energies Engine::energies() const {
+  impl_->require_step_boundary("energies");
   const auto& m = *impl_;
   Energies e;
   for (std::int64_t i = 0; i < m.N; ++i) {
@@ -189,6 +200,7 @@ Energies Engine::energies() const {
 }
 
 std::vector<LinkRecord> Engine::links() const {
+  impl_->require_step_boundary("links");
   const auto& m = *impl_;
   std::vector<LinkRecord> out;
   for (std::size_t l = 0; l < m.cl.a.size(); ++l) {
@@ -215,6 +227,7 @@ std::vector<LinkRecord> Engine::links() const {
 }
 
 std::vector<BendRecord> Engine::bends() const {
+  impl_->require_step_boundary("bends");
   const auto& m = *impl_;
   const auto& cl = m.cl;
   std::vector<BendRecord> out;
@@ -240,6 +253,7 @@ std::vector<BendRecord> Engine::bends() const {
 }
 
 std::vector<ContactRecord> Engine::contacts() const {
+  impl_->require_step_boundary("contacts");
   const auto& m = *impl_;
   std::vector<ContactRecord> out;
   auto law_record = [&](const auto& L, const double* n, double ov, const double* vr, const double* sw,
@@ -335,6 +349,7 @@ std::vector<ContactRecord> Engine::contacts() const {
 }
 
 Snapshot Engine::snapshot() const {
+  impl_->require_step_boundary("snapshot");
   const auto& m = *impl_;
   Snapshot s;
   s.step = m.step;
@@ -372,6 +387,7 @@ Snapshot Engine::snapshot() const {
 }
 
 void Engine::save_state(core::H5File& f, const std::string& g) const {
+  impl_->require_step_boundary("save_state");
   const auto& m = *impl_;
   f.create_group(g);
   f.set_attr(g, "layout", "shearlab.dem.checkpoint");
@@ -392,6 +408,7 @@ void Engine::save_state(core::H5File& f, const std::string& g) const {
 }
 
 void Engine::load_state(const core::H5File& f, const std::string& g) {
+  impl_->require_step_boundary("load_state");
   auto& m = *impl_;
   const CheckpointReader r(f, g);
   const std::int64_t layout = f.has_attr(g, "layout_version") ? f.attr_int(g, "layout_version") : 1;

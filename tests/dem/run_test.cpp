@@ -9,6 +9,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
+#include <vector>
 
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/hdf5.hpp"
@@ -207,11 +209,11 @@ TEST(DemEngine, MovingWallGroupsDragBeadsAndReportTheirForce) {
   EXPECT_NEAR(e.velocity(0)[0], 2.0 / 7.0 * 0.01, 1e-4);
 }
 
-TEST(DemEngine, ServoGroupHoldsItsTargetForce) {
-  Scene s = box_scene(128, 1);
+// Two layers of beads at rest in the box, a lid just above them (group
+// "lid" in this mode).
+Scene box_with_lid(int threads, GroupMode mode) {
+  Scene s = box_scene(128, threads);
   s.particles.initial_velocity_m_s = {0, 0, 0};
-  s.gravity_m_s2 = {0, 0, 0};
-  s.local_damping = 0.5;
   Wall lid;
   lid.point_m = {0, 0, 0.0015 + 0.0024 + kR + 5e-5};
   lid.normal = {0, 0, -1};
@@ -219,16 +221,90 @@ TEST(DemEngine, ServoGroupHoldsItsTargetForce) {
   s.walls.push_back(lid);
   WallGroup g;
   g.name = "lid";
-  g.mode = GroupMode::Servo;
+  g.mode = mode;
+  s.groups = {g};
+  return s;
+}
+
+TEST(DemEngine, ServoGroupHoldsItsTargetForce) {
+  Scene s = box_with_lid(1, GroupMode::Servo);
+  s.gravity_m_s2 = {0, 0, 0};
+  s.local_damping = 0.5;
+  WallGroup& g = s.groups[0];
   g.servo_axis = {0, 0, -1};
   g.servo_target_force_N = 2.0;
   g.servo_gain_m_s_N = 0.01;
   g.servo_max_speed_m_s = 0.05;
-  s.groups = {g};
   Engine e(s);
   e.step(60000);
   const auto st = e.group_state(e.group_index("lid"));
   EXPECT_NEAR(st.force_N[2], 2.0, 0.02 * 2.0);  // beads push the lid up with the target force
+}
+
+// A lid driven by a controller outside the engine, which reads the lid's
+// force and sets its velocity every step, as the direct shear rig drives its
+// lower half.
+Scene controlled_lid_scene(int threads) {
+  Scene s = box_with_lid(threads, GroupMode::Velocity);
+  s.chains.chain_length = 4;
+  return s;
+}
+
+void drive_lid(Engine& e, int lid) {
+  const double f = e.group_state(lid).force_N[2];
+  e.set_group_velocity(lid, {0, 0, -0.2 + 0.1 * std::tanh(f)});
+}
+
+// step(n, between) runs the next drift inside the step's force region: the
+// controller between the steps must see and steer the same run as between
+// step(1) calls, bit for bit, on one thread and on two.
+TEST(DemEngine, StepsWithABetweenCallbackMatchSingleStepsBitForBit) {
+  for (int threads : {1, 2}) {
+    const Scene s = controlled_lid_scene(threads);
+    Engine single(s), batched(s);
+    const int lid = single.group_index("lid");
+    std::vector<double> lid_force_single, lid_force_batched;
+    for (int k = 0; k < 3000; ++k) {
+      drive_lid(single, lid);
+      single.step(1);
+      lid_force_single.push_back(single.group_state(lid).force_N[2]);
+    }
+    for (int batch = 0; batch < 3; ++batch) {
+      drive_lid(batched, lid);
+      batched.step(1000, [&] {
+        lid_force_batched.push_back(batched.group_state(lid).force_N[2]);
+        drive_lid(batched, lid);
+      });
+      lid_force_batched.push_back(batched.group_state(lid).force_N[2]);
+    }
+    ASSERT_GT(single.rebuild_count(), 5);
+    // the lid presses on the beads
+    ASSERT_GT(*std::max_element(lid_force_single.begin(), lid_force_single.end()), 0.1);
+    EXPECT_EQ(lid_force_single, lid_force_batched) << threads;
+    EXPECT_EQ(single.step_count(), batched.step_count());
+    const auto a = single.snapshot(), b = batched.snapshot();
+    EXPECT_EQ(a.position_m, b.position_m) << threads;
+    EXPECT_EQ(a.velocity_m_s, b.velocity_m_s) << threads;
+    EXPECT_EQ(a.angular_velocity_rad_s, b.angular_velocity_rad_s) << threads;
+  }
+}
+
+// Inside the callback the beads are half a step ahead: reading them is
+// refused. A callback that throws leaves a whole state: the step under way
+// is finished, and the run goes on as if it had stopped there.
+TEST(DemEngine, BetweenStepsCallbackRefusesBeadReadsAndAThrowLeavesAWholeStep) {
+  const Scene s = controlled_lid_scene(1);
+  Engine e(s), ref(s);
+  const int lid = e.group_index("lid");
+  EXPECT_THROW(e.step(5, [&] { (void)e.position(0); }), std::logic_error);
+  EXPECT_THROW(e.step(5, [&] { (void)e.energies(); }), std::logic_error);
+  EXPECT_THROW(e.step(5, [&] { e.step(1); }), std::logic_error);
+  EXPECT_EQ(e.step_count(), 6);  // each throw came after step 1's drift was done: 2 steps per call
+  ref.step(6);
+  EXPECT_EQ(e.snapshot().position_m, ref.snapshot().position_m);
+  EXPECT_EQ(e.snapshot().velocity_m_s, ref.snapshot().velocity_m_s);
+  e.step(10, [&] { drive_lid(e, lid); });  // and it is usable afterwards
+  EXPECT_EQ(e.step_count(), 16);
 }
 
 // A loaded lid (a dead load: mass M, constant force F along -z) set down

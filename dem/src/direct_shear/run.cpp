@@ -249,9 +249,15 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
       const std::int64_t next_wall = P.wall_frame_step(p, p.wall_frames);
       const std::int64_t target =
           std::min({next_row, next_snap, next_wall, p.shear_end_step, s + pr.check_every_steps});
-      for (std::int64_t k = s; k < target; ++k) {
+      // Per step: drive the lower half, step, add the wall forces to the
+      // row's means. The rig touches only wall groups, so the steps run as
+      // one batch (one parallel region per step).
+      if (target > s) {
         P.drive(p);
-        e.step(1);
+        e.step(target - s, [&] {
+          P.sample_forces(means);
+          P.drive(p);
+        });
         P.sample_forces(means);
       }
       const std::int64_t now = e.step_count();

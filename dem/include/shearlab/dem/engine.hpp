@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -130,6 +131,17 @@ class Engine {
 
   /// Advances n steps.
   void step(std::int64_t n = 1);
+  /// Advances n steps and calls between() after each but the last, where
+  /// a controller outside the engine reads and drives the wall groups
+  /// (group_state, set_group_*, set_servo_target, shift_group, the
+  /// friction and damping setters) as it would between step(1) calls, and
+  /// with the same results bit for bit. The beads are half a step ahead
+  /// there (the next drift rides in this step's parallel region, one
+  /// fork/join fewer per step), so the bead accessors (position, velocity,
+  /// force, energies, contacts, snapshot, save_state, ...) throw
+  /// std::logic_error inside it. If between() throws, the step under way is
+  /// finished first (the state stays whole) and the exception passes on.
+  void step(std::int64_t n, const std::function<void()>& between);
 
   std::int64_t step_count() const;
   double time_s() const;

@@ -14,11 +14,11 @@ N="${N:-12}" SIGMA="${SIGMA_KPA:-100}" SEEDS="${SEEDS:-3}" JOBS="${JOBS:-2}"
 source "$here/half_box.sh"
 # The platen as a dead load: the lightest the step resolves, and a real dead weight's mass sigma_n L W / g.
 dead_weight_kg=$(awk -v s="$SIGMA" 'BEGIN { printf "%.6g", s * 1000 * 0.03 * 0.03 / 9.81 }')
-# name | settings over the reference | seeds
+# name | settings over the reference | seeds (dt_safety 0.3, in docs/dem.md's table of 2026-12-22, is
+# refused since 2026-12-24: the direct shear test allows at most 0.2)
 variants=(
   "reference||$SEEDS"
   "dt_safety_0.2|--set time.dt_safety=0.2|1"
-  "dt_safety_0.3|--set time.dt_safety=0.3|1"
   "dt_safety_0.075|--set time.dt_safety=0.075|1"
   "kn_3e4|--set contact.kn_N_m=3e4 --set wall_contact.kn_N_m=3e4|1"
   "kn_3e5|--set contact.kn_N_m=3e5 --set wall_contact.kn_N_m=3e5|1"

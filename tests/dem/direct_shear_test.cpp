@@ -264,8 +264,11 @@ TEST_F(QuickShear, StressRatioAndPackingHaveThePhysicalMagnitudes) {
   // Loose frictional chains under 30 kPa: the shear stress builds up from
   // about 0 to the order of the normal stress; the packing is that of a
   // random loose packing in a small box with walls.
+  // The first row is one sample of the forces right after consolidation:
+  // the shear force locked in by the consolidation of a few hundred beads
+  // (0.05 with k_theta = 0.35 N m/rad, 0.23 with 0.105, the scaled stop).
   const auto& eta = col("stress_ratio");
-  EXPECT_LT(std::abs(eta.front()), 0.2);
+  EXPECT_LT(std::abs(eta.front()), 0.3);
   double peak = 0;
   for (double v : eta) peak = std::max(peak, v);
   EXPECT_GT(peak, 0.3);
@@ -508,6 +511,9 @@ TEST(DirectShear, BadConfigurationsAreOneLineErrorsNamingTheKey) {
       {"shear.target_strain=1.5", "direct_shear.shear.target_strain"},
       {"shear.platen=weights", "direct_shear.shear.platen"},
       {"shear.platen_mass_kg=-1", "direct_shear.shear.platen_mass_kg"},
+      // a k_theta given while the scaling would replace it
+      {"links.k_theta_Nm_rad=0.12", "direct_shear.links.k_theta_Nm_rad"},
+      {"sample.k_theta_per_sigma_d3=-1", "direct_shear.sample.k_theta_per_sigma_d3"},
   };
   for (const auto& c : cases) {
     core::Json j = dem::to_json(dem::DirectShearOptions{});
@@ -640,6 +646,27 @@ TEST(DirectShear, ReducedPreparationFrictionPacksDenserAndTheCheckpointKeepsIt) 
   EXPECT_EQ(b.packing_fraction, a.packing_fraction);
   EXPECT_EQ(b.final_stress_ratio, a.final_stress_ratio);
   EXPECT_EQ(test::slurp(tmp / "a.csv"), test::slurp(tmp / "b.csv"));
+}
+
+// The bending stop follows the load: k_theta = 437.5 sigma_n d^3 by default
+// (0.35 N m/rad at 100 kPa for 2 mm beads), into the engine's scene; with
+// the scaling off, links.k_theta_Nm_rad as given.
+TEST(DirectShear, BendingStopScalesWithTheNormalStressUnlessGivenInNewtonMetres) {
+  core::Json config;
+  dem::DirectShearOptions o = quick_options(config);
+  o.shear.normal_stress_Pa = 30e3;
+  EXPECT_NEAR(o.k_theta_Nm_rad(), 0.105, 1e-12);
+  EXPECT_NEAR(dem::direct_shear_scene(o).links.k_theta_Nm_rad, 0.105, 1e-12);
+  o.shear.normal_stress_Pa = 100e3;
+  EXPECT_NEAR(o.k_theta_Nm_rad(), 0.35, 1e-12);
+  o.sample.radius_m = 2e-3;  // d^3: 8x
+  EXPECT_NEAR(o.k_theta_Nm_rad(), 2.8, 1e-12);
+  o.sample.radius_m = 1e-3;
+  o.sample.k_theta_per_sigma_d3 = 0;
+  o.links.k_theta_Nm_rad = 0.12;
+  EXPECT_NO_THROW(o.validate());
+  EXPECT_EQ(o.k_theta_Nm_rad(), 0.12);
+  EXPECT_EQ(dem::direct_shear_scene(o).links.k_theta_Nm_rad, 0.12);
 }
 
 TEST(DirectShear, SceneIsAClosedSplitBoxWithTheSampleInside) {

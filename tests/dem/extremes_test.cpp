@@ -1,8 +1,8 @@
 // The direct shear test at the extremes of its parameters (issue 11): the
 // quick scene, shrunk (no taps, sheared to gamma = 0.01), at sigma_n = 5 and
 // 500 kPa (at 5 kPa sheared 3x slower, as the inertial-number warning asks),
-// N = 1 and 96, mu_s = 0 and 1, mu_r = 0, a time step at 0.3 and 0.9 of the
-// stability limit and one above it. Each either runs stably with sane output
+// N = 1 and 96, mu_s = 0 and 1, mu_r = 0, a time step at 0.2, 0.25 and 0.9 of
+// the stability limit and one above it. Each either runs stably with sane output
 // or is refused before it runs with a one-line error that says why.
 #include <gtest/gtest.h>
 
@@ -74,7 +74,9 @@ TEST_P(DirectShearExtremes, RunsStablyWithSaneOutputOrIsRefusedInOneLine) {
     EXPECT_NEAR(nominal[i] / sigma, 1.0, 0.1) << "row " << i;
     EXPECT_GT(h[i], 0.005) << "row " << i;
     EXPECT_LT(h[i], 0.02) << "row " << i;
-    if (o.sample.beads_per_chain > 2 && sigma <= 100e3) {
+    // The bending stop scales with sigma_n (sample.k_theta_per_sigma_d3):
+    // theta_max + 5 deg holds at every sigma_n.
+    if (o.sample.beads_per_chain > 2) {
       EXPECT_LT(bend[i], 45.0) << "row " << i;
     }
   }
@@ -90,7 +92,9 @@ INSTANTIATE_TEST_SUITE_P(
         Extreme{"mu_s_0", R"({"contact": {"mu_s": 0}, "wall_contact": {"mu_s": 0}})", nullptr},
         Extreme{"mu_s_1", R"({"contact": {"mu_s": 1}})", nullptr},
         Extreme{"mu_r_0", R"({"contact": {"mu_r": 0}})", nullptr},
-        Extreme{"dt_0_3_of_limit", R"({"time": {"dt_safety": 0.3}})", nullptr},
+        Extreme{"dt_0_2_of_limit", R"({"time": {"dt_safety": 0.2}})", nullptr},
+        Extreme{"dt_0_25_of_limit", R"({"time": {"dt_safety": 0.25}})",
+                "direct_shear.time.dt_safety = 0.25 is out of range"},
         Extreme{"dt_0_9_of_limit", R"({"time": {"dt_safety": 0.9}})",
                 "direct_shear.time.dt_safety = 0.9 is out of range"},
         Extreme{"dt_above_limit", R"({"time": {"dt_s": 1e-3}})", "exceeds the stability limit"}),

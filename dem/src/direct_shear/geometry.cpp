@@ -76,6 +76,7 @@ Scene direct_shear_scene(const DirectShearOptions& o) {
       grow_chains(detail::protocol_chain_growth(o, G.n_chains, {0, 0, 0}, {G.L, G.W, G.growth_top}));
 
   Scene s = detail::protocol_scene(o, o.preparation.local_damping);
+  s.links.k_theta_Nm_rad = o.k_theta_Nm_rad();
   s.particles.positions_m = sample.positions();
   s.particles.radius_m = {G.r};
   s.chains.chain_length = G.n_per_chain > 1 ? G.n_per_chain : 0;

@@ -57,6 +57,12 @@ const Fields<DirectShearSample>& sample_fields() {
     f.add("growth_packing", &S::growth_packing, "", "Packing fraction at which the chains are grown")
         .range(open_closed(0, 0.3).hint("random-walk growth jams above about 0.22-0.30 (docs/dem.md)"));
     f.add("seed", &S::seed, "", "Seed of the chain growth");
+    f.add("k_theta_per_sigma_d3", &S::k_theta_per_sigma_d3, "",
+          "Bending stop against the load, k_theta / (sigma_n d^3), d = 2 radius_m: > 0 sets "
+          "links.k_theta_Nm_rad to this times shear.normal_stress_Pa d^3 (437.5: 0.35 N m/rad at 100 kPa "
+          "for 2 mm beads), the same overshoot past theta_max at every sigma_n; 0 = links.k_theta_Nm_rad "
+          "as given; below 400 bends pass theta_max by more than 2 deg")
+        .range(closed(0, 1e7));
     return f;
   }();
   return table;
@@ -189,6 +195,14 @@ void cross_checks(const DirectShearOptions& o, const std::string& p, Violations&
                   "a gap as wide as a bead lets beads fall through; < 0 = half the bead radius");
   v.check(o.box.transparent_wall == "y_min" || o.box.transparent_wall == "y_max", p + ".box.transparent_wall",
           "\"" + o.box.transparent_wall + "\"", "\"y_min\" or \"y_max\"");
+  // One source for k_theta: a value given beside the scaling would be
+  // silently replaced.
+  if (o.sample.k_theta_per_sigma_d3 > 0)
+    v.check(o.links.k_theta_Nm_rad == LinkLaw{}.k_theta_Nm_rad, p + ".links.k_theta_Nm_rad",
+            o.links.k_theta_Nm_rad,
+            "left at its default " + std::to_string(LinkLaw{}.k_theta_Nm_rad) +
+                " while sample.k_theta_per_sigma_d3 = " + std::to_string(o.sample.k_theta_per_sigma_d3) +
+                " sets k_theta from sigma_n; set sample.k_theta_per_sigma_d3 = 0 to give k_theta yourself");
   const auto& pr = o.preparation;
   v.check_range(p + ".preparation.pour_max_s", pr.pour_max_s, pr.pour_min_s, 1e4, true, true,
                 "at least pour_min_s");
@@ -234,10 +248,14 @@ const Fields<DirectShearTime>& direct_shear_time_fields() {
     // The limit is one spring's; a bead of a dense packing touches up to ~6
     // neighbours, whose highest mode is ~sqrt(6) faster: above ~0.4 the
     // packing itself is unstable (at 0.9 the consolidation never settles).
+    // A chain's bead adds its two links (~sqrt(8)), and the dashpots lower
+    // the bound by ~0.8 more: chains whose contact sets the step (k_theta
+    // scaled to 30 kPa) rattle at 0.3 and never settle; at 0.25 the quick
+    // box's servo strays 11 %; 0.2 holds.
     f.add("dt_safety", &T::dt_safety, "", "Fraction of the stability limit used when dt_s = 0")
-        .range(open_closed(0, 0.3).hint(
-            "the limit is one contact's; a bead of the dense sample touches up to 6, so steps above 0.3 "
-            "of it are unstable"));
+        .range(open_closed(0, 0.2).hint(
+            "the limit is one contact's; a bead of the dense sample touches up to 6 beads and 2 links, so "
+            "steps above 0.2 of it are unstable"));
     return f;
   }();
   return table;

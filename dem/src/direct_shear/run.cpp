@@ -139,11 +139,12 @@ DirectShearSummary run_direct_shear(const DirectShearOptions& o, const Json& con
   // The bending stop holds theta_max within 2 deg only while it is stiff
   // against the load: k_theta >= kBendStopRatio sigma_n d^3 (docs/dem.md).
   const double d = 2 * P.geo().r, k_need = kBendStopRatio * o.shear.normal_stress_Pa * d * d * d;
-  if (!sum.run.resumed && e.info().bends > 0 && o.links.k_theta_Nm_rad < k_need)
-    warn("links.k_theta_Nm_rad = " + std::to_string(o.links.k_theta_Nm_rad) + " N m/rad is below " +
+  if (!sum.run.resumed && e.info().bends > 0 && o.k_theta_Nm_rad() < k_need)
+    warn("the bending stop k_theta = " + std::to_string(o.k_theta_Nm_rad()) + " N m/rad is below " +
          std::to_string(k_need) + " = " + std::to_string(static_cast<int>(kBendStopRatio)) +
          " sigma_n d^3: bends will pass theta_max by more than 2 degrees "
-         "(see the series' bend columns); raise links.k_theta_Nm_rad");
+         "(see the series' bend columns); raise " +
+         (o.sample.k_theta_per_sigma_d3 > 0 ? "sample.k_theta_per_sigma_d3" : "links.k_theta_Nm_rad"));
   const double I_nominal = P.inertial_number(o.shear.normal_stress_Pa);
   if (!sum.run.resumed && I_nominal > 1e-3)
     warn("inertial number " + std::to_string(I_nominal) +

@@ -72,6 +72,13 @@ struct DirectShearSample {
   double growth_packing = 0.16;
   /// Seed of the chain growth.
   std::uint64_t seed = 1;
+  /// The bending stop's stiffness against the load, k_theta / (sigma_n d^3)
+  /// with d = 2 radius_m: > 0 sets links.k_theta_Nm_rad to this times
+  /// shear.normal_stress_Pa d^3 (437.5: 0.35 N m/rad at 100 kPa for 2 mm
+  /// beads), so bends pass theta_max by the same few tenths of a degree at
+  /// every sigma_n and a low sigma_n keeps the contact's time step; 0 =
+  /// links.k_theta_Nm_rad as given (docs/dem.md, "Bending stop").
+  double k_theta_per_sigma_d3 = 437.5;
 };
 
 struct DirectShearPreparation {
@@ -228,6 +235,13 @@ struct DirectShearOptions {
   DirectShearOptions();
   /// Gap in m with the default resolved.
   double gap() const { return box.gap_m < 0 ? 0.5 * sample.radius_m : box.gap_m; }
+  /// The bending stop's stiffness in force, N m/rad: links.k_theta_Nm_rad,
+  /// or sample.k_theta_per_sigma_d3 sigma_n d^3 when that is > 0.
+  double k_theta_Nm_rad() const {
+    const double d = 2 * sample.radius_m;
+    return sample.k_theta_per_sigma_d3 > 0 ? sample.k_theta_per_sigma_d3 * shear.normal_stress_Pa * d * d * d
+                                           : links.k_theta_Nm_rad;
+  }
   /// Target shear displacement, m.
   double target_displacement() const {
     return shear.target_displacement_m > 0 ? shear.target_displacement_m : shear.target_strain * box.length_m;

@@ -277,6 +277,12 @@ TEST_F(QuickShear, StressRatioAndPackingHaveThePhysicalMagnitudes) {
   EXPECT_LT(packing_, 0.66);
 }
 
+TEST_F(QuickShear, RecordsTheBendingStopAsUsed) {
+  // The quick scene at 30 kPa: 437.5 sigma_n d^3 with d = 2 mm.
+  auto f = core::H5File::open(file("quick.h5"));
+  EXPECT_NEAR(f.attr_double("/direct_shear", "bending_stop_k_theta_Nm_rad"), 0.105, 1e-12);
+}
+
 TEST_F(QuickShear, SnapshotsMarkTheDeformationRegion) {
   auto f = core::H5File::open(file("quick.h5"));
   const auto snaps = f.list("/snapshots");

@@ -153,6 +153,9 @@ void write_static_attrs(core::H5File& f, const DirectShearOptions& o, const Geom
                    "the step resolves) under the constant force normal_stress_target_Pa L W, free to move "
                    "vertically; the servo in the consolidation"
                  : "a servo sets the platen's speed from the force error (shear.servo_* keys)");
+  // The stop's stiffness as used (sample.k_theta_per_sigma_d3 sigma_n d^3,
+  // or links.k_theta_Nm_rad): the config alone needs a computation.
+  f.set_attr(g, "bending_stop_k_theta_Nm_rad", o.k_theta_Nm_rad());
   f.set_attr(g, "target_displacement_m", o.target_displacement());
   f.set_attr(g, "shear_strain_definition", "shear displacement of the lower half / box_length_m");
   f.set_attr(g, "shear_stress_definition",

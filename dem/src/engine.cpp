@@ -695,9 +695,10 @@ double Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth, bool dri
       t_wall = t2 - t1;
       t_link = t3 - t2;
       t_gather = t4 - t3;
-      if (drift_next) t_drift = now_s() - t4;
+      if (drift_next) t_drift = t4;  // until the join below: as the separate drift region was timed
     }
   }
+  if (drift_next) t_drift = now_s() - t_drift;
   for (std::size_t g = 0; g < G; ++g)
     for (int a = 0; a < 3; ++a) {
       double s = 0;

@@ -3,6 +3,8 @@
 // controls, and its checkpoint: each part saves its own fields by name.
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 
 #include "engine_impl.hpp"
 #include "shearlab/core/error.hpp"
@@ -20,8 +22,10 @@ using CF = laws::ContactForce;
 // 3: + the walls within each bead's reach (walls/reach_offsets, walls/reach);
 // 4: the positions at the last build under neighbors/ (the list owns them);
 // 5: + groups/load_force_N, groups/mass_kg (the dead-load platen);
-// 6: + state/contact_mu_s, state/contact_mu_r (the friction in force).
-constexpr std::int64_t kCheckpointLayout = 6;
+// 6: + state/contact_mu_s, state/contact_mu_r (the friction in force);
+// 7: + state/k_theta_Nm_rad (the bending stop, which the direct shear test
+//    derives from sigma_n since 2026-12-24), checked on load with dt_s.
+constexpr std::int64_t kCheckpointLayout = 7;
 
 }  // namespace
 
@@ -405,6 +409,7 @@ void Engine::save_state(core::H5File& f, const std::string& g) const {
   f.write(g + "/state/local_damping", std::vector<double>{m.sc.local_damping});
   f.write(g + "/state/contact_mu_s", std::vector<double>{m.sc.contact.mu_s});
   f.write(g + "/state/contact_mu_r", std::vector<double>{m.sc.contact.mu_r});
+  f.write(g + "/state/k_theta_Nm_rad", std::vector<double>{m.sc.links.k_theta_Nm_rad});
 }
 
 void Engine::load_state(const core::H5File& f, const std::string& g) {
@@ -425,6 +430,22 @@ void Engine::load_state(const core::H5File& f, const std::string& g) {
     throw InputError("checkpoint '" + f.path() + "' was written with " + std::to_string(threads) +
                      " threads, this run uses " + std::to_string(m.T) +
                      ": use the same thread count (--threads) to continue bit for bit");
+  // A scene whose springs changed since the checkpoint (its own step, the
+  // bending stop) would continue another run: refuse it, naming the field.
+  const auto exact = [](double v) {
+    std::ostringstream o;
+    o << std::setprecision(17) << v;  // the digits that tell two doubles apart
+    return o.str();
+  };
+  const auto same = [&](const char* field, double saved, double scene, const char* unit) {
+    if (saved != scene)
+      throw InputError("checkpoint '" + f.path() + "' has " + field + " = " + exact(saved) + " " + unit +
+                       ", the scene " + exact(scene) + " " + unit +
+                       ": it was written with other settings; start the run again without --resume");
+  };
+  same("state/dt_s", r.read<double>("state/dt_s", 1)[0], m.dt, "s");
+  same("state/k_theta_Nm_rad", r.read<double>("state/k_theta_Nm_rad", 1)[0], m.sc.links.k_theta_Nm_rad,
+       "N m/rad");
   m.b.load(r);
   m.ws.load(r, m.N);
   m.nl.load(r, m.N);

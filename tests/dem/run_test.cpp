@@ -473,6 +473,34 @@ TEST_F(DemCheckpoint, MissingOrResizedFieldIsAnErrorNamingTheField) {
       << msg;
 }
 
+// A scene whose bending stop or step changed since the checkpoint (the
+// direct shear test derives k_theta from sigma_n) must not continue it.
+TEST_F(DemCheckpoint, ACheckpointOfOtherSpringsIsAOneLineErrorNamingTheField) {
+  Scene stiffer = chained();
+  stiffer.links.k_theta_Nm_rad *= 2;  // sets no step here: only the stop's own field tells
+  Engine e(stiffer);
+  ASSERT_EQ(e.info().dt_s, Engine(chained()).info().dt_s);
+  std::string msg;
+  try {
+    e.load_state(core::H5File::open(tmp_ / "c.h5"), "/checkpoint");
+  } catch (const InputError& err) {
+    msg = err.what();
+  }
+  EXPECT_NE(msg.find("state/k_theta_Nm_rad"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("without --resume"), std::string::npos) << msg;
+  EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  Scene other_step = chained();
+  other_step.time.dt_safety *= 0.5;
+  Engine d(other_step);
+  msg.clear();
+  try {
+    d.load_state(core::H5File::open(tmp_ / "c.h5"), "/checkpoint");
+  } catch (const InputError& err) {
+    msg = err.what();
+  }
+  EXPECT_NE(msg.find("state/dt_s"), std::string::npos) << msg;
+}
+
 TEST_F(DemCheckpoint, FieldsWrittenInAnotherOrderRestartBitForBit) {
   // Copy every dataset into a new checkpoint in reverse order of names.
   const std::string src = tmp_ / "c.h5", dst = tmp_ / "reversed.h5";

@@ -180,7 +180,11 @@ const Fields<ReposeOptions>& repose_fields() {
 
 ReposeOptions::ReposeOptions() {
   // The direct shear test's materials, so that mu_s and mu_r fitted here
-  // carry over key for key (DirectShearOptions()).
+  // carry over key for key (DirectShearOptions()). The bending stop keeps
+  // links.k_theta_Nm_rad = 0.35 (the direct shear test's value at 100 kPa;
+  // it derives k_theta from its sigma_n): a heap loads its bends by its
+  // weight, ~2 kPa, so any of these values holds theta_max, and the fitted
+  // friction does not depend on which.
   const DirectShearOptions ds;
   contact = ds.contact;
   wall_contact = ds.wall_contact;

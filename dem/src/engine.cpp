@@ -664,7 +664,7 @@ template <class Law, bool kRoll, bool kPer, bool kLocal>
 double Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth, bool drift_next) {
   const std::size_t G = ws.groups.size();
   const bool kick = dth > 0;
-  double t_pair = 0, t_wall = 0, t_link = 0, t_gather = 0, t_drift = 0;
+  double t_pair = 0, t_wall = 0, t_link = 0, t_gather = 0, t_drift_start = 0;
   double maxd2 = 0;
   ws.update_points();
 #pragma omp parallel num_threads(T) reduction(max : maxd2)
@@ -695,10 +695,11 @@ double Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth, bool dri
       t_wall = t2 - t1;
       t_link = t3 - t2;
       t_gather = t4 - t3;
-      if (drift_next) t_drift = t4;  // until the join below: as the separate drift region was timed
+      t_drift_start = t4;
     }
   }
-  if (drift_next) t_drift = now_s() - t_drift;
+  // The drift is timed to the join, as its own region was.
+  const double t_drift = drift_next ? now_s() - t_drift_start : 0;
   for (std::size_t g = 0; g < G; ++g)
     for (int a = 0; a < 3; ++a) {
       double s = 0;

@@ -3,12 +3,11 @@
 // controls, and its checkpoint: each part saves its own fields by name.
 #include <algorithm>
 #include <cmath>
-#include <iomanip>
-#include <sstream>
 
 #include "engine_impl.hpp"
 #include "shearlab/core/error.hpp"
 #include "shearlab/core/hdf5.hpp"
+#include "shearlab/core/json_options.hpp"
 
 namespace shearlab::dem {
 
@@ -432,15 +431,11 @@ void Engine::load_state(const core::H5File& f, const std::string& g) {
                      ": use the same thread count (--threads) to continue bit for bit");
   // A scene whose springs changed since the checkpoint (its own step, the
   // bending stop) would continue another run: refuse it, naming the field.
-  const auto exact = [](double v) {
-    std::ostringstream o;
-    o << std::setprecision(17) << v;  // the digits that tell two doubles apart
-    return o.str();
-  };
+  // to_message prints the shortest digits that tell two doubles apart.
   const auto same = [&](const char* field, double saved, double scene, const char* unit) {
     if (saved != scene)
-      throw InputError("checkpoint '" + f.path() + "' has " + field + " = " + exact(saved) + " " + unit +
-                       ", the scene " + exact(scene) + " " + unit +
+      throw InputError("checkpoint '" + f.path() + "' has " + field + " = " + core::to_message(saved) + " " +
+                       unit + ", the scene " + core::to_message(scene) + " " + unit +
                        ": it was written with other settings; start the run again without --resume");
   };
   same("state/dt_s", r.read<double>("state/dt_s", 1)[0], m.dt, "s");

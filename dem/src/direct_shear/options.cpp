@@ -200,8 +200,8 @@ void cross_checks(const DirectShearOptions& o, const std::string& p, Violations&
   if (o.sample.k_theta_per_sigma_d3 > 0)
     v.check(o.links.k_theta_Nm_rad == LinkLaw{}.k_theta_Nm_rad, p + ".links.k_theta_Nm_rad",
             o.links.k_theta_Nm_rad,
-            "left at its default " + std::to_string(LinkLaw{}.k_theta_Nm_rad) +
-                " while sample.k_theta_per_sigma_d3 = " + std::to_string(o.sample.k_theta_per_sigma_d3) +
+            "left at its default " + core::to_message(LinkLaw{}.k_theta_Nm_rad) +
+                " while sample.k_theta_per_sigma_d3 = " + core::to_message(o.sample.k_theta_per_sigma_d3) +
                 " sets k_theta from sigma_n; set sample.k_theta_per_sigma_d3 = 0 to give k_theta yourself");
   const auto& pr = o.preparation;
   v.check_range(p + ".preparation.pour_max_s", pr.pour_max_s, pr.pour_min_s, 1e4, true, true,

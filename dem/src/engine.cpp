@@ -618,7 +618,7 @@ void Engine::Impl::gather_kick(bool kick) {
   // The thread's own beads (split): the lines it has just written in the
   // pair pass stay in its core's cache. The region's end is the barrier.
   const int t = omp_get_thread_num();
-  for (std::int64_t i = split.bead[t], i_end = split.bead[t + 1]; i < i_end; ++i) {
+  for (std::int64_t i = split.gather[t], i_end = split.gather[t + 1]; i < i_end; ++i) {
     double f[6] = {0, 0, 0, 0, 0, 0};
     for (int u = 0; u < T; ++u) {
       // Outside its window a thread's buffer holds zeros: skipping them
@@ -689,7 +689,7 @@ double Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth, bool dri
     const double t4 = t == 0 ? now_s() : 0;
     // The next step's drift needs only this thread's beads, whose forces it
     // has just gathered: no barrier.
-    if (drift_next) maxd2 = drift_range<kPer>(split.bead[t], split.bead[t + 1]);
+    if (drift_next) maxd2 = drift_range<kPer>(split.gather[t], split.gather[t + 1]);
     if (t == 0) {
       t_pair = t1 - t0;
       t_wall = t2 - t1;
@@ -747,7 +747,7 @@ double Engine::Impl::kick_drift() {
 #pragma omp parallel num_threads(T) reduction(max : maxd2)
   {
     const int t = omp_get_thread_num();
-    maxd2 = drift_range<kPer>(split.bead[t], split.bead[t + 1]);
+    maxd2 = drift_range<kPer>(split.gather[t], split.gather[t + 1]);
   }
   return maxd2;
 }

@@ -38,7 +38,22 @@ struct WorkSplit {
   static constexpr double kLink = 0.3;   ///< per link the bead leads (links sorted by first bead)
   static constexpr double kBend = 0.6;   ///< per bend it is the middle of (bends sorted by middle bead)
 
-  std::vector<std::int64_t> bead;  ///< T + 1: thread t integrates beads [bead[t], bead[t + 1])
+  /// Relative cost of gathering a bead's force from one more thread's buffer
+  /// (a bead read from its own buffer only = 1). A bead that another thread
+  /// also wrote (a partner across the split) is read from two buffers, one of
+  /// them in the other core's cache, and zeroed there: the anchor scene's
+  /// dense phase on 2 threads measured 43 ns for such a bead against 9.6 ns
+  /// for one read locally (docs/dem.md, "The gather's own split").
+  static constexpr double kGatherShared = 3.5;
+
+  /// T + 1: thread t computes the pairs, walls and links of beads
+  /// [bead[t], bead[t + 1]).
+  std::vector<std::int64_t> bead;
+  /// T + 1: thread t gathers, kicks and drifts beads [gather[t], gather[t + 1]).
+  /// The gather sums every buffer in thread order whichever thread reads it,
+  /// so this split changes no bit; it is its own because the beads written
+  /// by two threads cost more to gather than the rest.
+  std::vector<std::int64_t> gather;
   std::vector<std::int64_t> link;  ///< T + 1: thread t's links
   std::vector<std::int64_t> bend;  ///< T + 1: thread t's bends
   /// T each: thread t adds forces to beads [write_lo[t], write_hi[t]) only
@@ -78,6 +93,7 @@ struct WorkSplit {
     if (T == 1) {  // one buffer: the whole range, without scanning the list
       write_lo[0] = 0;
       write_hi[0] = N;
+      gather = bead;
       return;
     }
     for (int t = 0; t < T; ++t) {
@@ -103,9 +119,33 @@ struct WorkSplit {
       write_lo[t] = std::min(lo, hi);
       write_hi[t] = hi;
     }
+    balance_gather(T, N);
   }
 
  private:
+  /// The gather's split: equal cost, where a bead costs 1 plus kGatherShared
+  /// for each buffer beyond the first whose window holds it.
+  void balance_gather(int T, std::int64_t N) {
+    std::vector<double> per(static_cast<std::size_t>(N) + 1, 0.0);  // windows opening minus closing at i
+    for (int t = 0; t < T; ++t)
+      if (write_lo[t] < write_hi[t]) {
+        per[write_lo[t]] += 1;
+        per[write_hi[t]] -= 1;
+      }
+    std::vector<double> cum(static_cast<std::size_t>(N) + 1, 0.0);
+    double open = 0;
+    for (std::int64_t i = 0; i < N; ++i) {
+      open += per[i];
+      cum[i + 1] = cum[i] + 1.0 + kGatherShared * std::max(0.0, open - 1.0);
+    }
+    gather.assign(static_cast<std::size_t>(T) + 1, N);
+    gather[0] = 0;
+    for (int t = 1; t < T; ++t) {
+      const double want = cum[N] * t / T;
+      gather[t] = std::lower_bound(cum.begin(), cum.end(), want) - cum.begin();
+      gather[t] = std::clamp<std::int64_t>(gather[t], gather[t - 1], N);
+    }
+  }
   /// Adds w per item to the cumulative cost of the bead it belongs to.
   static void add_counts(std::vector<double>& cum, const std::vector<std::int32_t>& owner, double w) {
     if (owner.empty()) return;

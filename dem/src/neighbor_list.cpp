@@ -31,7 +31,31 @@ void NeighborList::setup(const Domain& d, double cut, std::int64_t n) {
                         std::to_string(d.Lp[a]) + " m) must be at least 3 neighbour cutoffs (3 x " +
                         std::to_string(cut) + " m)");
   }
+  // z, then y, then x, until the first re-sort chooses (choose_order).
+  stride_[0] = 1;
+  stride_[1] = nc_[0];
+  stride_[2] = static_cast<std::int64_t>(nc_[0]) * nc_[1];
   off.assign(static_cast<std::size_t>(n) + 1, 0);
+}
+
+void NeighborList::choose_order(const BeadState& b) {
+  // From the beads' positions only, so a resumed run chooses the same.
+  const std::int64_t N = b.n;
+  if (N == 0) return;
+  int lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = cell_of(b, 0, a);
+  for (std::int64_t i = 1; i < N; ++i)
+    for (int a = 0; a < 3; ++a) {
+      const int c = cell_of(b, i, a);
+      lo[a] = std::min(lo[a], c);
+      hi[a] = std::max(hi[a], c);
+    }
+  // Slowest first: the most cells spanned; ties keep z before y before x.
+  int order[3] = {2, 1, 0};
+  std::stable_sort(order, order + 3, [&](int p, int q) { return hi[p] - lo[p] > hi[q] - lo[q]; });
+  stride_[order[2]] = 1;
+  stride_[order[1]] = nc_[order[2]];
+  stride_[order[0]] = static_cast<std::int64_t>(nc_[order[2]]) * nc_[order[1]];
 }
 
 int NeighborList::cell_of(const BeadState& b, std::int64_t i, int axis) const {
@@ -41,8 +65,7 @@ int NeighborList::cell_of(const BeadState& b, std::int64_t i, int axis) const {
 }
 
 std::int64_t NeighborList::cell_index(const BeadState& b, std::int64_t i) const {
-  return (static_cast<std::int64_t>(cell_of(b, i, 2)) * nc_[1] + cell_of(b, i, 1)) * nc_[0] +
-         cell_of(b, i, 0);
+  return cell_of(b, i, 0) * stride_[0] + cell_of(b, i, 1) * stride_[1] + cell_of(b, i, 2) * stride_[2];
 }
 
 void NeighborList::bin(const BeadState& b, int T) {
@@ -128,6 +151,7 @@ void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bo
       old.reserve(total);
       for (const auto& p : part) old.insert(old.end(), p.begin(), p.end());
     }
+    choose_order(b);
     bin(b, T);  // cell_items_ is a stable counting sort by cell: the new order
     const std::vector<std::int32_t> perm = cell_items_;
     std::vector<std::int32_t> inv(N, 0);
@@ -218,7 +242,7 @@ void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bo
               k0 = (k0 + nc_[0]) % nc_[0];
             else if (k0 < 0 || k0 >= nc_[0])
               continue;
-            const std::int64_t cell = (static_cast<std::int64_t>(k2) * nc_[1] + k1) * nc_[0] + k0;
+            const std::int64_t cell = k0 * stride_[0] + k1 * stride_[1] + k2 * stride_[2];
             for (std::int32_t q = cell_start_[cell]; q < cell_start_[cell + 1]; ++q) {
               const std::int32_t jj = cell_items_[q];
               if (jj <= i || jj == b.lprev[i] || jj == b.lnext[i]) continue;

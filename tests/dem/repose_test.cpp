@@ -105,7 +105,9 @@ TEST(Repose, FrictionlessSpheresKeepNoSlopeBeyondTheirPackingsFrictionAngleAndFr
   const auto s0 = run(o0, dir / "frictionless.h5");
   const auto s1 = run(tiny(0.4, 0.0), dir / "sliding.h5");
   const auto s2 = run(tiny(0.4, 0.1), dir / "rolling.h5");
-  EXPECT_GE(s0.angle.angle_deg, 0.0);
+  // Flat to within the fit: a frictionless heap spreads to a layer whose
+  // fitted slope may come out a hair below zero (-8e-7 deg on one sample).
+  EXPECT_GT(s0.angle.angle_deg, -0.5);
   EXPECT_LT(s0.angle.angle_deg, 7.0);
   EXPECT_GT(s1.angle.angle_deg, s0.angle.angle_deg + 4.0);
   EXPECT_GT(s2.angle.angle_deg, s1.angle.angle_deg + 3.0);

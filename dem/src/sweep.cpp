@@ -415,7 +415,40 @@ SweepRunner direct_shear_runner() {
   r.run = [](const core::Json& config, const SweepCase& c, const RunOptions& options) {
     return run_direct_shear(direct_shear_from_json(config), config, options, c.csv_path);
   };
+  r.check_finished = [](const core::Json& config, const SweepCase& c) {
+    check_finished_run(c.h5_path, config);
+  };
   return r;
+}
+
+void check_finished_run(const std::string& h5_path, const core::Json& config) {
+  const std::string fix = ": rerun it with --force, or sweep into another folder (-o)";
+  core::Json written;
+  {
+    const auto f = core::H5File::open(h5_path);
+    if (!f.has_attr("/", "config_json"))
+      throw InputError("'" + h5_path + "' holds no config_json, so its settings are unknown" + fix);
+    try {
+      written = core::Json::parse(f.attr_string("/", "config_json"));
+    } catch (const core::Json::exception&) {
+      throw InputError("'" + h5_path + "' holds a config_json that is not JSON" + fix);
+    }
+  }
+  core::Json now = config;
+  if (written.is_object()) written.erase("threads");
+  if (now.is_object()) now.erase("threads");
+  const core::Json patch = core::Json::diff(written, now);
+  if (patch.empty()) return;
+  // The first difference, with both values where the key exists on both sides.
+  const core::Json& op = patch.front();
+  const std::string path = op.at("path").get<std::string>();
+  const core::Json::json_pointer ptr(path);
+  const std::string in_file = written.contains(ptr) ? written.at(ptr).dump() : "absent";
+  const std::string here = now.contains(ptr) ? now.at(ptr).dump() : "absent";
+  throw InputError("'" + h5_path + "' was written with other settings (" + path + ": " + in_file +
+                   " in the file, " + here + " now" +
+                   (patch.size() > 1 ? ", and " + std::to_string(patch.size() - 1) + " more" : "") + ")" +
+                   fix);
 }
 
 const std::vector<std::string>& sweep_summary_columns() {
@@ -596,6 +629,13 @@ SweepSummary run_sweep(const core::Json& base_config, const SweepOptions& o, con
                    : state == SweepCaseState::Resume ? ": resuming from the checkpoint"
                                                      : "");
     if (state == SweepCaseState::Done) {
+      if (runner.check_finished) {
+        try {
+          runner.check_finished(configs[k], c);
+        } catch (const InputError& e) {
+          throw InputError("sweep case " + c.stem + ": " + e.what());
+        }
+      }
       ++sum.skipped;
       if (!core::file_exists(c.csv_path))
         sum.warnings.push_back(c.stem + ": '" + c.h5_path + "' exists but '" + c.csv_path +

@@ -14,6 +14,7 @@
 
 #include "shearlab/core/csv.hpp"
 #include "shearlab/core/fs.hpp"
+#include "shearlab/core/hdf5.hpp"
 #include "shearlab/core/plot.hpp"
 #include "test_util.hpp"
 
@@ -415,6 +416,59 @@ TEST(DemSweep, SkipsFinishedRunsResumesCheckpointsAndRerunsWithForce) {
   EXPECT_EQ(test::slurp(done.h5_path), "finished");
 }
 
+// A finished case is skipped only when its file holds the case's own config:
+// another sigma_n (or any other key) is a one-line error naming the key,
+// never a result silently reused under the wrong settings.
+TEST(DemSweep, FinishedRunWrittenWithOtherSettingsIsAnErrorNamingTheKeyButThreadsDoNotCount) {
+  test::TempDir tmp;
+  const std::string h5 = tmp / "N1_30kPa.h5";
+  const core::Json written = {
+      {"scene", "direct_shear"}, {"threads", 1}, {"shear", {{"normal_stress_Pa", 30000.0}}}};
+  core::H5File::create(h5).stamp_root("shearlab-dem", 1, written.dump());
+  core::Json same = written;
+  same["threads"] = 2;
+  EXPECT_NO_THROW(check_finished_run(h5, same));
+  core::Json other = written;
+  other["shear"]["normal_stress_Pa"] = 60000.0;
+  other["sample"] = {{"seed", 3}};
+  try {
+    check_finished_run(h5, other);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("/shear/normal_stress_Pa: 30000.0 in the file, 60000.0 now, and 1 more"),
+              std::string::npos)
+        << m;
+    EXPECT_NE(m.find("--force"), std::string::npos) << m;
+  }
+  const std::string bare = tmp / "bare.h5";
+  core::H5File::create(bare).close();
+  EXPECT_THROW(check_finished_run(bare, written), InputError);
+
+  // run_sweep asks the runner before it skips a finished case.
+  SweepOptions o;
+  o.output_dir = tmp / "sweep";
+  o.beads_per_chain = {1};
+  o.normal_stress_kPa = {30};
+  o.progress = false;
+  core::ensure_dir(o.output_dir);
+  const SweepCase done = sweep_case(o.output_dir, 1, 30);
+  std::ofstream(done.h5_path) << "finished before";
+  write_series(done.csv_path, softening);
+  FakeRunner fake;
+  SweepRunner r = fake.runner();
+  r.check_finished = [](const core::Json&, const SweepCase& c) {
+    throw InputError("'" + c.h5_path + "' was written with other settings");
+  };
+  try {
+    run_sweep({{"scene", "direct_shear"}}, o, r);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("sweep case N1_30kPa: '", 0), 0u) << e.what();
+  }
+  EXPECT_TRUE(fake.calls.empty());
+}
+
 TEST(DemSweep, EveryCaseIsCheckedBeforeTheFirstRun) {
   test::TempDir tmp;
   SweepOptions o;
@@ -568,6 +622,16 @@ TEST(DemSweepCli, SweepsATinyMatrixResumesACheckpointAndSkipsFinishedRuns) {
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_NE(again.err.find("[sweep] run 1/2 N=1 sigma=30 kPa: done"), std::string::npos) << again.err;
   EXPECT_NE(again.err.find("2 runs: 0 ran, 0 resumed, 2 finished before"), std::string::npos) << again.err;
+  EXPECT_EQ(test::slurp(n4.h5_path), h5_before);
+  // The same folder swept with another setting: an error naming the key, the
+  // results untouched.
+  const auto other = test::run_cli(sweep + " --set shear.target_strain=0.07");
+  EXPECT_NE(other.exit_code, 0);
+  EXPECT_NE(
+      other.err.find("sweep case N1_30kPa: '" + n1.h5_path +
+                     "' was written with other settings (/shear/target_strain: 0.06 in the file, 0.07 now)"),
+      std::string::npos)
+      << other.err;
   EXPECT_EQ(test::slurp(n4.h5_path), h5_before);
 
   const auto plot = test::run_cli("dem sweep --plot-only -o " + dir);

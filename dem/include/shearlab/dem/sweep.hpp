@@ -118,10 +118,22 @@ struct SweepRunner {
   /// Runs the case writing c.h5_path (as options.output_path) and c.csv_path.
   std::function<DirectShearSummary(const core::Json& config, const SweepCase& c, const RunOptions& options)>
       run;
+  /// Throws InputError if the finished c.h5_path was written with another
+  /// config than this one: a sweep must not skip a case whose result belongs
+  /// to other settings. Called for every finished case (without --force).
+  /// May be empty.
+  std::function<void(const core::Json& config, const SweepCase& c)> check_finished;
 };
 
-/// direct_shear_from_json() and run_direct_shear().
+/// direct_shear_from_json() and run_direct_shear(); a finished case must
+/// hold the same config (check_finished_run).
 SweepRunner direct_shear_runner();
+
+/// Throws InputError naming the first key that differs when the finished run
+/// file h5_path was written with another config than `config` (the root
+/// attribute config_json). "threads" is left out of the comparison: it
+/// changes the summation order, not the physics of a finished result.
+void check_finished_run(const std::string& h5_path, const core::Json& config);
 
 /// One row of summary.csv. NaN where a value is not available.
 struct SweepRow {

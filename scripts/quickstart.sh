@@ -23,7 +23,8 @@ echo "== strain: $OUT/piv.h5 -> $OUT/strain.h5" >&2
 
 echo "== DEM direct shear (reduced box, N = 1 and 4): $OUT/dem/" >&2
 # The sweep skips finished runs and continues interrupted ones, so a second
-# call only redraws the figures.
+# call only redraws the figures. A run that another version wrote with other
+# defaults stops it with a one-line error naming the key: delete $OUT/dem then.
 "$BIN" dem sweep data_samples/dem/quick.json -o "$OUT/dem" --N 1,4 --sigma-kpa 30 --threads 1 --analyze
 
 echo "== DEM wall view: the N = 4 run seen through the camera -> $OUT/wall/, PIV of it, strain" >&2

@@ -615,8 +615,8 @@ void Engine::Impl::gather_kick(bool kick) {
   const double h = 0.5 * dt;
   const std::int64_t* __restrict wlo = split.write_lo.data();
   const std::int64_t* __restrict whi = split.write_hi.data();
-  // The thread's own beads (split): the lines it has just written in the
-  // pair pass stay in its core's cache. The region's end is the barrier.
+  // The thread's gather share (split.gather, cut at equal gather cost, so
+  // not always the pair pass's beads). The region's end is the barrier.
   const int t = omp_get_thread_num();
   for (std::int64_t i = split.gather[t], i_end = split.gather[t + 1]; i < i_end; ++i) {
     double f[6] = {0, 0, 0, 0, 0, 0};

@@ -434,9 +434,18 @@ void check_finished_run(const std::string& h5_path, const core::Json& config) {
       throw InputError("'" + h5_path + "' holds a config_json that is not JSON" + fix);
     }
   }
-  core::Json now = config;
-  if (written.is_object()) written.erase("threads");
-  if (now.is_object()) now.erase("threads");
+  // Both as this version reads them, every default filled in: a key added
+  // since the file was written takes its default on both sides, while a
+  // default that changed shows, since the file recorded the old value.
+  core::Json now = to_json(direct_shear_from_json(config));
+  try {
+    written = to_json(direct_shear_from_json(written));
+  } catch (const Error& e) {
+    throw InputError("'" + h5_path + "' was written with settings this shearlab cannot read (" + e.what() +
+                     ")" + fix);
+  }
+  written.erase("threads");
+  now.erase("threads");
   const core::Json patch = core::Json::diff(written, now);
   if (patch.empty()) return;
   // The first difference, with both values where the key exists on both sides.
@@ -616,11 +625,25 @@ SweepSummary run_sweep(const core::Json& base_config, const SweepOptions& o, con
     if (runner.check) runner.check(configs.back());
   }
 
+  // Every finished case is held to its settings before anything runs: a
+  // mismatch found after hours of other cases would leave the folder with
+  // results of two settings.
+  std::vector<SweepCaseState> states;
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    states.push_back(sweep_case_state(cases[k], o.force));
+    if (states.back() != SweepCaseState::Done || !runner.check_finished) continue;
+    try {
+      runner.check_finished(configs[k], cases[k]);
+    } catch (const InputError& e) {
+      throw InputError("sweep case " + cases[k].stem + ": " + e.what());
+    }
+  }
+
   SweepSummary sum;
   sum.cases = cases.size();
   for (std::size_t k = 0; k < cases.size(); ++k) {
     const SweepCase& c = cases[k];
-    const SweepCaseState state = sweep_case_state(c, o.force);
+    const SweepCaseState state = states[k];
     if (o.progress)
       std::fprintf(stderr, "[sweep] run %zu/%zu N=%d sigma=%s kPa%s%s\n", k + 1, cases.size(),
                    c.beads_per_chain, format_kpa(c.normal_stress_kPa).c_str(),
@@ -629,13 +652,6 @@ SweepSummary run_sweep(const core::Json& base_config, const SweepOptions& o, con
                    : state == SweepCaseState::Resume ? ": resuming from the checkpoint"
                                                      : "");
     if (state == SweepCaseState::Done) {
-      if (runner.check_finished) {
-        try {
-          runner.check_finished(configs[k], c);
-        } catch (const InputError& e) {
-          throw InputError("sweep case " + c.stem + ": " + e.what());
-        }
-      }
       ++sum.skipped;
       if (!core::file_exists(c.csv_path))
         sum.warnings.push_back(c.stem + ": '" + c.h5_path + "' exists but '" + c.csv_path +

@@ -80,34 +80,42 @@ TEST(DemEngine, TwoThreadsWithChainsAndWallsFollowOneThreadToRounding) {
   s1.neighbor.sort_every_rebuilds = 1;
   for (std::size_t k = 0; k < s1.particles.positions_m.size(); ++k)  // the chains collide at once
     s1.particles.velocities_m_s.push_back({0.4 * std::sin(1.7 * k), 0.4 * std::cos(2.3 * k), -0.3});
-  Scene s2 = s1;
-  s2.threads = 2;
-  Engine one(s1), two(s2);
-  std::size_t touching = 0;  // the most pairs touching at once: the test must see contacts
-  for (int k = 0; k < 30; ++k) {
-    one.step(100);
-    two.step(100);
-    touching = std::max(touching, one.frictional_contact_count());
-  }
-  ASSERT_GT(one.rebuild_count(), 3);
-  ASSERT_GT(touching, 10u);
-  double fmax = 0;
-  for (std::size_t i = 0; i < one.size(); ++i)
-    for (int c = 0; c < 3; ++c) fmax = std::max(fmax, std::abs(one.force(i)[c]));
-  ASSERT_GT(fmax, 0.0);
-  for (std::size_t i = 0; i < one.size(); ++i)
-    for (int c = 0; c < 3; ++c) {
-      EXPECT_NEAR(one.position(i)[c], two.position(i)[c], 1e-10) << i;
-      EXPECT_NEAR(one.force(i)[c], two.force(i)[c], 1e-8 * fmax) << i;
+  // Three threads too: the middle share's write window overlaps both of its
+  // neighbours', and the gather's split (WorkSplit::gather) differs from the
+  // pair pass's on every share.
+  for (int threads : {2, 3}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    Scene s2 = s1;
+    s2.threads = threads;
+    Engine one(s1), two(s2);
+    std::size_t touching = 0;  // the most pairs touching at once: the test must see contacts
+    for (int k = 0; k < 30; ++k) {
+      one.step(100);
+      two.step(100);
+      touching = std::max(touching, one.frictional_contact_count());
     }
-  const auto la = one.links(), lb = two.links();
-  ASSERT_EQ(la.size(), 168u);
-  EXPECT_EQ(la.size(), lb.size());
+    ASSERT_GT(one.rebuild_count(), 3);
+    ASSERT_GT(touching, 10u);
+    double fmax = 0;
+    for (std::size_t i = 0; i < one.size(); ++i)
+      for (int c = 0; c < 3; ++c) fmax = std::max(fmax, std::abs(one.force(i)[c]));
+    ASSERT_GT(fmax, 0.0);
+    for (std::size_t i = 0; i < one.size(); ++i)
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(one.position(i)[c], two.position(i)[c], 1e-10) << i;
+        EXPECT_NEAR(one.force(i)[c], two.force(i)[c], 1e-8 * fmax) << i;
+      }
+    const auto la = one.links(), lb = two.links();
+    ASSERT_EQ(la.size(), 168u);
+    EXPECT_EQ(la.size(), lb.size());
+  }
 }
 
 TEST(DemEngine, TwoThreadChainedRunResumesFromAStateBitForBit) {
   // Saved long after the start, when the rows and the threads' shares differ
-  // from those of a fresh engine: the load must restore the split too.
+  // from those of a fresh engine: the load must restore the split too. The
+  // packing is flat (8 x 8 beads, 3 layers), so the cells' order is not the
+  // z-major one a fresh list starts with (NeighborList::choose_order).
   Scene s = box_scene(192, 2);
   s.chains.chain_length = 8;
   s.neighbor.sort_every_rebuilds = 2;

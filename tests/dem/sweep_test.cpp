@@ -436,9 +436,7 @@ TEST(DemSweep, FinishedRunWrittenWithOtherSettingsIsAnErrorNamingTheKeyButThread
     ADD_FAILURE() << "no error";
   } catch (const InputError& e) {
     const std::string m = e.what();
-    EXPECT_NE(m.find("/shear/normal_stress_Pa: 30000.0 in the file, 60000.0 now, and 1 more"),
-              std::string::npos)
-        << m;
+    EXPECT_NE(m.find("/sample/seed: 1 in the file, 3 now, and 1 more"), std::string::npos) << m;
     EXPECT_NE(m.find("--force"), std::string::npos) << m;
   }
   const std::string bare = tmp / "bare.h5";
@@ -460,6 +458,8 @@ TEST(DemSweep, FinishedRunWrittenWithOtherSettingsIsAnErrorNamingTheKeyButThread
   r.check_finished = [](const core::Json&, const SweepCase& c) {
     throw InputError("'" + c.h5_path + "' was written with other settings");
   };
+  // The finished case comes second: the first, unfinished one must not run.
+  o.beads_per_chain = {4, 1};
   try {
     run_sweep({{"scene", "direct_shear"}}, o, r);
     ADD_FAILURE() << "no error";
@@ -467,6 +467,29 @@ TEST(DemSweep, FinishedRunWrittenWithOtherSettingsIsAnErrorNamingTheKeyButThread
     EXPECT_EQ(std::string(e.what()).rfind("sweep case N1_30kPa: '", 0), 0u) << e.what();
   }
   EXPECT_TRUE(fake.calls.empty());
+}
+
+// A file written before a key existed holds no value for it: the key takes
+// its default on both sides, so the finished run still counts.
+TEST(DemSweep, FinishedRunFromBeforeAKeyExistedCountsWhenTheRestIsEqual) {
+  test::TempDir tmp;
+  const std::string h5 = tmp / "N1_30kPa.h5";
+  core::Json now = to_json(DirectShearOptions{});
+  core::Json old = now;
+  old["preparation"].erase("on_timeout");
+  core::H5File::create(h5).stamp_root("shearlab-dem", 1, old.dump());
+  EXPECT_NO_THROW(check_finished_run(h5, now));
+  now["preparation"]["on_timeout"] = "continue";
+  EXPECT_THROW(check_finished_run(h5, now), InputError);
+  core::Json unknown = old;
+  unknown["preparation"]["renamed_key"] = 1;
+  core::H5File::create(tmp / "x.h5").stamp_root("shearlab-dem", 1, unknown.dump());
+  try {
+    check_finished_run(tmp / "x.h5", to_json(DirectShearOptions{}));
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot read"), std::string::npos) << e.what();
+  }
 }
 
 TEST(DemSweep, EveryCaseIsCheckedBeforeTheFirstRun) {

@@ -120,8 +120,8 @@ struct SweepRunner {
       run;
   /// Throws InputError if the finished c.h5_path was written with another
   /// config than this one: a sweep must not skip a case whose result belongs
-  /// to other settings. Called for every finished case (without --force).
-  /// May be empty.
+  /// to other settings. Called for every finished case (without --force)
+  /// before the first case runs. May be empty.
   std::function<void(const core::Json& config, const SweepCase& c)> check_finished;
 };
 
@@ -131,8 +131,10 @@ SweepRunner direct_shear_runner();
 
 /// Throws InputError naming the first key that differs when the finished run
 /// file h5_path was written with another config than `config` (the root
-/// attribute config_json). "threads" is left out of the comparison: it
-/// changes the summation order, not the physics of a finished result.
+/// attribute config_json). Both are compared as direct_shear_from_json reads
+/// them, defaults filled in, so a key added in a later version does not
+/// count unless its value differs. "threads" is left out: it changes the
+/// summation order, not the physics of a finished result.
 void check_finished_run(const std::string& h5_path, const core::Json& config);
 
 /// One row of summary.csv. NaN where a value is not available.

@@ -151,7 +151,10 @@ void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bo
       old.reserve(total);
       for (const auto& p : part) old.insert(old.end(), p.begin(), p.end());
     }
-    choose_order(b);
+    // One thread has no split to thin: it keeps z-major, which ran 2-3 %
+    // faster on one thread (docs/dem.md, "The gather's own split, and the
+    // cells' axis order").
+    if (T > 1) choose_order(b);
     bin(b, T);  // cell_items_ is a stable counting sort by cell: the new order
     const std::vector<std::int32_t> perm = cell_items_;
     std::vector<std::int32_t> inv(N, 0);

@@ -56,8 +56,9 @@ class NeighborList {
 
   double lo_[3] = {0, 0, 0}, csz_[3] = {1, 1, 1};
   int nc_[3] = {1, 1, 1};
-  /// The cells' linear index is sum over axes of cell[a] * stride_[a]. The
-  /// axis the beads span the most cells of varies slowest (choose_order), so
+  /// The cells' linear index is sum over axes of cell[a] * stride_[a]. On
+  /// several threads the axis the beads span the most cells of varies
+  /// slowest (choose_order; one thread keeps z-major), so
   /// the partners j > i of a bead lie within one slab across the shortest
   /// extent: on several threads, the fewest beads are written by two threads
   /// (the anchor packing is 60 x 60 mm wide and 19 mm high).

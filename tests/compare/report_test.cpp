@@ -81,13 +81,9 @@ TEST_F(CompareReport, HasEverySectionAndTheMetricsForScripts) {
     ASSERT_TRUE(p[k].is_number()) << k << " = " << p[k].dump();
     EXPECT_GE(p[k].get<double>(), -10.0) << k;
   }
-  // Two seeds of one scene: the same stress ratio within 0.3 rms, the same
+  // Two seeds of one scene: the same stress ratio within 0.2 rms, the same
   // velocity profile within 0.35 v_shear rms (the quick box is 8 beads long).
-  // The quick box's 428 beads carry the load on a few force chains: two
-  // samples' eta differ by 0.1 to 0.2 for tens of rows (0.21 rms since the
-  // cells' axis order changed, 2026-12-25), while a report that paired the
-  // rows wrongly or compared against nothing is 0.5 off or more.
-  EXPECT_LT(p["rmse_stress_ratio"].get<double>(), 0.3);
+  EXPECT_LT(p["rmse_stress_ratio"].get<double>(), 0.2);
   EXPECT_LT(p["profile_rmse"].get<double>(), 0.35);
   ASSERT_EQ(m["kinematics"].size(), 2u);
   EXPECT_GT(m["kinematics"][0]["profile_pairs"].get<int>(), 3);

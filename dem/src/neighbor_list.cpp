@@ -32,36 +32,51 @@ void NeighborList::setup(const Domain& d, double cut, std::int64_t n) {
                         std::to_string(cut) + " m)");
   }
   // z, then y, then x, until the first re-sort chooses (choose_order).
-  stride_[0] = 1;
-  stride_[1] = nc_[0];
-  stride_[2] = static_cast<std::int64_t>(nc_[0]) * nc_[1];
+  const int zyx[3] = {2, 1, 0};
+  set_order(zyx);
   off.assign(static_cast<std::size_t>(n) + 1, 0);
 }
 
-void NeighborList::choose_order(const BeadState& b) {
-  // From the beads' positions only, so a resumed run chooses the same.
-  const std::int64_t N = b.n;
-  if (N == 0) return;
-  int lo[3], hi[3];
-  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = cell_of(b, 0, a);
-  for (std::int64_t i = 1; i < N; ++i)
-    for (int a = 0; a < 3; ++a) {
-      const int c = cell_of(b, i, a);
-      lo[a] = std::min(lo[a], c);
-      hi[a] = std::max(hi[a], c);
-    }
-  // Slowest first: the most cells spanned; ties keep z before y before x.
-  int order[3] = {2, 1, 0};
-  std::stable_sort(order, order + 3, [&](int p, int q) { return hi[p] - lo[p] > hi[q] - lo[q]; });
+void NeighborList::set_order(const int order[3]) {
   stride_[order[2]] = 1;
   stride_[order[1]] = nc_[order[2]];
   stride_[order[0]] = static_cast<std::int64_t>(nc_[order[2]]) * nc_[order[1]];
 }
 
-int NeighborList::cell_of(const BeadState& b, std::int64_t i, int axis) const {
-  const double p = axis == 0 ? b.x[i] : axis == 1 ? b.y[i] : b.z[i];
+void NeighborList::choose_order(const BeadState& b, int T) {
+  // From the beads' positions only, so a resumed run chooses the same. A
+  // cell is monotone in its coordinate, so the cells spanned follow from
+  // the extreme positions: one parallel min/max pass (exact in any order).
+  const std::int64_t N = b.n;
+  if (N == 0) return;
+  const double* __restrict px = b.x.data();
+  const double* __restrict py = b.y.data();
+  const double* __restrict pz = b.z.data();
+  double x0 = px[0], x1 = px[0], y0 = py[0], y1 = py[0], z0 = pz[0], z1 = pz[0];
+#pragma omp parallel for num_threads(T) reduction(min : x0, y0, z0) reduction(max : x1, y1, z1)
+  for (std::int64_t i = 0; i < N; ++i) {
+    x0 = std::min(x0, px[i]);
+    x1 = std::max(x1, px[i]);
+    y0 = std::min(y0, py[i]);
+    y1 = std::max(y1, py[i]);
+    z0 = std::min(z0, pz[i]);
+    z1 = std::max(z1, pz[i]);
+  }
+  const int span[3] = {cell_at(x1, 0) - cell_at(x0, 0), cell_at(y1, 1) - cell_at(y0, 1),
+                       cell_at(z1, 2) - cell_at(z0, 2)};
+  // Slowest first: the most cells spanned; ties keep z before y before x.
+  int order[3] = {2, 1, 0};
+  std::stable_sort(order, order + 3, [&](int p, int q) { return span[p] > span[q]; });
+  set_order(order);
+}
+
+int NeighborList::cell_at(double p, int axis) const {
   const int c = static_cast<int>(std::floor((p - lo_[axis]) / csz_[axis]));
   return std::clamp(c, 0, nc_[axis] - 1);
+}
+
+int NeighborList::cell_of(const BeadState& b, std::int64_t i, int axis) const {
+  return cell_at(axis == 0 ? b.x[i] : axis == 1 ? b.y[i] : b.z[i], axis);
 }
 
 std::int64_t NeighborList::cell_index(const BeadState& b, std::int64_t i) const {
@@ -154,7 +169,7 @@ void NeighborList::rebuild(BeadState& b, const Domain& d, double skin, int T, bo
     // One thread has no split to thin: it keeps z-major, which ran 2-3 %
     // faster on one thread (docs/dem.md, "The gather's own split, and the
     // cells' axis order").
-    if (T > 1) choose_order(b);
+    if (T > 1) choose_order(b, T);
     bin(b, T);  // cell_items_ is a stable counting sort by cell: the new order
     const std::vector<std::int32_t> perm = cell_items_;
     std::vector<std::int32_t> inv(N, 0);

@@ -49,19 +49,22 @@ class NeighborList {
   std::int64_t max_row = 0;          ///< the most entries of one bead
 
  private:
+  int cell_at(double p, int axis) const;
   int cell_of(const BeadState& b, std::int64_t i, int axis) const;
   std::int64_t cell_index(const BeadState& b, std::int64_t i) const;
   void bin(const BeadState& b, int T);
-  void choose_order(const BeadState& b);
+  void choose_order(const BeadState& b, int T);
+  /// The strides of the axis order, slowest first (order[0]) to fastest.
+  void set_order(const int order[3]);
 
   double lo_[3] = {0, 0, 0}, csz_[3] = {1, 1, 1};
   int nc_[3] = {1, 1, 1};
   /// The cells' linear index is sum over axes of cell[a] * stride_[a]. On
   /// several threads the axis the beads span the most cells of varies
-  /// slowest (choose_order; one thread keeps z-major), so
-  /// the partners j > i of a bead lie within one slab across the shortest
-  /// extent: on several threads, the fewest beads are written by two threads
-  /// (the anchor packing is 60 x 60 mm wide and 19 mm high).
+  /// slowest (choose_order; one thread keeps z-major), so the partners j > i
+  /// of a bead lie within one slab across the shortest extent and the fewest
+  /// beads are written by two threads (the anchor packing is 60 x 60 mm wide
+  /// and 19 mm high).
   std::int64_t stride_[3] = {1, 1, 1};
   bool per_[3] = {false, false, false};
   std::vector<std::int32_t> cell_start_, cell_items_;

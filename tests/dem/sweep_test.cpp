@@ -443,10 +443,12 @@ TEST(DemSweep, FinishedRunWrittenWithOtherSettingsIsAnErrorNamingTheKeyButThread
   core::H5File::create(bare).close();
   EXPECT_THROW(check_finished_run(bare, written), InputError);
 
-  // run_sweep asks the runner before it skips a finished case.
+  // run_sweep asks the runner before it skips a finished case, and before
+  // any case runs: the finished case comes second, the unfinished first one
+  // must not run.
   SweepOptions o;
   o.output_dir = tmp / "sweep";
-  o.beads_per_chain = {1};
+  o.beads_per_chain = {4, 1};
   o.normal_stress_kPa = {30};
   o.progress = false;
   core::ensure_dir(o.output_dir);
@@ -458,8 +460,6 @@ TEST(DemSweep, FinishedRunWrittenWithOtherSettingsIsAnErrorNamingTheKeyButThread
   r.check_finished = [](const core::Json&, const SweepCase& c) {
     throw InputError("'" + c.h5_path + "' was written with other settings");
   };
-  // The finished case comes second: the first, unfinished one must not run.
-  o.beads_per_chain = {4, 1};
   try {
     run_sweep({{"scene", "direct_shear"}}, o, r);
     ADD_FAILURE() << "no error";

@@ -89,6 +89,7 @@ int cpu_pair_lanes() { return 2; }
 /// each contact's reaction to its partner j as it comes, the bead's own sum
 /// at its end (to the thread's buffer, or kept in pair_sum for the wall pass
 /// where near_wall marks it); the new history back to the neighbour list.
+template <bool kRoll>
 void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, double* const* F,
                    const std::uint8_t* __restrict near_wall, double* __restrict pair_sum) {
   const double* __restrict fc0 = bt.col(PairBatch::kFc0);
@@ -117,7 +118,7 @@ void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, d
     double fi[3] = {0, 0, 0}, ti[3] = {0, 0, 0};
     for (; c < end; ++c) {
       const std::int32_t j = other[c];
-      load_history(hc, c, hist[entry[c]]);
+      load_history<kRoll>(hc, c, hist[entry[c]]);
       fi[0] += fc0[c];
       fi[1] += fc1[c];
       fi[2] += fc2[c];
@@ -469,7 +470,7 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
       pair_law_avx2<Law, kRoll>(lp, bt, dth);
     else
       pair_law_base<Law, kRoll>(lp, bt, dth);
-    scatter_pairs(bt, hist, F, walls ? near_wall : nullptr, pair_sum);
+    scatter_pairs<kRoll>(bt, hist, F, walls ? near_wall : nullptr, pair_sum);
     bt.clear();
   };
   for (std::int64_t i = split.bead[t], i_end = split.bead[t + 1]; i < i_end; ++i) {
@@ -502,16 +503,28 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
     // batch when it is full, pair_batch.hpp).
     const double vxi = vx[i], vyi = vy[i], vzi = vz[i], wxi = wx[i], wyi = wy[i], wzi = wz[i];
     const double ii = kRoll ? inert[i] + mi * ri * ri : 0.0;
+    // The root of the reduced mass, once per bead for equal masses (the
+    // usual case: m/2, not m^2 / 2m, the bits the law always had).
+    const double sqm_equal = std::sqrt(0.5 * mi);
     for (int c = m0; c < m; ++c) {
       const std::int64_t k = entry[c];
       const std::int32_t j = other[c];
       const double rj = rad[j], mj = mass[j];
-      const Hist hh = active[k] ? hist[k] : Hist{};
+      Hist hh;  // zero, or the carried history
+      if (active[k]) {
+        hh.s[0] = hist[k].s[0];
+        hh.s[1] = hist[k].s[1];
+        hh.s[2] = hist[k].s[2];
+        if constexpr (kRoll) {
+          hh.m[0] = hist[k].m[0];
+          hh.m[1] = hist[k].m[1];
+          hh.m[2] = hist[k].m[2];
+        }
+      }
       active[k] = 1;
       col[PairBatch::kRi][c] = ri;
       col[PairBatch::kRj][c] = rj;
-      col[PairBatch::kMi][c] = mi;
-      col[PairBatch::kMj][c] = mj;
+      col[PairBatch::kSqm][c] = mj == mi ? sqm_equal : std::sqrt(mi * mj / (mi + mj));
       col[PairBatch::kVr0][c] = vxi - vx[j];
       col[PairBatch::kVr1][c] = vyi - vy[j];
       col[PairBatch::kVr2][c] = vzi - vz[j];
@@ -532,7 +545,7 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
       }
       col[PairBatch::kRstar][c] = rstar;
       col[PairBatch::kIr][c] = ir;
-      store_history(col + PairBatch::kH0, c, hh);
+      store_history<kRoll>(col + PairBatch::kH0, c, hh);
     }
     bt.n = m;
     bt.bead[bt.beads] = i;

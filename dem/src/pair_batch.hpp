@@ -36,7 +36,7 @@ struct alignas(64) PairBatch {
     kVr0, kVr1, kVr2,              ///< v_i - v_j, m/s
     kSw0, kSw1, kSw2,              ///< r_i w_i + r_j w_j, m/s
     kWr0, kWr1, kWr2,              ///< w_i - w_j, rad/s (rolling resistance only)
-    kMi, kMj,                      ///< the masses, kg
+    kSqm,                          ///< sqrt(m_i m_j / (m_i + m_j)), sqrt(kg)
     kRstar, kIr,                   ///< R* (m), reduced rolling inertia (kg m^2)
     kH0, kH1, kH2, kH3, kH4, kH5,  ///< history (laws::ContactHistory s, m), in and out
     kFc0, kFc1, kFc2,              ///< force on i, N (out)
@@ -70,21 +70,23 @@ struct alignas(64) PairBatch {
   void clear() { n = beads = 0; }
 };
 
-/// Contact k's history to and from the six history columns hc[0..5]
+/// Contact k's history to and from the history columns hc[0..5]
 /// (PairBatch::kH0..kH5): the gather, the law and the scatter move it the
-/// same way.
-template <class Cols>
+/// same way. Without rolling resistance the law never touches the rolling
+/// spring m, which stays at its initial zero, so only s moves (kRoll false:
+/// three columns, not six).
+template <bool kRoll, class Cols>
 __attribute__((always_inline)) inline void store_history(Cols hc, int k, const laws::ContactHistory& h) {
   for (int q = 0; q < 3; ++q) {
     hc[q][k] = h.s[q];
-    hc[3 + q][k] = h.m[q];
+    if constexpr (kRoll) hc[3 + q][k] = h.m[q];
   }
 }
-template <class Cols>
+template <bool kRoll, class Cols>
 __attribute__((always_inline)) inline void load_history(Cols hc, int k, laws::ContactHistory& h) {
   for (int q = 0; q < 3; ++q) {
     h.s[q] = hc[q][k];
-    h.m[q] = hc[3 + q][k];
+    if constexpr (kRoll) h.m[q] = hc[3 + q][k];
   }
 }
 
@@ -110,8 +112,7 @@ __attribute__((always_inline)) inline void pair_batch_law(const Law& lp, PairBat
   const double* __restrict wr0 = c[PairBatch::kWr0];
   const double* __restrict wr1 = c[PairBatch::kWr1];
   const double* __restrict wr2 = c[PairBatch::kWr2];
-  const double* __restrict mi = c[PairBatch::kMi];
-  const double* __restrict mj = c[PairBatch::kMj];
+  const double* __restrict sqm = c[PairBatch::kSqm];
   const double* __restrict rst = c[PairBatch::kRstar];
   const double* __restrict irr = c[PairBatch::kIr];
   double* __restrict const* hc = c + PairBatch::kH0;
@@ -139,14 +140,11 @@ __attribute__((always_inline)) inline void pair_batch_law(const Law& lp, PairBat
       wr[1] = wr1[k];
       wr[2] = wr2[k];
     }
-    // equal masses (the usual case): m/2, not m^2 / 2m (the same bits as the
-    // scalar law always had)
-    const double meff = mj[k] == mi[k] ? 0.5 * mi[k] : mi[k] * mj[k] / (mi[k] + mj[k]);
     laws::ContactHistory h;
-    load_history(hc, k, h);
+    load_history<kRoll>(hc, k, h);
     const laws::ContactForce o =
-        law.template force<kRoll>(nn, rs[k] - r, vr, sw, wr, std::sqrt(meff), rst[k], irr[k], dth, h);
-    store_history(hc, k, h);
+        law.template force<kRoll>(nn, rs[k] - r, vr, sw, wr, sqm[k], rst[k], irr[k], dth, h);
+    store_history<kRoll>(hc, k, h);
     double Fc[3], q[3];
     laws::contact_force_and_lever(o, nn, Fc, q);
     f0[k] = Fc[0];

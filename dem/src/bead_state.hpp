@@ -3,13 +3,38 @@
 // a field added to the table is permuted and saved with the others.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <utility>
 #include <vector>
 
 #include "checkpoint.hpp"
 
 namespace shearlab::dem {
+
+/// A thread's force sums in one step: per bead a row of kStride doubles,
+/// force (N) in [0, 3), torque (N m) in [3, 6), on one 64-byte cache line,
+/// so that adding a contact's reaction to a bead touches one line, not six
+/// arrays. The passes add to it; the gather sums the threads' rows in thread
+/// order and leaves them zero.
+class ForceRows {
+ public:
+  static constexpr std::ptrdiff_t kStride = 8;  ///< doubles per bead (6 used, one cache line)
+
+  /// n beads' rows, all zero.
+  void assign(std::int64_t n) {
+    // 64-byte aligned, so that no row straddles two lines.
+    store_.reset(new double[static_cast<std::size_t>(n + 1) * kStride]());
+    const auto a = reinterpret_cast<std::uintptr_t>(store_.get());
+    base_ = store_.get() + (64 - a % 64) % 64 / sizeof(double);
+  }
+  double* data() const { return base_; }
+
+ private:
+  std::unique_ptr<double[]> store_;
+  double* base_ = nullptr;
+};
 
 struct BeadState {
   std::int64_t n = 0;

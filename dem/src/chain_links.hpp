@@ -225,15 +225,15 @@ struct ChainLinks {
     return law.bend_forces(u1, u2, dv1, dv2, bend_c[k], fa, fc, moment);
   }
 
-  /// The link and bend pass: forces on positions only, added to F[0..2]
-  /// (this thread's buffer), for links [l0, l1) and bends [k0, k1) (this
+  /// The link and bend pass: forces on positions only, added to the force
+  /// part of F's rows (this thread's ForceRows, bead_state.hpp), for links [l0, l1) and bends [k0, k1) (this
   /// thread's share, WorkSplit). Called inside the step's parallel region.
   /// Each loop first gathers the links (bends) that act, without a branch
   /// per entry (slack or taut, free or beyond theta_max is a coin flip for
   /// the branch predictor), into scratch (this thread's), then adds their
   /// forces in the same order as one loop would.
   template <bool kPer>
-  void add_forces(const BeadState& s, const Domain& d, double* const* F, std::vector<std::int32_t>& scratch,
+  void add_forces(const BeadState& s, const Domain& d, double* F, std::vector<std::int32_t>& scratch,
                   std::int64_t l0, std::int64_t l1, std::int64_t k0, std::int64_t k1) const {
     const std::int64_t nl = l1 - l0;
     const std::int64_t nbd = law.k_theta > 0 ? k1 - k0 : 0;
@@ -262,12 +262,14 @@ struct ChainLinks {
       const double dd[3] = {dx, dy, dz}, dv[3] = {s.vx[p] - s.vx[q], s.vy[p] - s.vy[q], s.vz[p] - s.vz[q]};
       double n[3];
       const double fn = law.force(dd, len, rs, dv, sqrt_meff[l], n);
-      F[0][p] += fn * n[0];
-      F[1][p] += fn * n[1];
-      F[2][p] += fn * n[2];
-      F[0][q] -= fn * n[0];
-      F[1][q] -= fn * n[1];
-      F[2][q] -= fn * n[2];
+      double* fp = F + ForceRows::kStride * p;
+      double* fq = F + ForceRows::kStride * q;
+      fp[0] += fn * n[0];
+      fp[1] += fn * n[1];
+      fp[2] += fn * n[2];
+      fq[0] -= fn * n[0];
+      fq[1] -= fn * n[1];
+      fq[2] -= fn * n[2];
     }
     // A bend acts beyond theta_max (cos theta < cos theta_max): gathered by
     // a test without roots or division, a little wider than the exact one,
@@ -288,10 +290,11 @@ struct ChainLinks {
       const std::int32_t k = act[c], p = ba[k], q = bb[k], r = bc[k];
       double fa[3], fc[3];
       if (!forces_of_bend<kPer>(s, d, static_cast<std::size_t>(k), fa, fc)) continue;
+      constexpr std::ptrdiff_t S = ForceRows::kStride;
       for (int m = 0; m < 3; ++m) {
-        F[m][p] += fa[m];
-        F[m][r] += fc[m];
-        F[m][q] -= fa[m] + fc[m];
+        F[S * p + m] += fa[m];
+        F[S * r + m] += fc[m];
+        F[S * q + m] -= fa[m] + fc[m];
       }
     }
   }

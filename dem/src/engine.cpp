@@ -42,15 +42,16 @@ __attribute__((always_inline)) inline void add_contact(const CF& o, const double
   ti[2] += -r * q[2] + o.m[2];
 }
 
-/// Adds a bead's summed force and torque to a thread's buffer F[0..5].
-__attribute__((always_inline)) inline void add_bead(double* const* F, std::int64_t i, const double* fi,
+/// Adds a bead's summed force and torque to its row of a thread's sums.
+__attribute__((always_inline)) inline void add_bead(double* F, std::int64_t i, const double* fi,
                                                     const double* ti) {
-  F[0][i] += fi[0];
-  F[1][i] += fi[1];
-  F[2][i] += fi[2];
-  F[3][i] += ti[0];
-  F[4][i] += ti[1];
-  F[5][i] += ti[2];
+  double* r = F + ForceRows::kStride * i;
+  r[0] += fi[0];
+  r[1] += fi[1];
+  r[2] += fi[2];
+  r[3] += ti[0];
+  r[4] += ti[1];
+  r[5] += ti[2];
 }
 
 /// The pair law on a batch (pair_batch.hpp), for the baseline x86-64 and,
@@ -90,7 +91,7 @@ int cpu_pair_lanes() { return 2; }
 /// at its end (to the thread's buffer, or kept in pair_sum for the wall pass
 /// where near_wall marks it); the new history back to the neighbour list.
 template <bool kRoll>
-void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, double* const* F,
+void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, double* __restrict F,
                    const std::uint8_t* __restrict near_wall, double* __restrict pair_sum) {
   const double* __restrict fc0 = bt.col(PairBatch::kFc0);
   const double* __restrict fc1 = bt.col(PairBatch::kFc1);
@@ -105,12 +106,6 @@ void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, d
   for (int q = 0; q < 6; ++q) hc[q] = bt.col(PairBatch::kH0 + q);
   const std::int64_t* __restrict entry = bt.entry.data();
   const std::int32_t* __restrict other = bt.other.data();
-  double* __restrict F0 = F[0];
-  double* __restrict F1 = F[1];
-  double* __restrict F2 = F[2];
-  double* __restrict F3 = F[3];
-  double* __restrict F4 = F[4];
-  double* __restrict F5 = F[5];
   int c = 0;
   for (int u = 0; u < bt.beads; ++u) {
     const std::int64_t i = bt.bead[u];
@@ -125,12 +120,13 @@ void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, d
       ti[0] += ti0[c];
       ti[1] += ti1[c];
       ti[2] += ti2[c];
-      F0[j] -= fc0[c];
-      F1[j] -= fc1[c];
-      F2[j] -= fc2[c];
-      F3[j] += tj0[c];
-      F4[j] += tj1[c];
-      F5[j] += tj2[c];
+      double* __restrict fj = F + ForceRows::kStride * j;
+      fj[0] -= fc0[c];
+      fj[1] -= fc1[c];
+      fj[2] -= fc2[c];
+      fj[3] += tj0[c];
+      fj[4] += tj1[c];
+      fj[5] += tj2[c];
     }
     if (near_wall && near_wall[i]) {  // the wall pass adds this sum with the wall forces
       double* ps = pair_sum + 6 * i;
@@ -399,7 +395,8 @@ void Engine::Impl::init() {
   info.groups = ws.groups.size();
   compute_dt();
   info.beads = static_cast<std::size_t>(N);
-  tbuf.assign(T, {});
+  tbuf.clear();
+  tbuf.resize(T);
   pbatch.assign(T, {});
   // The pair law in the widest lanes the CPU has (8 with AVX-512, 4 with
   // AVX2, 2 otherwise); SHEARLAB_DEM_SIMD=base|avx2 caps it (the tests check
@@ -412,7 +409,7 @@ void Engine::Impl::init() {
   const int cap_lanes = simd_cap == "base" ? 2 : simd_cap == "avx2" ? 4 : 8;
   info.pair_simd_lanes = std::min(cpu_pair_lanes(), cap_lanes);
   link_buf.assign(T, {});
-  for (int t = 0; t < T; ++t) tbuf[t].assign(static_cast<std::size_t>(N) * 6, 0.0);
+  for (int t = 0; t < T; ++t) tbuf[t].assign(N);
   gbuf.assign(T, std::vector<double>(ws.groups.size() * 3, 0.0));
   rebuild(true);
   check_initial_overlaps();
@@ -432,7 +429,7 @@ void Engine::Impl::rebuild(bool sort) {
 }
 
 template <class Law, bool kRoll, bool kPer>
-void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
+void Engine::Impl::pair_pass(const Law& lp, double dth, double* F) {
   // Local restrict pointers: the force stores cannot alias the state, so
   // the compiler keeps the array bases in registers.
   const double* __restrict x = b.x.data();
@@ -557,7 +554,7 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* const* F) {
 }
 
 template <class Law>
-void Engine::Impl::wall_pass(const Law& lw, double dth, double* const* F, double* gb) {
+void Engine::Impl::wall_pass(const Law& lw, double dth, double* F, double* gb) {
   // The beads near a wall, the walls within reach only. The same split as
   // the pair pass gives each bead to the same thread, so F[i] gets the same
   // sum in the same order as if the walls were part of the pair loop.
@@ -637,10 +634,10 @@ void Engine::Impl::gather_kick(bool kick) {
       // Outside its window a thread's buffer holds zeros: skipping them
       // leaves f's bits unchanged (f starts at +0 and is never -0).
       if (i < wlo[u] || i >= whi[u]) continue;
-      double* q = tbuf[u].data();
+      double* q = tbuf[u].data() + ForceRows::kStride * i;
       for (int c = 0; c < 6; ++c) {
-        f[c] += q[static_cast<std::size_t>(c) * N + i];
-        q[static_cast<std::size_t>(c) * N + i] = 0.0;  // ready for the next step
+        f[c] += q[c];
+        q[c] = 0.0;  // ready for the next step
       }
     }
     f[0] += b.mass[i] * gx;
@@ -685,8 +682,7 @@ double Engine::Impl::forces_t(const Law& lp, const Law& lw, double dth, bool dri
     const int t = omp_get_thread_num();
     // Each thread accumulates into its own buffer (zeroed by the previous
     // gather), so no barrier is needed before the gather.
-    double* F[6];
-    for (int c = 0; c < 6; ++c) F[c] = tbuf[t].data() + static_cast<std::size_t>(c) * N;
+    double* F = tbuf[t].data();
     double* gb = gbuf[t].data();
     std::fill(gb, gb + 3 * G, 0.0);
     const double t0 = t == 0 ? now_s() : 0;

@@ -46,8 +46,8 @@ struct Engine::Impl {
     return std::visit([&](const auto& p) -> decltype(auto) { return f(p.first, p.second); }, laws);
   }
 
-  // Per-thread force buffers, 6 * N each, and per-thread group force sums.
-  std::vector<std::vector<double>> tbuf;
+  // Per-thread force sums (a row per bead) and per-thread group force sums.
+  std::vector<ForceRows> tbuf;
   std::vector<std::vector<double>> gbuf;
   std::vector<std::vector<std::int32_t>> link_buf;  ///< per thread: the links (bends) that act
   std::vector<PairBatch> pbatch;                    ///< per thread: the touching pairs the law runs on
@@ -77,9 +77,9 @@ struct Engine::Impl {
   // The passes of one force evaluation, each called by every thread inside
   // the step's parallel region on its share (split); F: this thread's buffer.
   template <class Law, bool kRoll, bool kPer>
-  void pair_pass(const Law& lp, double dth, double* const* F);
+  void pair_pass(const Law& lp, double dth, double* F);
   template <class Law>
-  void wall_pass(const Law& lw, double dth, double* const* F, double* group_force);
+  void wall_pass(const Law& lw, double dth, double* F, double* group_force);
   template <bool kLocal>
   void gather_kick(bool kick);
   /// n steps; between (may be empty) runs after each step but the last,

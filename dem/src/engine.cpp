@@ -91,7 +91,7 @@ int cpu_pair_lanes() { return 2; }
 /// at its end (to the thread's buffer, or kept in pair_sum for the wall pass
 /// where near_wall marks it); the new history back to the neighbour list.
 template <bool kRoll>
-void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, double* __restrict F,
+void scatter_pairs(PairBatch& bt, laws::ContactHistory* __restrict hist, double* __restrict F,
                    const std::uint8_t* __restrict near_wall, double* __restrict pair_sum) {
   const double* __restrict fc0 = bt.col(PairBatch::kFc0);
   const double* __restrict fc1 = bt.col(PairBatch::kFc1);
@@ -111,6 +111,12 @@ void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, d
     const std::int64_t i = bt.bead[u];
     const int end = bt.bead_end[u];
     double fi[3] = {0, 0, 0}, ti[3] = {0, 0, 0};
+    if (u == 0 && bt.carry_in) {  // a split row: its sums so far
+      for (int q = 0; q < 3; ++q) {
+        fi[q] = bt.carry[q];
+        ti[q] = bt.carry[3 + q];
+      }
+    }
     for (; c < end; ++c) {
       const std::int32_t j = other[c];
       load_history<kRoll>(hc, c, hist[entry[c]]);
@@ -128,6 +134,13 @@ void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, d
       fj[4] += tj1[c];
       fj[5] += tj2[c];
     }
+    if (u == bt.beads - 1 && bt.carry_out) {  // its row goes on in the next batch
+      for (int q = 0; q < 3; ++q) {
+        bt.carry[q] = fi[q];
+        bt.carry[3 + q] = ti[q];
+      }
+      break;
+    }
     if (near_wall && near_wall[i]) {  // the wall pass adds this sum with the wall forces
       double* ps = pair_sum + 6 * i;
       ps[0] = fi[0];
@@ -141,10 +154,6 @@ void scatter_pairs(const PairBatch& bt, laws::ContactHistory* __restrict hist, d
     add_bead(F, i, fi, ti);
   }
 }
-
-/// Touching pairs per batch: enough to fill the SIMD lanes many times over,
-/// few enough for the batch's columns to stay in the L1/L2 cache.
-constexpr int kPairBatch = 256;
 
 }  // namespace
 
@@ -425,6 +434,7 @@ void Engine::Impl::rebuild(bool sort) {
              });
   ws.refresh_reach(b, sc.neighbor.skin_m, T);
   balance();
+  info.max_neighbor_row = nl.max_row;
   ++rebuilds;
 }
 
@@ -453,10 +463,11 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* F) {
   const bool walls = !ws.empty();
   const int t = omp_get_thread_num();
   PairBatch& bt = pbatch[t];
-  bt.reserve(std::max<int>(kPairBatch, static_cast<int>(nl.max_row) + 1));
+  bt.allocate();
+  bt.carry_out = false;
   bt.clear();
-  double* __restrict col[PairBatch::kCols];
-  for (int c = 0; c < PairBatch::kCols; ++c) col[c] = bt.col(c);
+  const BatchCols col{bt.data.data()};
+  constexpr int kCap = PairBatch::kCap;
   std::int64_t* __restrict entry = bt.entry.data();
   std::int32_t* __restrict other = bt.other.data();
   // The law on the batch, then its forces added bead by bead in list order.
@@ -472,83 +483,95 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* F) {
   };
   for (std::int64_t i = split.bead[t], i_end = split.bead[t + 1]; i < i_end; ++i) {
     const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i], mi = mass[i];
-    const std::int64_t k0 = nb_off[i], k1 = nb_off[i + 1];
-    if (bt.n + (k1 - k0) > bt.cap) flush();
-    // First the entries that touch, gathered into the batch without a branch
-    // per entry (whether a neighbour touches is a coin flip for the branch
-    // predictor): every entry is written, the count advances on contact only.
-    // An entry that does not touch loses its history.
-    const int m0 = bt.n;
-    int m = m0;
-    for (std::int64_t k = k0; k < k1; ++k) {
-      const std::int32_t j = nb_j[k];
-      double dx = xi - x[j], dy = yi - y[j];
-      const double dz = zi - z[j];
-      if constexpr (kPer) dom.min_image(dx, dy);
-      const double rs = ri + rad[j];
-      const bool touch = dx * dx + dy * dy + dz * dz < rs * rs;
-      entry[m] = k;
-      other[m] = j;
-      col[PairBatch::kDx][m] = dx;
-      col[PairBatch::kDy][m] = dy;
-      col[PairBatch::kDz][m] = dz;
-      col[PairBatch::kRs][m] = rs;
-      m += touch;
-      active[k] &= static_cast<std::uint8_t>(touch);
-    }
-    // Then the rest of each touching pair's columns (the law runs on the
-    // batch when it is full, pair_batch.hpp).
     const double vxi = vx[i], vyi = vy[i], vzi = vz[i], wxi = wx[i], wyi = wy[i], wzi = wz[i];
     const double ii = kRoll ? inert[i] + mi * ri * ri : 0.0;
     // The root of the reduced mass, once per bead for equal masses (the
     // usual case: m/2, not m^2 / 2m, the bits the law always had).
     const double sqm_equal = std::sqrt(0.5 * mi);
-    for (int c = m0; c < m; ++c) {
-      const std::int64_t k = entry[c];
-      const std::int32_t j = other[c];
-      const double rj = rad[j], mj = mass[j];
-      Hist hh;  // zero, or the carried history
-      if (active[k]) {
-        hh.s[0] = hist[k].s[0];
-        hh.s[1] = hist[k].s[1];
-        hh.s[2] = hist[k].s[2];
-        if constexpr (kRoll) {
-          hh.m[0] = hist[k].m[0];
-          hh.m[1] = hist[k].m[1];
-          hh.m[2] = hist[k].m[2];
+    std::int64_t ka = nb_off[i];
+    const std::int64_t k1 = nb_off[i + 1];
+    if (bt.n + (k1 - ka) > kCap) flush();
+    // A row longer than a batch goes in pieces (pair_batch.hpp: carry); one
+    // piece for every row that fits, the usual case.
+    do {
+      const std::int64_t kb = std::min<std::int64_t>(k1, ka + (kCap - bt.n));
+      // First the entries that touch, gathered into the batch without a branch
+      // per entry (whether a neighbour touches is a coin flip for the branch
+      // predictor): every entry is written, the count advances on contact only.
+      // An entry that does not touch loses its history.
+      const int m0 = bt.n;
+      int m = m0;
+      for (std::int64_t k = ka; k < kb; ++k) {
+        const std::int32_t j = nb_j[k];
+        double dx = xi - x[j], dy = yi - y[j];
+        const double dz = zi - z[j];
+        if constexpr (kPer) dom.min_image(dx, dy);
+        const double rs = ri + rad[j];
+        const bool touch = dx * dx + dy * dy + dz * dz < rs * rs;
+        entry[m] = k;
+        other[m] = j;
+        col[PairBatch::kDx][m] = dx;
+        col[PairBatch::kDy][m] = dy;
+        col[PairBatch::kDz][m] = dz;
+        col[PairBatch::kRs][m] = rs;
+        m += touch;
+        active[k] &= static_cast<std::uint8_t>(touch);
+      }
+      // Then the rest of each touching pair's columns (the law runs on the
+      // batch when it is full, pair_batch.hpp).
+      for (int c = m0; c < m; ++c) {
+        const std::int64_t k = entry[c];
+        const std::int32_t j = other[c];
+        const double rj = rad[j], mj = mass[j];
+        Hist hh;  // zero, or the carried history
+        if (active[k]) {
+          hh.s[0] = hist[k].s[0];
+          hh.s[1] = hist[k].s[1];
+          hh.s[2] = hist[k].s[2];
+          if constexpr (kRoll) {
+            hh.m[0] = hist[k].m[0];
+            hh.m[1] = hist[k].m[1];
+            hh.m[2] = hist[k].m[2];
+          }
         }
+        active[k] = 1;
+        col[PairBatch::kRi][c] = ri;
+        col[PairBatch::kRj][c] = rj;
+        col[PairBatch::kSqm][c] = mj == mi ? sqm_equal : std::sqrt(mi * mj / (mi + mj));
+        col[PairBatch::kVr0][c] = vxi - vx[j];
+        col[PairBatch::kVr1][c] = vyi - vy[j];
+        col[PairBatch::kVr2][c] = vzi - vz[j];
+        col[PairBatch::kSw0][c] = ri * wxi + rj * wx[j];
+        col[PairBatch::kSw1][c] = ri * wyi + rj * wy[j];
+        col[PairBatch::kSw2][c] = ri * wzi + rj * wz[j];
+        double rstar = 0, ir = 0;
+        if constexpr (kRoll) {
+          const double rs = col[PairBatch::kRs][c];
+          col[PairBatch::kWr0][c] = wxi - wx[j];
+          col[PairBatch::kWr1][c] = wyi - wy[j];
+          col[PairBatch::kWr2][c] = wzi - wz[j];
+          rstar = ri * rj / rs;
+          const double ij = inert[j] + mj * rj * rj;
+          ir = ii * ij / (ii + ij);
+        } else if constexpr (Law::kUsesRstar) {
+          rstar = ri * rj / col[PairBatch::kRs][c];
+        }
+        col[PairBatch::kRstar][c] = rstar;
+        col[PairBatch::kIr][c] = ir;
+        store_history<kRoll>(BatchCols{col[PairBatch::kH0]}, c, hh);
       }
-      active[k] = 1;
-      col[PairBatch::kRi][c] = ri;
-      col[PairBatch::kRj][c] = rj;
-      col[PairBatch::kSqm][c] = mj == mi ? sqm_equal : std::sqrt(mi * mj / (mi + mj));
-      col[PairBatch::kVr0][c] = vxi - vx[j];
-      col[PairBatch::kVr1][c] = vyi - vy[j];
-      col[PairBatch::kVr2][c] = vzi - vz[j];
-      col[PairBatch::kSw0][c] = ri * wxi + rj * wx[j];
-      col[PairBatch::kSw1][c] = ri * wyi + rj * wy[j];
-      col[PairBatch::kSw2][c] = ri * wzi + rj * wz[j];
-      double rstar = 0, ir = 0;
-      if constexpr (kRoll) {
-        const double rs = col[PairBatch::kRs][c];
-        col[PairBatch::kWr0][c] = wxi - wx[j];
-        col[PairBatch::kWr1][c] = wyi - wy[j];
-        col[PairBatch::kWr2][c] = wzi - wz[j];
-        rstar = ri * rj / rs;
-        const double ij = inert[j] + mj * rj * rj;
-        ir = ii * ij / (ii + ij);
-      } else if constexpr (Law::kUsesRstar) {
-        rstar = ri * rj / col[PairBatch::kRs][c];
+      bt.n = m;
+      bt.bead[bt.beads] = i;
+      bt.bead_end[bt.beads] = m;
+      ++bt.beads;
+      ka = kb;
+      if (ka < k1) {  // the row goes on in the next batch
+        bt.carry_out = true;
+        flush();
+      } else if (bt.beads == kCap) {
+        flush();
       }
-      col[PairBatch::kRstar][c] = rstar;
-      col[PairBatch::kIr][c] = ir;
-      store_history<kRoll>(col + PairBatch::kH0, c, hh);
-    }
-    bt.n = m;
-    bt.bead[bt.beads] = i;
-    bt.bead_end[bt.beads] = m;
-    ++bt.beads;
-    if (bt.beads == bt.cap) flush();
+    } while (ka < k1);
   }
   if (bt.beads > 0) flush();
 }

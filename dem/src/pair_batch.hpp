@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -46,28 +47,52 @@ struct alignas(64) PairBatch {
   };
   // clang-format on
 
-  int cap = 0;                      ///< contacts the columns hold
+  /// Entries a batch holds: enough to fill the SIMD lanes many times over,
+  /// few enough for the columns to stay in the L1/L2 cache. A compile-time
+  /// column stride, so that every column is one base register plus a constant
+  /// (a stride known only at run time kept ~30 column pointers on the stack,
+  /// reloaded at every store: 5 % of the step). A bead's row longer than the
+  /// room left is split over batches (carry_in / carry_out below).
+  static constexpr int kCap = 256;
+
   int n = 0;                        ///< contacts in the batch
-  std::vector<double> data;         ///< kCols columns of cap doubles
+  std::vector<double> data;         ///< kCols columns of kCap doubles
   std::vector<std::int64_t> entry;  ///< the neighbour-list entry of each contact
   std::vector<std::int32_t> other;  ///< its second bead j
   std::vector<std::int64_t> bead;   ///< the beads of the batch, in order
   std::vector<int> bead_end;        ///< one past each bead's last contact
   int beads = 0;
+  /// A row split over batches: the first bead of this batch goes on with the
+  /// sums `carry` of the previous one (carry_in), the last bead's row goes on
+  /// in the next (carry_out), so its sums run in one sequence, as unsplit.
+  bool carry_in = false, carry_out = false;
+  double carry[6] = {0, 0, 0, 0, 0, 0};
 
-  /// Room for at least `contacts` contacts (one bead's row at least).
-  void reserve(int contacts) {
-    if (contacts <= cap) return;
-    cap = contacts;
-    data.assign(static_cast<std::size_t>(kCols) * cap, 0.0);
-    entry.assign(cap, 0);
-    other.assign(cap, 0);
-    bead.assign(cap, 0);
-    bead_end.assign(cap, 0);
+  /// Allocates the columns. Called by the thread that fills the batch, so
+  /// that they come from its own malloc arena.
+  void allocate() {
+    if (!data.empty()) return;
+    data.assign(static_cast<std::size_t>(kCols) * kCap, 0.0);
+    entry.assign(kCap, 0);
+    other.assign(kCap, 0);
+    bead.assign(kCap, 0);
+    bead_end.assign(kCap, 0);
   }
-  double* col(int c) { return data.data() + static_cast<std::size_t>(c) * cap; }
-  const double* col(int c) const { return data.data() + static_cast<std::size_t>(c) * cap; }
-  void clear() { n = beads = 0; }
+  double* col(int c) { return data.data() + static_cast<std::ptrdiff_t>(c) * kCap; }
+  const double* col(int c) const { return data.data() + static_cast<std::ptrdiff_t>(c) * kCap; }
+  void clear() {
+    n = beads = 0;
+    carry_in = carry_out;
+    carry_out = false;
+  }
+};
+
+/// A batch's columns at its fixed stride, all from one base: cols[c][k] is
+/// column c's entry k (the same addressing as PairBatch::col, without a
+/// pointer per column to keep in a register or on the stack).
+struct BatchCols {
+  double* base;
+  double* operator[](int c) const { return base + static_cast<std::ptrdiff_t>(c) * PairBatch::kCap; }
 };
 
 /// Contact k's history to and from the history columns hc[0..5]

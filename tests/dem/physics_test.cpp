@@ -65,6 +65,63 @@ TEST(DemPhysics, DensityScalingMultipliesInertiaButLeavesTheWeight) {
   EXPECT_NEAR(e.energies().potential_gravity_J, mg * e.position(0)[2], 1e-9 * mg * kR);
 }
 
+// A 12^3 lattice of touching beads, moving at random, no gravity: with
+// the given Verlet skin its neighbour rows are short (0.2 mm) or hold
+// hundreds of partners (10 mm), longer than a pair batch (256), so the pair
+// pass splits them over batches and carries the bead's sums across.
+Scene touching_lattice(double skin_m) {
+  Scene s;
+  s.threads = 1;
+  s.gravity_m_s2 = {0, 0, 0};
+  s.neighbor.skin_m = skin_m;
+  s.contact.mu_r = 0.1;  // every column of the batch carries data
+  s.particles.overlap_tolerance_m = 1e-5;
+  const int n = 12;
+  const double a = 2 * kR - 1e-6;  // 1 um overlap with each of 6 neighbours
+  unsigned seed = 12345;
+  auto rnd = [&seed]() {
+    seed = seed * 1103515245u + 12345u;
+    return static_cast<double>((seed >> 8) & 0xffff) / 65535.0 - 0.5;
+  };
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        s.particles.positions_m.push_back({i * a, j * a, k * a});
+        s.particles.velocities_m_s.push_back({1e-3 * rnd(), 1e-3 * rnd(), 1e-3 * rnd()});
+      }
+  s.particles.radius_m = {kR};
+  return s;
+}
+
+TEST(DemPairPass, RowsLongerThanABatchGiveEveryBeadItsWholeSum) {
+  Engine wide(touching_lattice(10e-3)), narrow(touching_lattice(0.2e-3));
+  ASSERT_GT(wide.info().max_neighbor_row, 256);  // split over batches
+  ASSERT_LT(narrow.info().max_neighbor_row, 256);
+  wide.step(20);
+  narrow.step(20);
+  // Newton's third law: the forces sum to zero (a piece of a bead's own sum
+  // lost across a batch boundary would leave its partners' reactions
+  // unbalanced), and each bead's force and torque are those of the short
+  // rows (the same contacts, summed in another order).
+  double fmax = 0, tmax = 0;
+  Vec3 total{0, 0, 0};
+  for (std::size_t i = 0; i < wide.size(); ++i) {
+    for (int c = 0; c < 3; ++c) {
+      fmax = std::max(fmax, std::abs(narrow.force(i)[c]));
+      tmax = std::max(tmax, std::abs(narrow.torque(i)[c]));
+      total[c] += wide.force(i)[c];
+    }
+  }
+  ASSERT_GT(fmax, 0.0);
+  ASSERT_GT(tmax, 0.0);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(total[c], 0.0, 1e-9 * fmax);
+  for (std::size_t i = 0; i < wide.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_NEAR(wide.force(i)[c], narrow.force(i)[c], 1e-9 * fmax) << "bead " << i;
+      ASSERT_NEAR(wide.torque(i)[c], narrow.torque(i)[c], 1e-9 * tmax) << "bead " << i;
+    }
+}
+
 double head_on_restitution(double e_set) {
   Scene s;
   s.threads = 1;

@@ -117,6 +117,10 @@ struct EngineInfo {
   double density_scale = 1;
   int threads = 1;
   int pair_simd_lanes = 1;  ///< doubles per SIMD lane group of the pair law (2 SSE2, 4 AVX2, 8 AVX-512)
+  /// The most neighbour-list entries of one bead (its half row: partners j > i
+  /// within r_i + r_j + skin) at the last rebuild. Any length works; rows longer
+  /// than a pair batch (256 entries) are processed in pieces.
+  std::int64_t max_neighbor_row = 0;
 };
 
 class Engine {

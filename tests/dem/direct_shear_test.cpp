@@ -549,6 +549,65 @@ TEST(DirectShear, BadConfigurationsAreOneLineErrorsNamingTheKey) {
   EXPECT_FALSE(test::exists(tmp / "x.h5.partial"));
 }
 
+// Density scaling at the factor docs/dem.md recommends for sweeps (10,
+// "Speed against accuracy") scales the inertia, never the weight: the
+// quasi-static curve stays within the grown samples' scatter. Three samples
+// each way; the statistic is each run's mean stress ratio over
+// gamma in [0.03, 0.1], after the initial rise.
+TEST(DirectShear, DensityScalingByTenLeavesTheCurveWithinTheSeedScatter) {
+  test::TempDir tmp;
+  auto mean_eta = [&](double scale, int seed) {
+    core::Json config;
+    short_quick_options(config, 0.1);
+    config["sample"]["seed"] = seed;
+    config["particles"]["density_scale"] = scale;
+    const auto o = dem::direct_shear_from_json(config);
+    dem::RunOptions r;
+    r.progress = false;
+    const std::string stem = tmp / ("s" + std::to_string(seed) + "_x" + std::to_string(int(scale)));
+    r.output_path = stem + ".h5";
+    const std::string csv = stem + ".csv";
+    dem::run_direct_shear(o, config, r, csv);
+    const auto t = core::read_csv(csv);
+    const auto& g = t.column("shear_strain", csv);
+    const auto& eta = t.column("stress_ratio", csv);
+    double sum = 0;
+    int n = 0;
+    for (std::size_t k = 0; k < g.size(); ++k)
+      if (g[k] >= 0.03 && g[k] <= 0.1) {
+        sum += eta[k];
+        ++n;
+      }
+    EXPECT_GT(n, 10);
+    return sum / n;
+  };
+  auto stats = [](const std::vector<double>& v, double& mean, double& var) {
+    mean = 0;
+    for (double x : v) mean += x / v.size();
+    var = 0;
+    for (double x : v) var += (x - mean) * (x - mean) / (v.size() - 1);
+  };
+  std::vector<double> plain, scaled;
+  for (int seed = 1; seed <= 3; ++seed) {
+    plain.push_back(mean_eta(1.0, seed));
+    scaled.push_back(mean_eta(10.0, seed));
+  }
+  double m1, v1, m10, v10;
+  stats(plain, m1, v1);
+  stats(scaled, m10, v10);
+  // Within two standard errors of the difference of the means (Welch).
+  const double se = std::sqrt(v1 / plain.size() + v10 / scaled.size());
+  ::testing::Test::RecordProperty("eta_x1", std::to_string(m1) + " +- " + std::to_string(std::sqrt(v1)));
+  ::testing::Test::RecordProperty("eta_x10", std::to_string(m10) + " +- " + std::to_string(std::sqrt(v10)));
+  EXPECT_LT(std::abs(m10 - m1), 2 * se) << "eta " << m1 << " (x1) against " << m10 << " (x10), se " << se;
+  // Measured (2026-12-25): 0.66 +- 0.11 unscaled, 0.69 +- 0.02 at 10x, so the
+  // bound is about 0.13 in eta; scaling the weight with the inertia, as before
+  // the fidelity fix, raised eta to 1.2-1.8 at 100x. The means must be those
+  // of a sheared sample:
+  EXPECT_GT(m1, 0.3);
+  EXPECT_LT(m1, 1.0);
+}
+
 // shear.platen = "dead_load": the servo consolidates, then a light platen
 // (the lightest the step resolves) under the constant force sigma_n L W
 // holds the stress while shearing. The interval means of the platen force

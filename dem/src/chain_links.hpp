@@ -226,8 +226,9 @@ struct ChainLinks {
   }
 
   /// The link and bend pass: forces on positions only, added to the force
-  /// part of F's rows (this thread's ForceRows, bead_state.hpp), for links [l0, l1) and bends [k0, k1) (this
-  /// thread's share, WorkSplit). Called inside the step's parallel region.
+  /// part of F's rows (this thread's ForceRows, bead_state.hpp), for links
+  /// [l0, l1) and bends [k0, k1) (this thread's share, WorkSplit). Called
+  /// inside the step's parallel region.
   /// Each loop first gathers the links (bends) that act, without a branch
   /// per entry (slack or taut, free or beyond theta_max is a coin flip for
   /// the branch predictor), into scratch (this thread's), then adds their

@@ -51,7 +51,7 @@ struct alignas(64) PairBatch {
   /// few enough for the columns to stay in the L1/L2 cache. A compile-time
   /// column stride, so that every column is one base register plus a constant
   /// (a stride known only at run time kept ~30 column pointers on the stack,
-  /// reloaded at every store: 5 % of the step). A bead's row longer than the
+  /// reloaded at every store: up to 5 % of the step). A bead's row longer than the
   /// room left is split over batches (carry_in / carry_out below).
   static constexpr int kCap = 256;
 

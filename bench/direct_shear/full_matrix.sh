@@ -19,6 +19,12 @@ NS="${NS:-1 4 8 10 12 24}" SIGMAS="${SIGMAS_KPA:-30 60 100}"
 # shellcheck source=half_box.sh
 source "$here/half_box.sh"
 base="${BASE:-$cfg}"
+# Checked once here, not in every lane's log.
+if [ ! -f "$base" ]; then
+  echo "full_matrix: base configuration '$base' not found: set BASE to a direct_shear JSON" >&2
+  exit 1
+fi
+case "$LANES" in '' | *[!0-9]* | 0) echo "full_matrix: LANES=$LANES is not a positive integer" >&2; exit 1 ;; esac
 mkdir -p "$out/cases" "$out/all"
 out="$(cd "$out" && pwd)"
 # One line per case: N, sigma_n (kPa), seeds.

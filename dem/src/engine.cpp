@@ -24,6 +24,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 using CF = laws::ContactForce;
+const laws::ContactHistory kNoHistory{};  // a new contact carries none
 
 double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -523,17 +524,9 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* F) {
         const std::int64_t k = entry[c];
         const std::int32_t j = other[c];
         const double rj = rad[j], mj = mass[j];
-        Hist hh;  // zero, or the carried history
-        if (active[k]) {
-          hh.s[0] = hist[k].s[0];
-          hh.s[1] = hist[k].s[1];
-          hh.s[2] = hist[k].s[2];
-          if constexpr (kRoll) {
-            hh.m[0] = hist[k].m[0];
-            hh.m[1] = hist[k].m[1];
-            hh.m[2] = hist[k].m[2];
-          }
-        }
+        // The carried history, or none for a new contact (only its width:
+        // store_history<kRoll>).
+        store_history<kRoll>(BatchCols{col[PairBatch::kH0]}, c, active[k] ? hist[k] : kNoHistory);
         active[k] = 1;
         col[PairBatch::kRi][c] = ri;
         col[PairBatch::kRj][c] = rj;
@@ -558,7 +551,6 @@ void Engine::Impl::pair_pass(const Law& lp, double dth, double* F) {
         }
         col[PairBatch::kRstar][c] = rstar;
         col[PairBatch::kIr][c] = ir;
-        store_history<kRoll>(BatchCols{col[PairBatch::kH0]}, c, hh);
       }
       bt.n = m;
       bt.bead[bt.beads] = i;

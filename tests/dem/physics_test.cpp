@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "shearlab/core/error.hpp"
 #include "shearlab/dem/engine.hpp"
@@ -78,16 +79,13 @@ Scene touching_lattice(double skin_m) {
   s.particles.overlap_tolerance_m = 1e-5;
   const int n = 12;
   const double a = 2 * kR - 1e-6;  // 1 um overlap with each of 6 neighbours
-  unsigned seed = 12345;
-  auto rnd = [&seed]() {
-    seed = seed * 1103515245u + 12345u;
-    return static_cast<double>((seed >> 8) & 0xffff) / 65535.0 - 0.5;
-  };
+  std::mt19937 rng(12345);
+  std::uniform_real_distribution<double> v(-0.5e-3, 0.5e-3);  // m/s
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j)
       for (int k = 0; k < n; ++k) {
         s.particles.positions_m.push_back({i * a, j * a, k * a});
-        s.particles.velocities_m_s.push_back({1e-3 * rnd(), 1e-3 * rnd(), 1e-3 * rnd()});
+        s.particles.velocities_m_s.push_back({v(rng), v(rng), v(rng)});
       }
   s.particles.radius_m = {kR};
   return s;
